@@ -1,0 +1,75 @@
+"""The ``hrc-bridge`` command: one dispatcher over the rooms' own command modules.
+
+Each subcommand lives beside the code it drives (``hrc_bridge/<room>/...:main``) and takes its own
+``argv``; this module only finds it, so that importing ``hrc-bridge bag`` never loads pybullet and a
+broken room cannot break the others. Nothing imports this module.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+from collections.abc import Callable, Sequence
+
+# subcommand -> ("module:function", one-line help)
+COMMANDS: dict[str, tuple[str, str]] = {
+    "demo": ("hrc_bridge.demo:main", "run a complete simulated supportive session (conditions A and B)"),
+    "core": ("hrc_bridge.transport.core:main", "parameter server and /rosout aggregation (roscore)"),
+    "exec": ("hrc_bridge.transport.execute:main", "run an unmodified rospy program on hrc_bridge"),
+    "topic": ("hrc_bridge.transport.tools:topic_main", "rostopic: list, echo, pub, hz, info"),
+    "service": ("hrc_bridge.transport.tools:service_main", "rosservice: list, call, type"),
+    "param": ("hrc_bridge.transport.tools:param_main", "rosparam: get, set, list, load, dump"),
+    "node": ("hrc_bridge.transport.tools:node_main", "rosnode: list, info"),
+    "msg": ("hrc_bridge.msg.cli:msg_main", "rosmsg: show, md5, list"),
+    "srv": ("hrc_bridge.msg.cli:srv_main", "rossrv: show, md5, list"),
+    "bag": ("hrc_bridge.bag.cli:main", "rosbag: info, play, record, filter, check, reindex, ..."),
+    "evaluate": ("hrc_bridge.planner.cli:main", "offline evaluation of the supportive planner"),
+    "supportive-controller": ("hrc_bridge.planner.controller:main", "the planner process"),
+    "action-provider": ("hrc_bridge.baxter.action_provider:main", "the robot process (pybullet Baxter)"),
+    "builder": ("hrc_bridge.baxter.builder:main", "the simulated human builder"),
+    "aruco-detector": ("hrc_bridge.vision.nodes:aruco_main", "ArUco marker detector node"),
+    "hsv-detector": ("hrc_bridge.vision.nodes:hsv_main", "HSV colour object detector node"),
+    "launch": ("hrc_bridge.launch:main", "roslaunch: start the processes of a launch file"),
+    "regress": ("hrc_bridge.bag.regress:main", "re-run the planner on a recorded session bag"),
+    "replay-peer": ("hrc_bridge.bag.replay_peer:main", "serve a recorded robot and human to a live planner"),
+    "ros1-bridge": ("hrc_bridge.ros1_bridge:main", "bridge a live ROS 1 graph to hrc_bridge"),
+}
+
+
+def _usage() -> str:
+    width = max(map(len, COMMANDS))
+    rows = "\n".join(f"  {name:<{width}}  {help_}" for name, (_, help_) in COMMANDS.items())
+    return f"usage: hrc-bridge <command> [args ...]\n\ncommands:\n{rows}\n"
+
+
+def _load(target: str) -> Callable[[list[str]], int | None]:
+    module_name, func_name = target.split(":")
+    return getattr(importlib.import_module(module_name), func_name)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``hrc-bridge``; returns the process exit code."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    if not args or args[0] in {"-h", "--help", "help"}:
+        sys.stdout.write(_usage())
+        return 0
+    if args[0] == "--version":
+        from hrc_bridge import __version__
+
+        print(f"hrc-bridge {__version__}")
+        return 0
+    name, rest = args[0], args[1:]
+    if name not in COMMANDS:
+        print(f"hrc-bridge: unknown command '{name}' (see 'hrc-bridge --help')", file=sys.stderr)
+        return 2
+    try:
+        func = _load(COMMANDS[name][0])
+    except (ImportError, AttributeError) as exc:
+        print(f"hrc-bridge {name}: not available: {exc}", file=sys.stderr)
+        return 2
+    try:
+        return int(func(rest) or 0)
+    except KeyboardInterrupt:
+        return 130
+    except BrokenPipeError:
+        return 0

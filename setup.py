@@ -1,0 +1,43 @@
+"""hrc_bridge: a pure-Python, ROS 1-compatible port of the supportive human-robot collaboration system."""
+
+from setuptools import find_packages, setup
+
+setup(
+    name="hrc_bridge",
+    version="0.1.0",
+    description=(
+        "Pure-Python ROS 1-compatible port of 'How to be Helpful? Supportive Behaviors for HRC': "
+        "rospy over Zenoh, rosbag tooling, POMCP supportive planner, pybullet Baxter, vision."
+    ),
+    python_requires=">=3.10",
+    packages=find_packages(include=["hrc_bridge", "hrc_bridge.*"]),
+    include_package_data=True,
+    package_data={
+        "hrc_bridge": [
+            "msg/definitions/*/*.xml",
+            "msg/definitions/*/msg/*.msg",
+            "msg/definitions/*/srv/*.srv",
+            "planner/tasks/*.json",
+            "baxter/assets/*",
+            "launch_scripts/*.launch",
+        ],
+    },
+    install_requires=[
+        "rosbags>=0.11,<0.12",
+        "numpy>=1.24",
+        "opencv-python-headless>=4.8",
+        "pybullet>=3.2.5",
+        "eclipse-zenoh>=1.4,<2",
+        "example-robot-data>=4",
+        "lz4>=4",
+        "PyYAML>=6",
+        "tqdm>=4.60",
+        "matplotlib>=3.7",
+    ],
+    extras_require={
+        "test": ["pytest>=8", "pytest-timeout>=2", "pytest-xdist>=3", "ruff>=0.5"],
+    },
+    entry_points={
+        "console_scripts": ["hrc-bridge = hrc_bridge.cli:main"],
+    },
+)
