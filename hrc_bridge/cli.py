@@ -3,11 +3,13 @@
 Each subcommand lives beside the code it drives (``hrc_bridge/<room>/...:main``) and takes its own
 ``argv``; this module only finds it, so that importing ``hrc-bridge bag`` never loads pybullet and a
 broken room cannot break the others. Nothing imports this module.
+``HRC_BRIDGE_DEBUG=1`` shows tracebacks instead of one-line errors.
 """
 
 from __future__ import annotations
 
 import importlib
+import os
 import sys
 from collections.abc import Callable, Sequence
 
@@ -73,3 +75,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     except BrokenPipeError:
         return 0
+    except Exception as exc:  # the last line of defence: one line, never a traceback
+        if os.environ.get("HRC_BRIDGE_DEBUG"):
+            raise
+        print(f"hrc-bridge {name}: error: {exc}", file=sys.stderr)
+        return 1
