@@ -94,10 +94,14 @@ NODE_TYPES: dict[tuple[str, str], NodeType] = {
     (_HRC, "modular_action_provider"): NodeType(("action-provider",)),
     (_HRC, "hsv_detector"): NodeType(("hsv-detector",)),
     (_HRC, "supportive.py"): NodeType(("supportive-controller",)),
-    (_HRC, "baxter_display"): NodeType(note="the head display /robot/xdisplay is drawn by the action provider"),
+    (_HRC, "baxter_display"): NodeType(
+        note="the head display /robot/xdisplay is drawn by the action provider"
+    ),
     ("aruco_ros", "marker_publisher"): NodeType(("aruco-detector",)),
     ("svox_tts", "svox_tts"): NodeType(note="/svox_tts/speech is served by the action provider"),
-    ("ros_speech2text", "s2t.py"): NodeType(note="speech transcripts come from the builder (simulated human)"),
+    ("ros_speech2text", "s2t.py"): NodeType(
+        note="speech transcripts come from the builder (simulated human)"
+    ),
     ("rosbag", "record"): NodeType(("bag", "record")),
     ("rosbag", "play"): NodeType(("bag", "play")),
     ("image_view", "image_view"): NodeType(note="no GUI viewer; use 'hrc-bridge topic echo' or a bag"),
@@ -105,8 +109,20 @@ NODE_TYPES: dict[tuple[str, str], NodeType] = {
     ("rosapi", "rosapi_node"): NodeType(note="no websocket bridge in hrc_bridge"),
 }
 HRC_BRIDGE_NODES = frozenset(
-    {"action-provider", "builder", "aruco-detector", "hsv-detector", "supportive-controller",
-     "replay-peer", "ros1-bridge", "bag", "topic", "service", "param", "exec"}
+    {
+        "action-provider",
+        "builder",
+        "aruco-detector",
+        "hsv-detector",
+        "supportive-controller",
+        "replay-peer",
+        "ros1-bridge",
+        "bag",
+        "topic",
+        "service",
+        "param",
+        "exec",
+    }
 )
 
 
@@ -240,7 +256,9 @@ class _Scope:
     env: dict[str, str] = field(default_factory=dict)
 
     def child(self, ns: str | None = None) -> _Scope:
-        return _Scope(_canonical_ns(_ns_join(self.ns, ns)) if ns else self.ns, list(self.remaps), dict(self.env))
+        return _Scope(
+            _canonical_ns(_ns_join(self.ns, ns)) if ns else self.ns, list(self.remaps), dict(self.env)
+        )
 
 
 _TRUE, _FALSE = {"true", "1"}, {"false", "0"}
@@ -323,8 +341,17 @@ class _Loader:
             "optenv": lambda n, d="": os.environ.get(n, d),
             "find": lambda p: str(_find_package(p, ctx, line)),
             "dirname": lambda: str(ctx.path.parent),
-            "true": True, "false": False, "True": True, "False": False,
-            "int": int, "float": float, "str": str, "len": len, "min": min, "max": max, "abs": abs,
+            "true": True,
+            "false": False,
+            "True": True,
+            "False": False,
+            "int": int,
+            "float": float,
+            "str": str,
+            "len": len,
+            "min": min,
+            "max": max,
+            "abs": abs,
         }
         try:
             tree = ast.parse(expr.strip(), mode="eval")
@@ -379,7 +406,9 @@ class _Loader:
 
     # --- tags ----------------------------------------------------------------------------------
 
-    def load_file(self, path: Path, scope: _Scope, passed: Mapping[str, str], line_of_include=None) -> _FileContext:
+    def load_file(
+        self, path: Path, scope: _Scope, passed: Mapping[str, str], line_of_include=None
+    ) -> _FileContext:
         self.depth += 1
         if self.depth > 32:
             raise LaunchError("include nesting deeper than 32 (recursive include?)", path)
@@ -389,15 +418,24 @@ class _Loader:
         self.children(root, ctx, scope)
         unused = sorted(set(ctx.passed) - ctx.used_passed)
         if unused:
-            raise LaunchError(f"unused args [{', '.join(unused)}]: not declared in this file", path, line_of_include)
+            raise LaunchError(
+                f"unused args [{', '.join(unused)}]: not declared in this file", path, line_of_include
+            )
         self.depth -= 1
         return ctx
 
     def children(self, parent: _Element, ctx: _FileContext, scope: _Scope) -> None:
         handlers = {
-            "arg": self.tag_arg, "param": self.tag_param, "rosparam": self.tag_rosparam,
-            "node": self.tag_node, "group": self.tag_group, "include": self.tag_include,
-            "remap": self.tag_remap, "env": self.tag_env, "machine": self.tag_skip, "test": self.tag_skip,
+            "arg": self.tag_arg,
+            "param": self.tag_param,
+            "rosparam": self.tag_rosparam,
+            "node": self.tag_node,
+            "group": self.tag_group,
+            "include": self.tag_include,
+            "remap": self.tag_remap,
+            "env": self.tag_env,
+            "machine": self.tag_skip,
+            "test": self.tag_skip,
         }
         for el in parent.children:
             handler = handlers.get(el.tag)
@@ -440,7 +478,9 @@ class _Loader:
             try:
                 text = file.read_text()
             except OSError as exc:
-                raise ctx.error(f"param {name!r}: cannot read textfile {file}: {exc.strerror}", el.line) from None
+                raise ctx.error(
+                    f"param {name!r}: cannot read textfile {file}: {exc.strerror}", el.line
+                ) from None
             self.config.params[full] = text
             return
         value = self.attr(el, "value", ctx)
@@ -478,7 +518,9 @@ class _Loader:
                 pass
         return value
 
-    def resolve_param(self, name: str, ctx: _FileContext, el: _Element, scope: _Scope, node_ns: str | None) -> str:
+    def resolve_param(
+        self, name: str, ctx: _FileContext, el: _Element, scope: _Scope, node_ns: str | None
+    ) -> str:
         _check_name(name, "parameter name", lambda m: ctx.error(m, el.line))
         if name.startswith("~"):
             if node_ns is None:
@@ -486,7 +528,9 @@ class _Loader:
             return _ns_join(node_ns, name[1:])
         return _ns_join(node_ns or scope.ns, name)
 
-    def tag_rosparam(self, el: _Element, ctx: _FileContext, scope: _Scope, node_ns: str | None = None) -> None:
+    def tag_rosparam(
+        self, el: _Element, ctx: _FileContext, scope: _Scope, node_ns: str | None = None
+    ) -> None:
         self.allowed(el, ctx, ("command", "file", "param", "ns", "subst_value"))
         command = self.attr(el, "command", ctx, "load")
         ns = node_ns or scope.ns
@@ -603,9 +647,23 @@ class _Loader:
 
     def tag_node(self, el: _Element, ctx: _FileContext, scope: _Scope) -> None:
         self.allowed(
-            el, ctx,
-            ("pkg", "type", "name", "ns", "args", "output", "respawn", "respawn_delay", "required",
-             "launch-prefix", "cwd", "machine", "clear_params"),
+            el,
+            ctx,
+            (
+                "pkg",
+                "type",
+                "name",
+                "ns",
+                "args",
+                "output",
+                "respawn",
+                "respawn_delay",
+                "required",
+                "launch-prefix",
+                "cwd",
+                "machine",
+                "clear_params",
+            ),
         )
         pkg, type_ = self.required_attr(el, "pkg", ctx), self.required_attr(el, "type", ctx)
         name = self.required_attr(el, "name", ctx)
@@ -658,7 +716,9 @@ class _Loader:
         env = dict(node_scope.env)
         if node_scope.ns != "/":
             env["ROS_NAMESPACE"] = node_scope.ns.rstrip("/")
-        spec = NodeSpec(full_name, pkg, type_, argv, env, respawn, delay, required, output, str(ctx.path), el.line)
+        spec = NodeSpec(
+            full_name, pkg, type_, argv, env, respawn, delay, required, output, str(ctx.path), el.line
+        )
         if kind.skipped:
             self.config.skipped.append((spec, kind.note))
         else:
@@ -682,7 +742,9 @@ def parse_cli_args(items: Iterable[str]) -> dict[str, str]:
     return out
 
 
-def load_launch(path: str | os.PathLike[str], args: Mapping[str, str] | None = None, python: str | None = None) -> LaunchConfig:
+def load_launch(
+    path: str | os.PathLike[str], args: Mapping[str, str] | None = None, python: str | None = None
+) -> LaunchConfig:
     """Parse a launch file (and its includes) with top-level ``args`` into a :class:`LaunchConfig`."""
     config = LaunchConfig()
     path = Path(path).resolve()
@@ -835,17 +897,23 @@ class Launcher:
         spec = proc.spec
         env = {**self.env, **spec.env, "PYTHONUNBUFFERED": "1"}
         if self.log_dir and proc.log is None:
-            proc.log = open(self.log_dir / f"{spec.name.strip('/').replace('/', '-')}.log", "a")  # noqa: SIM115
+            proc.log = open(self.log_dir / f"{spec.name.strip('/').replace('/', '-')}.log", "a")
         try:
             proc.popen = subprocess.Popen(
-                spec.argv, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                spec.argv,
+                env=env,
+                stdin=subprocess.DEVNULL,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
                 start_new_session=True,
             )
         except OSError as exc:
             raise LaunchError(f"cannot start node {spec.name}: {exc}", spec.file, spec.line) from None
         proc.respawn_at = None
         proc.threads = [
-            threading.Thread(target=self._pump, args=(proc, proc.popen.stdout, spec.output == "screen"), daemon=True),
+            threading.Thread(
+                target=self._pump, args=(proc, proc.popen.stdout, spec.output == "screen"), daemon=True
+            ),
             threading.Thread(target=self._pump, args=(proc, proc.popen.stderr, True), daemon=True),
         ]
         for thread in proc.threads:
@@ -917,7 +985,9 @@ class Launcher:
             if not running:
                 break
             if step:
-                self.say(f"[launch] {', '.join(p.spec.name for p in running)} still running: sending {sig.name}")
+                self.say(
+                    f"[launch] {', '.join(p.spec.name for p in running)} still running: sending {sig.name}"
+                )
             for proc in running:
                 _signal_group(proc.popen, sig)  # type: ignore[arg-type]
             deadline = time.monotonic() + wait
@@ -1011,19 +1081,36 @@ def main(argv: list[str] | None = None) -> int:
         description="Start the processes of a roslaunch XML file (a subset of roslaunch) with an "
         "embedded parameter server. Ctrl-C stops every process.",
     )
-    parser.add_argument("words", nargs="+", metavar="FILE [arg:=value ...]",
-                        help="a launch file path, a file of launch_scripts/, or 'hrc_bridge FILE', then args")
+    parser.add_argument(
+        "words",
+        nargs="+",
+        metavar="FILE [arg:=value ...]",
+        help="a launch file path, a file of launch_scripts/, or 'hrc_bridge FILE', then args",
+    )
     graph = parser.add_mutually_exclusive_group()
-    graph.add_argument("--isolated", action="store_true", help="run on a graph of its own (a free loopback port)")
-    graph.add_argument("--port", type=int, help="Zenoh rendezvous port on 127.0.0.1 (sets HRC_BRIDGE_ZENOH_PORT)")
+    graph.add_argument(
+        "--isolated", action="store_true", help="run on a graph of its own (a free loopback port)"
+    )
+    graph.add_argument(
+        "--port", type=int, help="Zenoh rendezvous port on 127.0.0.1 (sets HRC_BRIDGE_ZENOH_PORT)"
+    )
     graph.add_argument("--zenoh-config", metavar="FILE", help="Zenoh JSON5 config for every process")
-    parser.add_argument("--no-core", action="store_true", help="do not embed a parameter server (one runs already)")
+    parser.add_argument(
+        "--no-core", action="store_true", help="do not embed a parameter server (one runs already)"
+    )
     parser.add_argument("--nodes", action="store_true", help="print the names of the nodes and exit")
-    parser.add_argument("--args", metavar="NODE", dest="node_args", help="print the command line of NODE and exit")
+    parser.add_argument(
+        "--args", metavar="NODE", dest="node_args", help="print the command line of NODE and exit"
+    )
     parser.add_argument("--dump-params", action="store_true", help="print the parameters as YAML and exit")
     parser.add_argument("--log-dir", metavar="DIR", help="also write each node's output to DIR/<node>.log")
-    parser.add_argument("--sigint-timeout", type=float, default=15.0, metavar="S",
-                        help="seconds to wait after SIGINT before SIGTERM (default 15)")
+    parser.add_argument(
+        "--sigint-timeout",
+        type=float,
+        default=15.0,
+        metavar="S",
+        help="seconds to wait after SIGINT before SIGTERM (default 15)",
+    )
     opts = parser.parse_args(argv)
     try:
         path, rest = find_launch_file(opts.words)
@@ -1052,8 +1139,14 @@ def main(argv: list[str] | None = None) -> int:
             print(f"hrc-bridge launch: zenoh config {opts.zenoh_config} does not exist", file=sys.stderr)
             return 1
         env["HRC_BRIDGE_ZENOH_CONFIG"] = str(Path(opts.zenoh_config).resolve())
-    launcher = Launcher(config, env=env, isolated=opts.isolated, embedded_core=not opts.no_core,
-                        log_dir=opts.log_dir, sigint_timeout=opts.sigint_timeout)
+    launcher = Launcher(
+        config,
+        env=env,
+        isolated=opts.isolated,
+        embedded_core=not opts.no_core,
+        log_dir=opts.log_dir,
+        sigint_timeout=opts.sigint_timeout,
+    )
 
     def on_signal(signum: int, _frame: object) -> None:
         launcher.exit_reason = f"{signal.Signals(signum).name} received"
