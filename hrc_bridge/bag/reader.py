@@ -1,0 +1,504 @@
+"""Reading ROS 1 bags (format 2.0): everything real ROS 1 writes, damaged bags included.
+
+The reader follows ``rosbags.rosbag1.Reader`` (same record layer, same ``messages()`` triple of
+connection, nanosecond stamp and raw bytes) and adds what users of real bags need:
+
+* connections carry their full ROS 1 header (type as ``pkg/Type``, md5sum, the exact
+  ``message_definition``, callerid, latching), so a player republishes them unchanged;
+* ``recover=True`` reads unindexed (``.active``) and damaged bags by scanning the chunks, keeping
+  every chunk that is intact and listing what was lost in ``problems``;
+* every length is checked against the file before it is used, so bad input is a one-line
+  :class:`BagError` naming the file, never a crash, hang or huge allocation.
+
+Read order: ``order="time"`` (default) yields messages sorted by stamp over the whole bag, ties in
+file order -- the order of the C++ ``rosbag play`` and of rosbags. (Python ``rosbag`` heap-merges
+per-chunk-sorted indexes instead, so a connection whose stamps go backwards across chunks comes out
+in file order there.) ``order="file"`` yields them as stored, which ``filter``/``compress`` use to
+keep a bag's layout.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import struct
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, NamedTuple
+
+from rosbags.typesys.msg import normalize_msgtype
+
+from .records import (
+    MAGIC,
+    U32,
+    BagError,
+    Op,
+    RecordError,
+    decompress,
+    get_str,
+    get_time,
+    get_u32,
+    get_u64,
+    op_of,
+    parse_header,
+    read_record,
+)
+
+_IDX = struct.Struct("<IIi")  # sec, nsec, offset (offset is < 2**31 for any chunk we accept)
+_HDR_FIRST = 4096 + 13  # first record after the padded bag header in files we write
+
+
+@dataclass(frozen=True, eq=False)
+class Connection:
+    """One connection of a bag: a topic as published by one publisher (ROS 1 ``ConnectionInfo``)."""
+
+    id: int
+    topic: str
+    type: str
+    md5sum: str
+    definition: str
+    callerid: str | None = None
+    latching: bool = False
+    header: dict[str, bytes] = field(default_factory=dict, repr=False)
+
+    @property
+    def msgtype(self) -> str:
+        """The type in rosbags' normalized spelling (``pkg/msg/Type``)."""
+        try:
+            return normalize_msgtype(self.type)
+        except Exception:  # rosbags rejects names it cannot normalize; keep ours then
+            return self.type
+
+
+@dataclass
+class ChunkInfo:
+    """A chunk: where it is, its compression and sizes, its time range and per-connection index."""
+
+    pos: int
+    compression: str
+    size: int  # uncompressed
+    data_pos: int
+    data_len: int  # compressed
+    start: int  # ns
+    end: int  # ns
+    counts: dict[int, int]
+    # (time ns, offset in the uncompressed chunk, connection id), in file order
+    entries: list[tuple[int, int, int]] = field(default_factory=list, repr=False)
+
+
+class TopicInfo(NamedTuple):
+    """Summary of one topic: its type and md5 (of the first connection), count and connections."""
+
+    type: str
+    md5sum: str
+    count: int
+    connections: list[Connection]
+
+
+def _connection_from(conn_id: int, topic: str, fields: dict[str, bytes]) -> Connection:
+    typ = get_str(fields, "type")
+    md5 = get_str(fields, "md5sum")
+    definition = fields.get("message_definition", b"").decode("utf-8", "replace")
+    callerid = fields["callerid"].decode("utf-8", "replace") if "callerid" in fields else None
+    latching = fields.get("latching", b"0").strip() not in (b"", b"0")
+    topic = get_str(fields, "topic") if "topic" in fields else topic
+    return Connection(conn_id, topic, typ, md5, definition, callerid, latching, dict(fields))
+
+
+class Reader:
+    """Read a ROS 1 bag; use as a context manager.
+
+    ``Reader(path)`` refuses unindexed or damaged bags with a BagError (like ``rosbag``);
+    ``Reader(path, recover=True)`` reads whatever is intact and lists the rest in ``problems``.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], *, recover: bool = False) -> None:
+        self.path = Path(path)
+        self.recover = recover
+        self.version = "2.0"
+        self.size = 0
+        self.indexed = False
+        self.connections: list[Connection] = []
+        self.chunks: list[ChunkInfo] = []
+        self.problems: list[str] = []
+        self._by_id: dict[int, Connection] = {}
+        self._f: Any = None
+        self._cache: tuple[int, bytes] = (-1, b"")
+
+    # context management -------------------------------------------------------------------
+    def __enter__(self) -> Reader:
+        self.open()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def open(self) -> None:
+        """Open the file and read its index (or, with ``recover``, scan its chunks)."""
+        try:
+            self._f = open(self.path, "rb")  # noqa: SIM115 (closed in close())
+        except FileNotFoundError:
+            raise BagError(f"{self.path}: no such file") from None
+        except IsADirectoryError:
+            raise BagError(f"{self.path}: is a directory, not a bag file") from None
+        except OSError as exc:
+            raise BagError(f"{self.path}: cannot open: {exc.strerror}") from None
+        try:
+            self._open()
+        except BaseException:
+            self.close()
+            raise
+
+    def close(self) -> None:
+        if self._f is not None:
+            self._f.close()
+            self._f = None
+        self._cache = (-1, b"")
+
+    def _err(self, problem: str) -> BagError:
+        return BagError(f"{self.path}: {problem}")
+
+    def _open(self) -> None:
+        f = self._f
+        self.size = os.fstat(f.fileno()).st_size
+        if self.size == 0:
+            raise self._err("file is empty, not a bag")
+        magic = f.read(13)
+        if magic != MAGIC:
+            m = re.match(rb"#ROSBAG V(\d+)\.(\d+)", magic)
+            if m:
+                raise self._err(f"bag format {m[1].decode()}.{m[2].decode()} is not supported (only 2.0)")
+            raise self._err("not a bag file (no '#ROSBAG V2.0' magic)")
+        try:
+            fields, data_pos, dlen, _ = read_record(f, 13, self.size, with_data=False)
+            if op_of(fields) != Op.BAGHEADER:
+                raise RecordError("first record is not a bag header")
+            index_pos = get_u64(fields, "index_pos")
+            conn_count = get_u32(fields, "conn_count")
+            chunk_count = get_u32(fields, "chunk_count")
+            if fields.get("encryptor"):
+                raise RecordError(f"encrypted bags ({fields['encryptor'].decode(errors='replace')}) are not supported")
+        except RecordError as exc:
+            if not self.recover:
+                raise self._err(f"bag header is damaged: {exc}") from None
+            self.problems.append(f"bag header is damaged: {exc}")
+            self._scan(_HDR_FIRST)
+            return
+        first = data_pos + dlen
+        if index_pos == 0:
+            if chunk_count == 0 and conn_count == 0 and self.size <= first:
+                self.indexed = True  # a closed empty bag: nothing to read
+                return
+            if not self.recover:
+                raise self._err("bag unindexed (recording did not finish); run 'hrc-bridge bag reindex'")
+            self.problems.append("bag is unindexed (recording did not finish)")
+            self._scan(first)
+            return
+        try:
+            self._read_index(index_pos, conn_count, chunk_count)
+            self.indexed = True
+        except RecordError as exc:
+            if not self.recover:
+                raise self._err(f"bag index is damaged: {exc}; run 'hrc-bridge bag reindex'") from None
+            self.problems.append(f"bag index is damaged ({exc}); scanned the chunks instead")
+            self.connections, self.chunks, self._by_id = [], [], {}
+            self._scan(first)
+
+    # indexed bags -------------------------------------------------------------------------
+    def _read_index(self, index_pos: int, conn_count: int, chunk_count: int) -> None:
+        f, size = self._f, self.size
+        if index_pos >= size:
+            raise RecordError(f"index position {index_pos} is past the end of the file ({size})")
+        # each record takes at least 8 bytes: bound the counts before looping over them
+        if (conn_count + chunk_count) * 8 > size - index_pos:
+            raise RecordError(f"{conn_count} connections and {chunk_count} chunks cannot fit in the index")
+        pos = index_pos
+        for _ in range(conn_count):
+            fields, data_pos, dlen, data = read_record(f, pos, size)
+            if op_of(fields) != Op.CONNECTION:
+                raise RecordError(f"expected a connection record at offset {pos}")
+            conn = _connection_from(get_u32(fields, "conn"), get_str(fields, "topic"), parse_header(data))
+            self._add_connection(conn)
+            pos = data_pos + dlen
+        for _ in range(chunk_count):
+            fields, data_pos, dlen, data = read_record(f, pos, size)
+            if op_of(fields) != Op.CHUNK_INFO:
+                raise RecordError(f"expected a chunk info record at offset {pos}")
+            if get_u32(fields, "ver") != 1:
+                raise RecordError(f"chunk info version {get_u32(fields, 'ver')} at offset {pos}")
+            count = get_u32(fields, "count")
+            if dlen != count * 8:
+                raise RecordError(f"chunk info at offset {pos} has {dlen} bytes for {count} connections")
+            counts = dict(struct.iter_unpack("<II", data))
+            self.chunks.append(
+                ChunkInfo(
+                    get_u64(fields, "chunk_pos"),
+                    "",
+                    0,
+                    0,
+                    0,
+                    get_time(fields, "start_time"),
+                    get_time(fields, "end_time"),
+                    counts,
+                )
+            )
+            pos = data_pos + dlen
+        for chunk in self.chunks:
+            self._read_chunk_index(chunk)
+
+    def _read_chunk_index(self, chunk: ChunkInfo) -> None:
+        f, size = self._f, self.size
+        fields, data_pos, dlen, _ = read_record(f, chunk.pos, size, with_data=False)
+        if op_of(fields) != Op.CHUNK:
+            raise RecordError(f"expected a chunk at offset {chunk.pos}")
+        chunk.compression = get_str(fields, "compression")
+        chunk.size = get_u32(fields, "size")
+        chunk.data_pos, chunk.data_len = data_pos, dlen
+        pos = data_pos + dlen
+        entries: list[tuple[int, int, int]] = []
+        for _ in range(len(chunk.counts)):
+            ifields, idata_pos, idlen, idata = read_record(f, pos, size)
+            if op_of(ifields) != Op.IDXDATA:
+                raise RecordError(f"expected index data at offset {pos}")
+            if get_u32(ifields, "ver") != 1:
+                raise RecordError(f"index data version {get_u32(ifields, 'ver')} at offset {pos}")
+            conn = get_u32(ifields, "conn")
+            count = get_u32(ifields, "count")
+            if idlen != count * 12 or chunk.counts.get(conn) != count:
+                raise RecordError(f"index data at offset {pos} disagrees with its chunk info")
+            if conn not in self._by_id:
+                raise RecordError(f"index data at offset {pos} names unknown connection {conn}")
+            entries.extend((s * 1_000_000_000 + ns, off, conn) for s, ns, off in _IDX.iter_unpack(idata))
+            pos = idata_pos + idlen
+        entries.sort(key=lambda e: e[1])
+        chunk.entries = entries
+
+    def _add_connection(self, conn: Connection) -> None:
+        if conn.id not in self._by_id:
+            self._by_id[conn.id] = conn
+            self.connections.append(conn)
+
+    # unindexed / damaged bags -------------------------------------------------------------
+    def _scan(self, pos: int) -> None:
+        """Walk the records from ``pos``, rebuilding the index from the chunks' own contents."""
+        f, size = self._f, self.size
+        while pos < size:
+            try:
+                fields, data_pos, dlen, _ = read_record(f, pos, size, with_data=False)
+                op = op_of(fields)
+            except RecordError as exc:
+                self.problems.append(f"stopped at offset {pos}: {exc}")
+                break
+            nxt = data_pos + dlen
+            if op == Op.CHUNK:
+                try:
+                    chunk = ChunkInfo(
+                        pos, get_str(fields, "compression"), get_u32(fields, "size"), data_pos, dlen, 0, 0, {}
+                    )
+                    f.seek(data_pos)
+                    raw = decompress(chunk.compression, f.read(dlen), chunk.size)
+                except RecordError as exc:
+                    self.problems.append(f"chunk at offset {pos} skipped: {exc}")
+                    pos = nxt
+                    continue
+                self._index_chunk(chunk, raw)
+            elif op == Op.CONNECTION:
+                try:
+                    f.seek(data_pos)
+                    conn = _connection_from(get_u32(fields, "conn"), get_str(fields, "topic"),
+                                            parse_header(f.read(dlen)))
+                    self._add_connection(conn)
+                except RecordError as exc:
+                    self.problems.append(f"connection record at offset {pos} skipped: {exc}")
+            elif op not in (Op.IDXDATA, Op.CHUNK_INFO, Op.BAGHEADER):
+                self.problems.append(f"stopped at offset {pos}: unexpected record op {op}")
+                break
+            pos = nxt
+
+    def _index_chunk(self, chunk: ChunkInfo, raw: bytes) -> None:
+        """Index the records of one decompressed chunk; keep it if it holds any message."""
+        pos, end = 0, len(raw)
+        entries: list[tuple[int, int, int]] = []
+        while pos < end:
+            try:
+                if pos + 4 > end:
+                    raise RecordError("record cut off")
+                (hlen,) = U32.unpack_from(raw, pos)
+                if hlen > end - pos - 8:
+                    raise RecordError("record header overruns the chunk")
+                fields = parse_header(memoryview(raw)[pos + 4 : pos + 4 + hlen])
+                (dlen,) = U32.unpack_from(raw, pos + 4 + hlen)
+                dpos = pos + 8 + hlen
+                if dlen > end - dpos:
+                    raise RecordError("record data overruns the chunk")
+                op = op_of(fields)
+                if op == Op.CONNECTION:
+                    self._add_connection(
+                        _connection_from(get_u32(fields, "conn"), get_str(fields, "topic"),
+                                         parse_header(raw[dpos : dpos + dlen]))
+                    )
+                elif op == Op.MSGDATA:
+                    conn = get_u32(fields, "conn")
+                    if conn not in self._by_id:
+                        raise RecordError(f"message of unknown connection {conn}")
+                    entries.append((get_time(fields, "time"), pos, conn))
+                else:
+                    raise RecordError(f"unexpected record op {op}")
+            except RecordError as exc:
+                self.problems.append(f"chunk at offset {chunk.pos}: {exc} at chunk offset {pos}; "
+                                     f"kept {len(entries)} messages before it")
+                break
+            pos = dpos + dlen
+        if entries:
+            chunk.entries = entries
+            chunk.start = min(e[0] for e in entries)
+            chunk.end = max(e[0] for e in entries)
+            for _, _, conn in entries:
+                chunk.counts[conn] = chunk.counts.get(conn, 0) + 1
+            self.chunks.append(chunk)
+
+    # summaries ----------------------------------------------------------------------------
+    @property
+    def start_time(self) -> int:
+        """Start of the bag in ns, as ``rosbag info`` reports it: the first chunk's start."""
+        return self.chunks[0].start if self.chunks else 0
+
+    @property
+    def end_time(self) -> int:
+        """End of the bag in ns, as ``rosbag info`` reports it: the last chunk's end."""
+        return self.chunks[-1].end if self.chunks else 0
+
+    @property
+    def duration(self) -> int:
+        return self.end_time - self.start_time
+
+    @property
+    def message_count(self) -> int:
+        return sum(sum(c.counts.values()) for c in self.chunks)
+
+    def connection_counts(self) -> dict[int, int]:
+        counts: dict[int, int] = dict.fromkeys(self._by_id, 0)
+        for chunk in self.chunks:
+            for cid, n in chunk.counts.items():
+                counts[cid] = counts.get(cid, 0) + n
+        return counts
+
+    @property
+    def topics(self) -> dict[str, TopicInfo]:
+        """Per topic (sorted by name): type and md5 of its first connection, message count, connections."""
+        counts = self.connection_counts()
+        by_topic: dict[str, list[Connection]] = {}
+        for conn in self.connections:
+            by_topic.setdefault(conn.topic, []).append(conn)
+        return {
+            topic: TopicInfo(conns[0].type, conns[0].md5sum, sum(counts.get(c.id, 0) for c in conns), conns)
+            for topic, conns in sorted(by_topic.items())
+        }
+
+    def connection(self, conn_id: int) -> Connection:
+        return self._by_id[conn_id]
+
+    # messages -----------------------------------------------------------------------------
+    def _select(self, connections: Iterable[Connection] | None, topics: Iterable[str] | None) -> set[int] | None:
+        if connections is None and topics is None:
+            return None
+        ids = {c.id for c in connections} if connections is not None else set(self._by_id)
+        if topics is not None:
+            wanted = set(topics)
+            ids = {i for i in ids if self._by_id[i].topic in wanted}
+        return ids
+
+    def entries(
+        self,
+        connections: Iterable[Connection] | None = None,
+        topics: Iterable[str] | None = None,
+        start: int | None = None,
+        stop: int | None = None,
+        order: str = "time",
+    ) -> list[tuple[int, int, int, int]]:
+        """Index entries (time ns, chunk number, offset, connection id) selected and ordered."""
+        ids = self._select(connections, topics)
+        out: list[tuple[int, int, int, int]] = []
+        for n, chunk in enumerate(self.chunks):
+            if start is not None and chunk.end < start:
+                continue
+            if stop is not None and chunk.start >= stop:
+                continue
+            out.extend(
+                (t, n, off, cid)
+                for t, off, cid in chunk.entries
+                if (ids is None or cid in ids) and (start is None or t >= start) and (stop is None or t < stop)
+            )
+        if order == "time":
+            # (time, chunk, offset) tuples: stable for equal stamps in file order
+            if any(out[i][0] > out[i + 1][0] for i in range(len(out) - 1)):
+                out.sort()
+        elif order != "file":
+            raise ValueError(f"order must be 'time' or 'file', not {order!r}")
+        return out
+
+    def _chunk_data(self, n: int) -> bytes:
+        if self._cache[0] == n:
+            return self._cache[1]
+        chunk = self.chunks[n]
+        if self._f is None:
+            raise self._err("bag is closed")
+        self._f.seek(chunk.data_pos)
+        data = self._f.read(chunk.data_len)
+        try:
+            if len(data) != chunk.data_len:
+                raise RecordError("cut off")
+            raw = decompress(chunk.compression, data, chunk.size)
+        except RecordError as exc:
+            raise self._err(f"chunk at offset {chunk.pos} is corrupt: {exc}") from None
+        self._cache = (n, raw)
+        return raw
+
+    def messages(
+        self,
+        connections: Iterable[Connection] | None = None,
+        start: int | None = None,
+        stop: int | None = None,
+        *,
+        topics: Iterable[str] | None = None,
+        order: str = "time",
+    ) -> Iterator[tuple[Connection, int, bytes]]:
+        """Yield (connection, stamp in ns, raw message bytes) in ``[start, stop)``.
+
+        A chunk that turns out corrupt raises BagError, or with ``recover`` is skipped and noted
+        in ``problems``.
+        """
+        by_id = self._by_id
+        unpack = U32.unpack_from
+        bad: set[int] = set()
+        current, raw, size = -1, b"", 0
+        for t, n, off, cid in self.entries(connections, topics, start, stop, order):
+            if n != current:
+                if n in bad:
+                    continue
+                try:
+                    raw = self._chunk_data(n)
+                except BagError as exc:
+                    if not self.recover:
+                        raise
+                    self.problems.append(str(exc).removeprefix(f"{self.path}: "))
+                    bad.add(n)
+                    continue
+                current, size = n, len(raw)
+            while True:
+                # message data record: header length, header (op=0x02), data length, data
+                try:
+                    (hlen,) = unpack(raw, off)
+                    hend = off + 4 + hlen
+                    (dlen,) = unpack(raw, hend)
+                except struct.error:
+                    hend, dlen = size, size
+                if hend + 4 + dlen > size:
+                    raise self._err(f"chunk at offset {self.chunks[n].pos}: message record at {off} overruns it")
+                if raw.find(b"op=\x02", off + 4, hend) >= 0:
+                    break
+                if raw.find(b"op=\x07", off + 4, hend) < 0:
+                    raise self._err(f"chunk at offset {self.chunks[n].pos}: index points at {off}, not a message")
+                off = hend + 4 + dlen  # a connection record just before the message
+            yield by_id[cid], t, raw[hend + 4 : hend + 4 + dlen]
