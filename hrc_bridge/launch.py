@@ -289,21 +289,32 @@ class _Loader:
     # --- substitutions -------------------------------------------------------------------------
 
     def subst(self, text: str, ctx: _FileContext, line: int) -> str:
+        """Expand every ``$(...)`` of ``text``; ``$(eval ...)`` may contain parentheses."""
         if "$(" not in text:
             return text
-        stripped = text.strip()
-        if stripped.startswith("$(eval ") and stripped.endswith(")"):
-            return self._eval(stripped[7:-1], ctx, line)
         out, pos = [], 0
-        for match in re.finditer(r"\$\(([^()]*)\)", text):
-            out.append(text[pos : match.start()])
-            out.append(self._one(match.group(1).split(), ctx, line))
-            pos = match.end()
-        out.append(text[pos:])
-        result = "".join(out)
-        if "$(" in result:
-            raise ctx.error(f"unterminated or nested substitution in {text!r}", line)
-        return result
+        while True:
+            start = text.find("$(", pos)
+            if start < 0:
+                out.append(text[pos:])
+                return "".join(out)
+            out.append(text[pos:start])
+            depth, end = 0, start + 1
+            while end < len(text):
+                depth += {"(": 1, ")": -1}.get(text[end], 0)
+                if depth == 0:
+                    break
+                end += 1
+            if depth:
+                raise ctx.error(f"unterminated substitution in {text!r}", line)
+            body = text[start + 2 : end]
+            if body.startswith("eval "):
+                out.append(self._eval(body[5:], ctx, line))
+            elif "(" in body:
+                raise ctx.error(f"nested substitution $({body}) is only allowed in $(eval ...)", line)
+            else:
+                out.append(self._one(body.split(), ctx, line))
+            pos = end + 1
 
     def _one(self, words: list[str], ctx: _FileContext, line: int) -> str:
         if not words:
@@ -334,7 +345,10 @@ class _Loader:
         return value
 
     def _eval(self, expr: str, ctx: _FileContext, line: int) -> str:
-        names = {k: v for k, v in ctx.args.items() if v is not None}
+        # as in roslaunch, bare arg names are usable; "true"/"false" read as booleans
+        names: dict[str, Any] = {
+            k: {"true": True, "false": False}.get(v.lower(), v) for k, v in ctx.args.items() if v is not None
+        }
         funcs = {
             "arg": lambda n: self._arg(n, ctx, line),
             "env": lambda n: os.environ[n],
@@ -703,8 +717,9 @@ class _Loader:
         kind = node_type(pkg, type_)
         if kind is None:
             raise ctx.error(f"unknown node type {pkg}/{type_}", el.line)
+        args_text = self.attr(el, "args", ctx, "") or ""
         try:
-            args = shlex.split(self.attr(el, "args", ctx, "") or "")
+            args = shlex.split(args_text)
         except ValueError as exc:
             raise ctx.error(f"args: {exc}", el.line) from None
         prefix = shlex.split(self.attr(el, "launch-prefix", ctx, "") or "")
@@ -1111,7 +1126,7 @@ def main(argv: list[str] | None = None) -> int:
         metavar="S",
         help="seconds to wait after SIGINT before SIGTERM (default 15)",
     )
-    opts = parser.parse_args(argv)
+    opts = parser.parse_intermixed_args(argv)
     try:
         path, rest = find_launch_file(opts.words)
         config = load_launch(path, parse_cli_args(rest))

@@ -1,0 +1,39 @@
+<launch>
+    <!-- The whole supportive session (the paper's live experiment) in simulation: the robot side of
+         modular_furniture.launch, the simulated human builder, the planner (original:
+         hrc/scripts/supportive.py) and a recorder writing the session bag. The planner is required:
+         when it finishes (task done) the launch stops, and the recorder closes the bag on SIGINT. -->
+    <arg name="condition"   default="A"/>         <!-- A: the builder wants holds; B: she does not -->
+    <arg name="seed"        default="0"/>         <!-- seeds the world, the builder and the planner -->
+    <arg name="realtime"    default="0"/>         <!-- real-time factor; 0 = as fast as possible -->
+    <arg name="faults"      default=""/>          <!-- robot faults on demand, see modular_furniture -->
+    <arg name="faithful"    default="false"/>     <!-- the original planner's semantics and settings -->
+    <arg name="record"      default="true"/>      <!-- write the session bag -->
+    <arg name="bag"         default="$(optenv HRC_BRIDGE_SESSIONS sessions)/session_$(arg condition)"/>
+    <arg name="log_path"    default="$(optenv HRC_BRIDGE_SESSIONS sessions)"/>  <!-- timer-<user>.json -->
+    <arg name="user"        default="sim_$(arg condition)"/>
+    <arg name="max_steps"   default="80"/>        <!-- safety cap on planner decisions -->
+    <arg name="provider_respawn" default="true"/>
+
+    <!-- RECORDER first, so it sees every topic of the session -->
+    <node pkg="rosbag" type="record" name="record_session" output="screen" if="$(arg record)"
+          args="-a -O $(arg bag)"/>
+
+    <include file="$(find hrc_bridge)/launch_scripts/modular_furniture.launch">
+        <arg name="seed" value="$(arg seed)"/>
+        <arg name="realtime" value="$(arg realtime)"/>
+        <arg name="faults" value="$(arg faults)"/>
+        <arg name="provider_respawn" value="$(arg provider_respawn)"/>
+    </include>
+
+    <!-- The participant: follows the task, takes what the robot passes, answers questions -->
+    <node pkg="hrc_bridge" type="builder" name="builder" output="screen"
+          args="--condition $(arg condition) --seed $(arg seed)">
+        <remap from="/speech_to_text/text" to="/svox_tts/speech_output"/>
+    </node>
+
+    <!-- The planner -->
+    <node pkg="human_robot_collaboration" type="supportive.py" name="supportive_controller" output="screen"
+          required="true"
+          args="$(arg log_path) $(arg user) --seed $(arg seed) --max-steps $(arg max_steps) $(eval '--faithful' if faithful else '')"/>
+</launch>
