@@ -239,6 +239,23 @@ class LaunchConfig:
     files: list[str] = field(default_factory=list)
     args: dict[str, str] = field(default_factory=dict)  # the top-level file's resolved args
 
+    def get(self, name: str) -> Any:
+        """The value of parameter ``name``: a leaf, or the dictionary of the leaves below it."""
+        if name in self.params:
+            return self.params[name]
+        prefix = _canonical_ns(name)
+        tree: dict[str, Any] = {}
+        for key, value in self.params.items():
+            if key.startswith(prefix):
+                *parents, leaf = key[len(prefix) :].split("/")
+                node = tree
+                for part in parents:
+                    node = node.setdefault(part, {})
+                node[leaf] = value
+        if not tree:
+            raise KeyError(name)
+        return tree
+
     def node(self, name: str) -> NodeSpec:
         """The node called ``name`` (with or without its leading slash)."""
         for node in self.nodes:
@@ -421,20 +438,27 @@ class _Loader:
     # --- tags ----------------------------------------------------------------------------------
 
     def load_file(
-        self, path: Path, scope: _Scope, passed: Mapping[str, str], line_of_include=None
+        self,
+        path: Path,
+        scope: _Scope,
+        passed: Mapping[str, str],
+        origin: tuple[Path, int] | None = None,
+        allow_unused: bool = False,
     ) -> _FileContext:
+        """Load one file; ``origin`` is the including file and line (for errors about passed args)."""
         self.depth += 1
         if self.depth > 32:
-            raise LaunchError("include nesting deeper than 32 (recursive include?)", path)
+            raise LaunchError("include nesting deeper than 32 (recursive include?)", *(origin or (path,)))
         root = _parse_xml(path)
         self.config.files.append(str(path))
         ctx = _FileContext(path, passed)
         self.children(root, ctx, scope)
-        unused = sorted(set(ctx.passed) - ctx.used_passed)
+        # pass_all_args may hand over args the child does not declare: that is not an error
+        unused = [] if allow_unused else sorted(set(ctx.passed) - ctx.used_passed)
+        if unused and origin is not None:
+            raise LaunchError(f"unused args [{', '.join(unused)}] for include of {path}", *origin)
         if unused:
-            raise LaunchError(
-                f"unused args [{', '.join(unused)}]: not declared in this file", path, line_of_include
-            )
+            raise LaunchError(f"unused args [{', '.join(unused)}]: not declared in this file", path)
         self.depth -= 1
         return ctx
 
@@ -585,24 +609,19 @@ class _Loader:
         if param:
             self._set_tree(target, value)
         elif isinstance(value, dict):
-            self._set_tree(ns.rstrip("/") or "/", value)
+            self._set_tree(ns, value)
         else:
             raise ctx.error("rosparam: YAML without param= must be a dictionary", el.line)
 
     def _set_tree(self, name: str, value: Any) -> None:
-        if isinstance(value, dict) and name == "/":
+        """Set ``name`` to ``value``, dictionaries key by key (roslaunch flattens them to leaves)."""
+        if isinstance(value, dict) and value:
             for key, sub in value.items():
-                self._set_tree("/" + str(key), sub)
+                self._set_tree(_ns_join(_canonical_ns(name), str(key)), sub)
             return
         for key in [k for k in self.config.params if k.startswith(_canonical_ns(name))]:
             del self.config.params[key]
-        if isinstance(value, dict):
-            existing = self.config.params.get(name)
-            merged = dict(existing) if isinstance(existing, dict) else {}
-            merged.update(value)
-            self.config.params[name] = merged
-        else:
-            self.config.params[name] = value
+        self.config.params[name] = value
 
     def tag_remap(self, el: _Element, ctx: _FileContext, scope: _Scope) -> None:
         self.allowed(el, ctx, ("from", "to"))
@@ -654,10 +673,7 @@ class _Loader:
                 passed[self.required_attr(sub, "name", ctx)] = value
             else:
                 raise ctx.error(f"<include> may contain only <arg> and <env>, not <{sub.tag}>", sub.line)
-        loaded = self.load_file(file, child, passed, el.line)
-        if self.boolean(el, "pass_all_args", ctx):
-            # pass_all_args may hand over args the child does not declare: that is not an error
-            loaded.used_passed = set(loaded.passed)
+        self.load_file(file, child, passed, (ctx.path, el.line), self.boolean(el, "pass_all_args", ctx))
 
     def tag_node(self, el: _Element, ctx: _FileContext, scope: _Scope) -> None:
         self.allowed(
