@@ -1,0 +1,348 @@
+"""Pinhole camera model shared by the detectors and the simulator's camera renderer.
+
+One model, two users: the detectors turn pixels into poses with it, and the robot simulation renders
+the hand-camera images with it (``gl_projection_matrix``/``gl_view_matrix``/``render``), so what the
+detectors assume is exactly what the renderer drew.
+
+Conventions (stable; other rooms rely on them):
+
+- Camera frame = the ROS/OpenCV *optical* frame: x right, y down, z forward along the optical axis.
+  Baxter's ``/left_hand_camera`` and ``/right_hand_camera`` URDF frames are optical frames in this
+  sense (the original aruco_ros composes its OpenCV pose directly with TF ``/base <- /<arm>_hand_camera``).
+- ``T_world_camera`` is a 4x4 homogeneous matrix mapping camera coordinates to world coordinates
+  (the pose of the camera in the world, i.e. TF ``world <- camera``).
+- Pixels: OpenCV convention, the centre of pixel (column u, row v) is at (u, v); the image spans
+  [-0.5, width - 0.5] x [-0.5, height - 0.5]; row 0 is the top of the image.
+- OpenGL (pybullet) camera frame is x right, y up, z backward; ``gl_view_matrix`` converts, and
+  ``gl_projection_matrix`` maps the OpenCV intrinsics (including an off-centre principal point) to
+  clip space so that a projected 3-D point lands on the rendered pixel (tests/vision checks this).
+- Intrinsics come from CameraInfo **P** for rectified images (as the original aruco_ros and
+  hsv_detector do, with zero distortion) and from **K** + **D** otherwise.
+
+Baxter hand camera defaults (``baxter_hand_camera``): 640x400, fx=403.15, fy=403.94, cx=331.31,
+cy=205.82: the rectified P of a real Baxter left hand camera's CameraInfo at 640x400 (a 1280x800
+sensor cropped around its centre: ``roi`` offset 320/200). That is a 76.9 deg horizontal and 52.7 deg
+vertical field of view.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+#: Baxter hand camera intrinsics at 640x400 (rectified P of a real left hand camera; see module doc).
+BAXTER_HAND_CAMERA_INTRINSICS: dict[str, float] = {
+    "width": 640,
+    "height": 400,
+    "fx": 403.1498765559809,
+    "fy": 403.9409358133219,
+    "cx": 331.3100088479307,
+    "cy": 205.82095914289783,
+}
+
+#: TF frame of each hand camera, as in baxter_description and the original launch files.
+HAND_CAMERA_FRAMES: dict[str, str] = {"left": "/left_hand_camera", "right": "/right_hand_camera"}
+
+#: Default lighting of ``render``: a light from above and slightly in front, no specular highlight.
+#: ``hsv.py`` calibrates object colours against exactly this lighting.
+DEFAULT_LIGHT: dict[str, Any] = {
+    "lightDirection": [0.3, 0.2, 1.0],
+    "lightColor": [1.0, 1.0, 1.0],
+    "lightDistance": 2.0,
+    "lightAmbientCoeff": 0.6,
+    "lightDiffuseCoeff": 0.4,
+    "lightSpecularCoeff": 0.0,
+    "shadow": 0,
+}
+
+
+def _as_transform(T: np.ndarray | Sequence[Sequence[float]]) -> np.ndarray:
+    mat = np.asarray(T, dtype=np.float64)
+    if mat.shape != (4, 4):
+        raise ValueError(f"expected a 4x4 homogeneous transform, got shape {mat.shape}")
+    return mat
+
+
+@dataclass(frozen=True)
+class PinholeCamera:
+    """An undistorted (or rectified) pinhole camera with OpenCV intrinsics.
+
+    ``distortion`` holds the plumb-bob coefficients used for raw (unrectified) images; it is all zeros
+    for rectified images, which is what Baxter publishes and what the simulation renders.
+    """
+
+    width: int
+    height: int
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    frame_id: str = ""
+    distortion: tuple[float, ...] = field(default=(0.0, 0.0, 0.0, 0.0, 0.0))
+
+    def __post_init__(self) -> None:
+        if self.width <= 0 or self.height <= 0:
+            raise ValueError(f"camera size must be positive, got {self.width}x{self.height}")
+        if not (self.fx > 0 and self.fy > 0 and math.isfinite(self.fx) and math.isfinite(self.fy)):
+            raise ValueError(f"camera focal lengths must be positive, got fx={self.fx} fy={self.fy}")
+
+    # construction ---------------------------------------------------------------------------------
+
+    @classmethod
+    def from_camera_info(cls, msg: Any, rectified: bool = True) -> PinholeCamera:
+        """Build from a ``sensor_msgs/CameraInfo`` (any object with its fields).
+
+        With ``rectified`` (the original's ``image_is_rectified=True``), K is taken from P and the
+        distortion is zero; otherwise K and D are used. Raises ValueError naming the problem when the
+        message is uncalibrated (zero P/K) or has no size.
+        """
+        width, height = int(msg.width), int(msg.height)
+        if width <= 0 or height <= 0:
+            raise ValueError(f"camera_info has no image size ({width}x{height})")
+        P = [float(v) for v in msg.P]
+        K = [float(v) for v in msg.K]
+        if rectified:
+            if len(P) != 12 or P[0] == 0.0 or P[5] == 0.0:
+                raise ValueError("camera_info P is zero (uncalibrated camera) but the image is rectified")
+            return cls(width, height, abs(P[0]), abs(P[5]), P[2], P[6], msg.header.frame_id)
+        if len(K) != 9 or K[0] == 0.0 or K[4] == 0.0:
+            raise ValueError("camera_info K is zero (uncalibrated camera)")
+        dist = tuple(float(v) for v in msg.D) or (0.0,) * 5
+        return cls(width, height, K[0], K[4], K[2], K[5], msg.header.frame_id, dist)
+
+    @classmethod
+    def from_fov(cls, width: int, height: int, hfov_deg: float, frame_id: str = "") -> PinholeCamera:
+        """Square pixels, centred principal point, the given horizontal field of view."""
+        f = (width / 2.0) / math.tan(math.radians(hfov_deg) / 2.0)
+        return cls(width, height, f, f, (width - 1) / 2.0, (height - 1) / 2.0, frame_id)
+
+    @classmethod
+    def from_matrix(cls, K: np.ndarray, width: int, height: int, frame_id: str = "") -> PinholeCamera:
+        """From a 3x3 camera matrix."""
+        K = np.asarray(K, dtype=np.float64)
+        return cls(width, height, float(K[0, 0]), float(K[1, 1]), float(K[0, 2]), float(K[1, 2]), frame_id)
+
+    # matrices -------------------------------------------------------------------------------------
+
+    @property
+    def K(self) -> np.ndarray:
+        """3x3 camera matrix (float64)."""
+        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+    @property
+    def P(self) -> np.ndarray:
+        """3x4 projection matrix of a monocular camera ([K | 0])."""
+        return np.hstack([self.K, np.zeros((3, 1))])
+
+    @property
+    def dist_coeffs(self) -> np.ndarray:
+        """Distortion coefficients as OpenCV wants them."""
+        return np.asarray(self.distortion, dtype=np.float64)
+
+    @property
+    def hfov_deg(self) -> float:
+        """Horizontal field of view in degrees."""
+        return math.degrees(2.0 * math.atan2(self.width / 2.0, self.fx))
+
+    @property
+    def vfov_deg(self) -> float:
+        """Vertical field of view in degrees."""
+        return math.degrees(2.0 * math.atan2(self.height / 2.0, self.fy))
+
+    # conversions ----------------------------------------------------------------------------------
+
+    def project(self, points_camera: np.ndarray) -> np.ndarray:
+        """Camera-frame points (N,3) -> pixels (N,2). Points behind the camera give NaN."""
+        pts = np.atleast_2d(np.asarray(points_camera, dtype=np.float64))
+        z = pts[:, 2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = self.fx * pts[:, 0] / z + self.cx
+            v = self.fy * pts[:, 1] / z + self.cy
+        uv = np.stack([u, v], axis=1)
+        uv[z <= 0] = np.nan
+        return uv
+
+    def project_world(self, points_world: np.ndarray, T_world_camera: np.ndarray) -> np.ndarray:
+        """World points (N,3) -> pixels (N,2) for a camera at ``T_world_camera``."""
+        T_cw = np.linalg.inv(_as_transform(T_world_camera))
+        pts = np.atleast_2d(np.asarray(points_world, dtype=np.float64))
+        return self.project(pts @ T_cw[:3, :3].T + T_cw[:3, 3])
+
+    def pixel_to_ray(self, uv: np.ndarray) -> np.ndarray:
+        """Pixels (N,2) -> unit direction vectors (N,3) in the camera frame."""
+        pix = np.atleast_2d(np.asarray(uv, dtype=np.float64))
+        rays = np.stack(
+            [(pix[:, 0] - self.cx) / self.fx, (pix[:, 1] - self.cy) / self.fy, np.ones(len(pix))], axis=1
+        )
+        return rays / np.linalg.norm(rays, axis=1, keepdims=True)
+
+    def pixel_to_world_ray(self, uv: np.ndarray, T_world_camera: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Pixels (N,2) -> (origin (3,), unit directions (N,3)) in the world frame."""
+        T = _as_transform(T_world_camera)
+        return T[:3, 3].copy(), self.pixel_to_ray(uv) @ T[:3, :3].T
+
+    def pixel_to_plane(
+        self,
+        uv: np.ndarray,
+        T_world_camera: np.ndarray,
+        plane_point: Sequence[float] = (0.0, 0.0, 0.0),
+        plane_normal: Sequence[float] = (0.0, 0.0, 1.0),
+    ) -> np.ndarray:
+        """Intersect the pixel rays with a world plane; (N,3) points, NaN where the ray misses."""
+        origin, dirs = self.pixel_to_world_ray(uv, T_world_camera)
+        n = np.asarray(plane_normal, dtype=np.float64)
+        denom = dirs @ n
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = ((np.asarray(plane_point, dtype=np.float64) - origin) @ n) / denom
+        pts = origin + dirs * s[:, None]
+        pts[~(s > 0)] = np.nan
+        return pts
+
+    def in_image(self, uv: np.ndarray) -> np.ndarray:
+        """Boolean mask of pixels (N,2) that fall inside the image."""
+        pix = np.atleast_2d(np.asarray(uv, dtype=np.float64))
+        return (
+            (pix[:, 0] >= -0.5)
+            & (pix[:, 0] <= self.width - 0.5)
+            & (pix[:, 1] >= -0.5)
+            & (pix[:, 1] <= self.height - 0.5)
+        )
+
+    # OpenGL / pybullet ----------------------------------------------------------------------------
+
+    def gl_projection_matrix(self, near: float = 0.01, far: float = 5.0) -> list[float]:
+        """pybullet ``projectionMatrix`` (16 floats, column-major) equivalent to these intrinsics.
+
+        pybullet's TinyRenderer samples output pixel (column i, row j) at normalised device
+        coordinates x = 2 i / W - 1, y = 1 - 2 (j + 1) / H (measured: tests/vision checks that the lit
+        pixels of a rendered square are exactly those whose centres fall inside its projection), so
+        the matrix maps OpenCV pixel (u, v) to x = 2 u / W - 1, y = 1 - 2 (v + 1) / H: rendered pixel
+        centres are then exactly OpenCV's, with no half-pixel bias in the detectors' ground truth.
+        """
+        if not 0 < near < far:
+            raise ValueError(f"need 0 < near < far, got near={near} far={far}")
+        W, H = float(self.width), float(self.height)
+        proj = np.zeros((4, 4))
+        proj[0, 0] = 2.0 * self.fx / W
+        proj[0, 2] = 1.0 - 2.0 * self.cx / W
+        proj[1, 1] = 2.0 * self.fy / H
+        proj[1, 2] = 2.0 * (self.cy + 1.0) / H - 1.0
+        proj[2, 2] = -(far + near) / (far - near)
+        proj[2, 3] = -2.0 * far * near / (far - near)
+        proj[3, 2] = -1.0
+        return [float(v) for v in proj.T.reshape(-1)]
+
+    # rendering ------------------------------------------------------------------------------------
+
+    def render(self, client_id: int, T_world_camera: np.ndarray, **kwargs: Any) -> np.ndarray:
+        """Render an RGB image (H, W, 3) uint8 of the pybullet world; see module-level ``render``."""
+        return render(client_id, T_world_camera, self, **kwargs)
+
+    def with_frame(self, frame_id: str) -> PinholeCamera:
+        """The same camera with another TF frame name."""
+        return PinholeCamera(
+            self.width, self.height, self.fx, self.fy, self.cx, self.cy, frame_id, self.distortion
+        )
+
+
+def baxter_hand_camera(side: str = "left") -> PinholeCamera:
+    """Baxter hand camera model (640x400, see module doc) with frame ``/<side>_hand_camera``."""
+    if side not in HAND_CAMERA_FRAMES:
+        raise ValueError(f"side must be 'left' or 'right', got {side!r}")
+    c = BAXTER_HAND_CAMERA_INTRINSICS
+    return PinholeCamera(
+        int(c["width"]), int(c["height"]), c["fx"], c["fy"], c["cx"], c["cy"], HAND_CAMERA_FRAMES[side]
+    )
+
+
+def gl_view_matrix(T_world_camera: np.ndarray) -> list[float]:
+    """pybullet ``viewMatrix`` (16 floats, column-major) of an optical camera at ``T_world_camera``.
+
+    The GL camera looks along its -z with y up, i.e. the optical frame rotated by pi about x.
+    """
+    T_world_gl = _as_transform(T_world_camera) @ np.diag([1.0, -1.0, -1.0, 1.0])
+    view = np.linalg.inv(T_world_gl)
+    return [float(v) for v in view.T.reshape(-1)]
+
+
+def look_at(
+    eye: Sequence[float], target: Sequence[float], up: Sequence[float] = (0.0, 0.0, 1.0)
+) -> np.ndarray:
+    """``T_world_camera`` of an optical camera at ``eye`` looking at ``target`` (image top towards ``up``)."""
+    eye_v, target_v = np.asarray(eye, dtype=np.float64), np.asarray(target, dtype=np.float64)
+    z = target_v - eye_v
+    if np.linalg.norm(z) == 0:
+        raise ValueError("look_at: eye and target coincide")
+    z /= np.linalg.norm(z)
+    x = np.cross(z, np.asarray(up, dtype=np.float64))
+    if np.linalg.norm(x) < 1e-9:
+        # looking along 'up': pick any perpendicular
+        x = np.cross(z, [0.0, 1.0, 0.0] if abs(z[1]) < 0.9 else [1.0, 0.0, 0.0])
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    T = np.eye(4)
+    T[:3, 0], T[:3, 1], T[:3, 2], T[:3, 3] = x, y, z, eye_v
+    return T
+
+
+def render(
+    client_id: int,
+    T_world_camera: np.ndarray,
+    camera: PinholeCamera | None = None,
+    near: float = 0.01,
+    far: float = 5.0,
+    renderer: int | None = None,
+    light: dict[str, Any] | None = None,
+    with_depth: bool = False,
+    supersample: int = 1,
+) -> Any:
+    """Render the camera view of a pybullet client: RGB uint8 (H, W, 3), or (rgb, depth_m) with_depth.
+
+    ``camera`` defaults to the Baxter left hand camera; ``renderer`` to ``ER_TINY_RENDERER`` (the
+    CPU renderer: the EGL renderer does not show custom textures, see ecosystem.md D.3). ``light``
+    overrides entries of ``DEFAULT_LIGHT``. The depth is metric distance along the optical axis.
+    """
+    import pybullet as pb
+
+    cam = camera if camera is not None else baxter_hand_camera("left")
+    if supersample > 1:
+        # render k times larger and average k x k blocks, as a sensor integrates over its pixel area
+        k = int(supersample)
+        big = PinholeCamera(
+            cam.width * k, cam.height * k, cam.fx * k, cam.fy * k,
+            cam.cx * k + (k - 1) / 2.0, cam.cy * k + (k - 1) / 2.0, cam.frame_id,
+        )
+        out = render(client_id, T_world_camera, big, near, far, renderer, light, with_depth, 1)
+        if with_depth:
+            rgb_big, depth_big = out
+            return _downsample(rgb_big, k), depth_big.reshape(cam.height, k, cam.width, k).mean(axis=(1, 3))
+        return _downsample(out, k)
+    settings = dict(DEFAULT_LIGHT)
+    if light:
+        settings.update(light)
+    _, _, rgba, depth, _ = pb.getCameraImage(
+        cam.width,
+        cam.height,
+        viewMatrix=gl_view_matrix(T_world_camera),
+        projectionMatrix=cam.gl_projection_matrix(near, far),
+        renderer=pb.ER_TINY_RENDERER if renderer is None else renderer,
+        flags=pb.ER_NO_SEGMENTATION_MASK,
+        physicsClientId=client_id,
+        **settings,
+    )
+    rgb = np.ascontiguousarray(np.asarray(rgba, dtype=np.uint8).reshape(cam.height, cam.width, 4)[:, :, :3])
+    if not with_depth:
+        return rgb
+    zbuf = np.asarray(depth, dtype=np.float64).reshape(cam.height, cam.width)
+    metric = far * near / (far - (far - near) * zbuf)
+    return rgb, metric
+
+
+def _downsample(rgb: np.ndarray, k: int) -> np.ndarray:
+    h, w = rgb.shape[0] // k, rgb.shape[1] // k
+    blocks = rgb.reshape(h, k, w, k, 3).astype(np.float32).mean(axis=(1, 3))
+    return np.clip(np.rint(blocks), 0, 255).astype(np.uint8)
