@@ -1,0 +1,383 @@
+"""The simulated scene of the modular-furniture experiment, in pybullet.
+
+All coordinates are in Baxter's ``/base`` frame (the pybullet world frame; the robot's base link sits
+at the origin). The geometry is derived from the original's hard-coded poses (original_system.md 3.5
+and 3.6), so that the original motion sequence does the right thing:
+
+- the **workspace table** in front of the robot, top at z = -0.22: the right arm puts the boxes down
+  at z = -0.14 and a box cleanup stops at z < -0.17, i.e. 2-5 cm into a 7 cm box;
+- the **left pool** (beside the robot on its left, top at z = -0.25) under the left pool pose
+  (-0.05, 0.85): the table top (ArUco 200) and the four legs (150-153), each with a 5 cm
+  ``DICT_ARUCO_ORIGINAL`` marker on its upper face;
+- the **right pool** (top at z = -0.325) under the right pool pose (-0.05, -0.75): the screwdriver
+  (red handle 0.099 x 0.030), the screws box (blue) and the brackets box (green), 0.111 x 0.111 open
+  boxes whose walls the parallel gripper straddles (the original's +6 cm get offset is half a box);
+- the **human's workspace**: spots on the workspace table where the builder puts what it uses.
+
+Two pybullet clients: the *physics* client simulates the robot and the objects; a *render* client
+holds visual-only copies of the tables and objects (no robot) and is what the hand cameras see.
+Rendering a few boxes costs ~30 ms per 640x400 frame with TinyRenderer, rendering Baxter's meshes
+~160 ms (ecosystem.md D.3); the hand cameras point away from the robot, so only its own gripper
+fingers are missing from the images.
+
+Objects move only through physics: contacts, the grippers' constraints (``gripper.py``) and the
+simulated human's hand, which is a world-anchored constraint moved along a path (``HumanHand``).
+Nothing is ever teleported after the scene is built.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pybullet as p
+
+from hrc_bridge.baxter import model as baxter_model
+from hrc_bridge.vision import aruco
+from hrc_bridge.vision.camera import PinholeCamera, baxter_hand_camera, render
+
+#: Physics and control step: the original's control loops run at THREAD_FREQ = 100 Hz.
+DT = 0.01
+
+WORKSPACE_Z = -0.22
+LEFT_POOL_Z = -0.25
+RIGHT_POOL_Z = -0.325
+
+WOOD = (0.86, 0.72, 0.52, 1.0)
+
+# colours inside the original HSV ranges (original_system.md 4) under the renderer's light
+RED_HANDLE = (0.19, 0.10, 0.115, 1.0)
+BLUE_BOX = (0.15, 0.30, 0.52, 1.0)
+GREEN_BOX = (0.10, 0.30, 0.14, 1.0)
+STEEL = (0.6, 0.6, 0.62, 1.0)
+
+
+@dataclass(frozen=True)
+class Table:
+    """A static table: top centre (x, y), top height z, size (x, y)."""
+
+    name: str
+    center: tuple[float, float]
+    top_z: float
+    size: tuple[float, float]
+    rgba: tuple[float, float, float, float]
+    thickness: float = 0.03
+
+
+TABLES = (
+    Table("workspace", (0.85, 0.0), WORKSPACE_Z, (0.70, 1.30), (0.55, 0.42, 0.30, 1.0)),
+    Table("left_pool", (-0.05, 0.90), LEFT_POOL_Z, (0.60, 0.50), (0.45, 0.45, 0.48, 1.0)),
+    Table("right_pool", (-0.05, -0.85), RIGHT_POOL_Z, (0.60, 0.50), (0.45, 0.45, 0.48, 1.0)),
+)
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    """One movable object of the task: name and id as in the original object databases."""
+
+    name: str
+    oid: int
+    arm: str  # the arm whose object DB holds it
+    kind: str  # "top", "leg", "tool" or "box"
+    size: tuple[float, float, float]  # full extents x, y, z of the body frame
+    rgba: tuple[float, float, float, float]
+    start: tuple[float, float]  # x, y on its pool
+    yaw: float = 0.0  # rotation about z at the start
+    mass: float = 0.2
+    marker: int | None = None  # ArUco id printed on the top face centre
+
+
+OBJECTS: tuple[ObjectSpec, ...] = (
+    ObjectSpec("table_top", 200, "left", "top", (0.24, 0.24, 0.02), WOOD, (0.12, 0.90), mass=0.4, marker=200),
+    ObjectSpec("leg_1", 150, "left", "leg", (0.066, 0.20, 0.066), WOOD, (-0.30, 0.88), marker=150),
+    ObjectSpec("leg_2", 151, "left", "leg", (0.066, 0.20, 0.066), WOOD, (-0.215, 0.88), marker=151),
+    ObjectSpec("leg_3", 152, "left", "leg", (0.066, 0.20, 0.066), WOOD, (-0.13, 0.88), marker=152),
+    ObjectSpec("leg_4", 153, "left", "leg", (0.066, 0.20, 0.066), WOOD, (-0.045, 0.88), marker=153),
+    ObjectSpec("screwdriver", 1, "right", "tool", (0.030, 0.099, 0.028), RED_HANDLE, (0.01, -0.70), mass=0.1),
+    ObjectSpec("screws_box", 2, "right", "box", (0.111, 0.111, 0.07), BLUE_BOX, (-0.16, -0.80), mass=0.15),
+    ObjectSpec("brackets_box", 3, "right", "box", (0.111, 0.111, 0.07), GREEN_BOX, (0.02, -0.84), mass=0.15),
+)
+
+#: Where the builder keeps each object in its workspace (x, y, yaw), on the workspace table. The
+#: boxes' spots are where the right arm puts them down (0.63, -0.30 | -0.10) so that the cleanup
+#: pose (0.65, -0.25) sees every tool; the legs lie around the table top.
+WORKSPACE_SPOTS: dict[str, tuple[float, float, float]] = {
+    "table_top": (0.92, 0.22, 0.0),
+    "leg_1": (0.80, 0.46, 0.0),
+    "leg_2": (0.88, 0.46, 0.0),
+    "leg_3": (0.96, 0.46, 0.0),
+    "leg_4": (1.04, 0.46, 0.0),
+    "screwdriver": (0.74, -0.42, math.pi / 2),
+    "screws_box": (0.63, -0.30, 0.0),
+    "brackets_box": (0.63, -0.10, 0.0),
+}
+
+#: Where an assembled leg ends up (on a corner of the table top).
+ASSEMBLY_SPOTS: dict[str, tuple[float, float, float]] = {
+    "leg_1": (0.80, 0.10, 0.0),
+    "leg_2": (1.04, 0.10, 0.0),
+    "leg_3": (0.80, 0.34, math.pi),
+    "leg_4": (1.04, 0.34, math.pi),
+}
+
+
+def spec(name: str) -> ObjectSpec:
+    """The ObjectSpec of an object by name (KeyError names it if unknown)."""
+    for obj in OBJECTS:
+        if obj.name == name:
+            return obj
+    raise KeyError(f"unknown object {name!r}")
+
+
+def _box_parts(obj: ObjectSpec) -> list[tuple[list[float], list[float], tuple]]:
+    """(half extents, offset, rgba) of the boxes an object is made of, body frame at its centre."""
+    sx, sy, sz = obj.size
+    if obj.kind == "box":
+        wall = 0.004
+        parts = [([sx / 2, sy / 2, wall / 2], [0, 0, -sz / 2 + wall / 2], obj.rgba)]
+        parts += [([wall / 2, sy / 2, sz / 2], [s * (sx / 2 - wall / 2), 0, 0], obj.rgba) for s in (-1, 1)]
+        parts += [([sx / 2 - wall, wall / 2, sz / 2], [0, s * (sy / 2 - wall / 2), 0], obj.rgba) for s in (-1, 1)]
+        return parts
+    if obj.kind == "tool":
+        # the red handle (what the HSV detector sees) plus a steel shaft along +y
+        shaft = ([0.003, 0.04, 0.003], [0, sy / 2 + 0.04, -sz / 2 + 0.006], STEEL)
+        return [([sx / 2, sy / 2, sz / 2], [0, 0, 0], obj.rgba), shaft]
+    return [([sx / 2, sy / 2, sz / 2], [0, 0, 0], obj.rgba)]
+
+
+def _multi_shape(client: int, obj: ObjectSpec, visual: bool) -> int:
+    parts = _box_parts(obj)
+    halves = [h for h, _, _ in parts]
+    offsets = [o for _, o, _ in parts]
+    if visual:
+        # one visual per part keeps each part's own colour
+        return p.createVisualShapeArray(
+            shapeTypes=[p.GEOM_BOX] * len(parts), halfExtents=halves, visualFramePositions=offsets,
+            rgbaColors=[list(c) for _, _, c in parts], physicsClientId=client,
+        )
+    return p.createCollisionShapeArray(
+        shapeTypes=[p.GEOM_BOX] * len(parts), halfExtents=halves, collisionFramePositions=offsets,
+        physicsClientId=client,
+    )
+
+
+def _quat_yaw(yaw: float) -> tuple[float, float, float, float]:
+    return (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))
+
+
+def pose_matrix(pos, quat) -> np.ndarray:
+    """4x4 homogeneous transform from a position and an (x, y, z, w) quaternion."""
+    T = np.eye(4)
+    T[:3, :3] = np.asarray(p.getMatrixFromQuaternion(quat)).reshape(3, 3)
+    T[:3, 3] = pos
+    return T
+
+
+@dataclass
+class HumanHand:
+    """The simulated human's hand on one object: a world-anchored fixed constraint moved along a path.
+
+    The hand grasps the object where it is (zero relative motion at the grasp), then follows a
+    straight path with a lift to the target at ``speed`` m/s, and lets go.
+    """
+
+    obj: str
+    constraint: int
+    path: list[tuple[np.ndarray, tuple[float, float, float, float]]] = field(default_factory=list)
+
+
+class Renderer:
+    """Visual-only copy of the scene (tables, objects, markers) for the hand cameras."""
+
+    def __init__(self, objects: dict[str, int], physics: int) -> None:
+        self.client = p.connect(p.DIRECT)
+        self._physics = physics
+        self._bodies: dict[str, int] = {}
+        self._markers: dict[str, tuple[int, float]] = {}  # name -> (marker body, z offset of the face)
+        floor = p.createVisualShape(
+            p.GEOM_BOX, halfExtents=[3, 3, 0.01], rgbaColor=[0.35, 0.35, 0.35, 1], specularColor=[0, 0, 0],
+            physicsClientId=self.client,
+        )
+        p.createMultiBody(0, -1, floor, basePosition=[0, 0, -0.94], physicsClientId=self.client)
+        for table in TABLES:
+            vis = p.createVisualShape(
+                p.GEOM_BOX, halfExtents=[table.size[0] / 2, table.size[1] / 2, table.thickness / 2],
+                rgbaColor=list(table.rgba), specularColor=[0, 0, 0], physicsClientId=self.client,
+            )
+            p.createMultiBody(
+                0, -1, vis, basePosition=[*table.center, table.top_z - table.thickness / 2],
+                physicsClientId=self.client,
+            )
+        for name, body in objects.items():
+            obj = spec(name)
+            vis = _multi_shape(self.client, obj, visual=True)
+            self._bodies[name] = p.createMultiBody(0, -1, vis, physicsClientId=self.client)
+            if obj.marker is not None:
+                marker = aruco.create_marker_body(self.client, obj.marker, thickness=0.001)
+                self._markers[name] = (marker, obj.size[2] / 2 + 0.0005)
+        self._objects = objects
+        self.sync()
+
+    def sync(self) -> None:
+        """Copy the physics poses of the objects into the render client."""
+        for name, body in self._objects.items():
+            pos, quat = p.getBasePositionAndOrientation(body, physicsClientId=self._physics)
+            p.resetBasePositionAndOrientation(self._bodies[name], pos, quat, physicsClientId=self.client)
+            if name in self._markers:
+                marker, dz = self._markers[name]
+                mpos, mquat = p.multiplyTransforms(pos, quat, [0, 0, dz], [0, 0, 0, 1])
+                p.resetBasePositionAndOrientation(marker, mpos, mquat, physicsClientId=self.client)
+
+    def image(self, camera: PinholeCamera, T_world_camera: np.ndarray) -> np.ndarray:
+        """RGB image (H, W, 3) of the current scene seen from ``T_world_camera``."""
+        self.sync()
+        return render(self.client, T_world_camera, camera)
+
+    def close(self) -> None:
+        p.disconnect(self.client)
+
+
+class World:
+    """Physics of the robot, tables and objects, with the simulated time.
+
+    ``step()`` advances the physics by ``DT``; ``time`` is the simulated time in seconds since
+    construction. The hand cameras are rendered on demand with ``camera_image(arm)``.
+    """
+
+    def __init__(self, *, visuals: bool = False) -> None:
+        self.client = p.connect(p.DIRECT)
+        p.setGravity(0, 0, -9.81, physicsClientId=self.client)
+        p.setPhysicsEngineParameter(fixedTimeStep=DT, numSolverIterations=60, physicsClientId=self.client)
+        self.robot = baxter_model.load(self.client, visuals=visuals)
+        self.time = 0.0
+        self.steps = 0
+        self.tables: dict[str, int] = {}
+        for table in TABLES:
+            col = p.createCollisionShape(
+                p.GEOM_BOX, halfExtents=[table.size[0] / 2, table.size[1] / 2, table.thickness / 2],
+                physicsClientId=self.client,
+            )
+            self.tables[table.name] = p.createMultiBody(
+                0, col, -1, basePosition=[*table.center, table.top_z - table.thickness / 2],
+                physicsClientId=self.client,
+            )
+        self.objects: dict[str, int] = {}
+        self.body_names: dict[int, str] = {}
+        for obj in OBJECTS:
+            top = LEFT_POOL_Z if obj.arm == "left" else RIGHT_POOL_Z
+            col = _multi_shape(self.client, obj, visual=False)
+            body = p.createMultiBody(
+                obj.mass, col, -1, basePosition=[*obj.start, top + obj.size[2] / 2 + 0.0005],
+                baseOrientation=_quat_yaw(obj.yaw), physicsClientId=self.client,
+            )
+            p.changeDynamics(body, -1, lateralFriction=0.8, spinningFriction=0.001, physicsClientId=self.client)
+            self.objects[obj.name] = body
+            self.body_names[body] = obj.name
+        self.hands: dict[str, HumanHand] = {}
+        self.holders: dict[str, str] = {}  # object -> "left_gripper" | "right_gripper" | "human"
+        self.cameras = {arm: baxter_hand_camera(arm) for arm in baxter_model.ARMS}
+        self.renderer = Renderer(self.objects, self.client)
+        self.renders = 0
+        # let everything settle on the tables
+        for _ in range(20):
+            p.stepSimulation(physicsClientId=self.client)
+
+    # time ---------------------------------------------------------------------------------------
+
+    def step(self) -> None:
+        """Advance the physics and the human hands by one control period."""
+        for hand in list(self.hands.values()):
+            self._move_hand(hand)
+        p.stepSimulation(physicsClientId=self.client)
+        self.steps += 1
+        self.time = self.steps * DT
+
+    # objects ------------------------------------------------------------------------------------
+
+    def object_pose(self, name: str) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
+        """World position and orientation of an object's centre."""
+        return p.getBasePositionAndOrientation(self.objects[name], physicsClientId=self.client)
+
+    def region(self, name: str) -> str:
+        """Where an object is: its holder, or the table it rests over ("workspace", "left_pool", ...)."""
+        if name in self.holders:
+            return self.holders[name]
+        (x, y, _z), _ = self.object_pose(name)
+        for table in TABLES:
+            if abs(x - table.center[0]) <= table.size[0] / 2 and abs(y - table.center[1]) <= table.size[1] / 2:
+                return table.name
+        return "floor"
+
+    # human --------------------------------------------------------------------------------------
+
+    def human_carry(self, name: str, target: tuple[float, float, float], speed: float = 0.5) -> None:
+        """The human takes object ``name`` and carries it to ``target`` (x, y, yaw) on the workspace.
+
+        The path lifts the object 10 cm, moves it over the target and sets it down 2 mm above the
+        table; the hand lets go at the end. Replaces any carry of the same object in progress.
+        """
+        if name in self.hands:
+            self.human_release(name)
+        body = self.objects[name]
+        pos, quat = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
+        constraint = p.createConstraint(
+            body, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], list(pos), childFrameOrientation=quat,
+            physicsClientId=self.client,
+        )
+        p.changeConstraint(constraint, maxForce=200, physicsClientId=self.client)
+        obj = spec(name)
+        start = np.asarray(pos, dtype=float)
+        end = np.array([target[0], target[1], WORKSPACE_Z + obj.size[2] / 2 + 0.002])
+        lift = max(start[2], end[2]) + 0.10
+        waypoints = [start, np.array([start[0], start[1], lift]), np.array([end[0], end[1], lift]), end]
+        end_quat = _quat_yaw(target[2])
+        path = []
+        step = speed * DT
+        for a, b in zip(waypoints, waypoints[1:], strict=False):
+            n = max(1, int(np.linalg.norm(b - a) / step))
+            path.extend((a + (b - a) * (i + 1) / n, None) for i in range(n))
+        # the orientation turns to the target's over the path
+        quats = [p.getQuaternionSlerp(quat, end_quat, (i + 1) / len(path)) for i in range(len(path))]
+        hand = HumanHand(name, constraint, [(pt, q) for (pt, _), q in zip(path, quats, strict=True)])
+        hand.path.extend([(end, end_quat)] * 20)  # hold still while it settles
+        self.hands[name] = hand
+        self.holders[name] = "human"
+
+    def human_release(self, name: str) -> None:
+        """The human's hand lets go of ``name`` (nothing if it does not hold it)."""
+        hand = self.hands.pop(name, None)
+        if hand is not None:
+            p.removeConstraint(hand.constraint, physicsClientId=self.client)
+            if self.holders.get(name) == "human":
+                del self.holders[name]
+
+    def human_busy(self, name: str) -> bool:
+        """True while the human's hand carries ``name``."""
+        return name in self.hands
+
+    def _move_hand(self, hand: HumanHand) -> None:
+        if not hand.path:
+            self.human_release(hand.obj)
+            return
+        pos, quat = hand.path.pop(0)
+        p.changeConstraint(
+            hand.constraint, jointChildPivot=list(pos), jointChildFrameOrientation=list(quat), maxForce=200,
+            physicsClientId=self.client,
+        )
+
+    # cameras ------------------------------------------------------------------------------------
+
+    def camera_pose(self, arm: str) -> np.ndarray:
+        """``T_world_camera`` of an arm's hand camera (URDF link ``<arm>_hand_camera_link``, TF ``/<arm>_hand_camera``)."""
+        return pose_matrix(*self.robot.link_pose(f"{arm}_hand_camera_link"))
+
+    def camera_image(self, arm: str) -> np.ndarray:
+        """RGB image (400, 640, 3) of an arm's hand camera, rendered now."""
+        self.renders += 1
+        return self.renderer.image(self.cameras[arm], self.camera_pose(arm))
+
+    def close(self) -> None:
+        """Disconnect both pybullet clients."""
+        self.renderer.close()
+        p.disconnect(self.client)
