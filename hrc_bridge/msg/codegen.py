@@ -1,0 +1,476 @@
+"""Per-type Python serialization code, generated and exec'd once per type (as genpy generates it).
+
+Walking field descriptions for every message is too slow for the transport's targets (30,000 small
+messages/s, 300 MB/s of images), so each type gets straight-line code: consecutive fixed-size fields,
+nested messages included, become one precompiled ``struct.Struct`` call; strings and ``uint8[]``
+are length-prefixed byte appends with no per-byte Python work; arrays of messages are loops over the
+inlined element code. Deserialization reads with ``unpack_from`` at an offset (no slicing except for
+the string/bytes payloads themselves) and bounds-checks every variable-length part, so truncated or
+garbage input fails with a clear error instead of genpy's silent short read.
+
+Value semantics follow genpy: ``uint8[]``/``char[]`` are ``bytes``, other primitive arrays are lists,
+``time``/``duration`` are :class:`~hrc_bridge.msg.rostime.Time`/``Duration`` canonicalised after
+reading, ``bool`` reads as ``bool``, strings are UTF-8 (undecodable bytes kept with
+``surrogateescape`` so a message re-serializes to the same bytes).
+"""
+
+from __future__ import annotations
+
+import itertools
+import struct
+from collections.abc import Callable
+from typing import Any
+
+from hrc_bridge.msg.errors import DeserializationError, SerializationError
+from hrc_bridge.msg.message import Message, raise_serialization_error
+from hrc_bridge.msg.rostime import Duration, Time
+from hrc_bridge.msg.spec import PRIMITIVE_CODES, Field, MsgSpec
+
+#: struct codes when reading (bool reads as a Python bool, as genpy converts it)
+_READ_CODES = {**PRIMITIVE_CODES, "bool": "?"}
+_TIME_CODES = {"time": "II", "duration": "ii"}
+_BYTE_TYPES = ("uint8", "char")
+_MAX_EMPTY_ELEMENTS = 1 << 20
+
+_S_I = struct.Struct("<I")
+
+
+def _as_bytes(value: Any, what: str) -> bytes:
+    """``uint8[]`` value -> bytes: bytes-likes and numpy arrays as-is, lists of ints packed."""
+    if isinstance(value, (bytearray, memoryview)):
+        return bytes(value)
+    if hasattr(value, "tobytes") and hasattr(value, "dtype"):
+        return value.astype("u1", copy=False).tobytes()
+    if isinstance(value, str):
+        raise TypeError(f"{what} is uint8[]: got str, expected bytes")
+    try:
+        return bytes(value)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{what} is uint8[]: {exc}") from None
+
+
+def _fixed_bytes(value: Any, length: int, what: str) -> bytes:
+    data = value if value.__class__ is bytes else _as_bytes(value, what)
+    if len(data) != length:
+        raise ValueError(f"{what} needs exactly {length} bytes, got {len(data)}")
+    return data
+
+
+def _pack_array(code: str, value: Any) -> bytes:
+    """A primitive array's elements (no length prefix); numpy arrays without a Python loop."""
+    if hasattr(value, "dtype") and hasattr(value, "tobytes"):
+        return value.astype("<" + _NUMPY_CODES[code], copy=False).tobytes()
+    return struct.pack(f"<{len(value)}{code}", *value)
+
+
+_NUMPY_CODES = {"b": "i1", "B": "u1", "h": "i2", "H": "u2", "i": "i4", "I": "u4", "q": "i8", "Q": "u8",
+                "f": "f4", "d": "f8", "?": "u1"}
+
+
+def _truncated(type_name: str, what: str, need: int, have: int) -> DeserializationError:
+    return DeserializationError(
+        f"{type_name}: truncated data: {what} needs {need} bytes at offset, only {have} left"
+    )
+
+
+def min_size(spec: MsgSpec, class_of: Callable[[str], type[Message]]) -> int:
+    """The smallest serialization of the type (every array and string empty)."""
+    size = 0
+    for f in spec.fields:
+        if f.array and f.length is None:
+            size += 4
+            continue
+        count = f.length if f.array else 1
+        if f.base in PRIMITIVE_CODES:
+            size += count * struct.calcsize("<" + PRIMITIVE_CODES[f.base])
+        elif f.base in _TIME_CODES:
+            size += count * 8
+        elif f.base == "string":
+            size += count * 4
+        else:
+            size += count * class_of(f.base)._min_size
+    return size
+
+
+class _Writer:
+    """Shared state of one generated function: lines, structs and classes it refers to."""
+
+    def __init__(self, namespace: dict[str, Any], class_of: Callable[[str], type[Message]]) -> None:
+        self.lines: list[str] = []
+        self.ns = namespace
+        self.class_of = class_of
+        self.counter = itertools.count()
+
+    def emit(self, depth: int, line: str) -> None:
+        self.lines.append("    " * depth + line)
+
+    def var(self, prefix: str) -> str:
+        return f"{prefix}{next(self.counter)}"
+
+    def struct(self, fmt: str) -> str:
+        name = "_S_" + fmt.replace("?", "o")
+        if name not in self.ns:
+            self.ns[name] = struct.Struct("<" + fmt)
+        return name
+
+    def cls(self, type_name: str) -> str:
+        cls = self.class_of(type_name)
+        name = "_C_" + type_name.replace("/", "__")
+        self.ns[name] = cls
+        return name
+
+
+class _SerializeGen(_Writer):
+    """Writes ``_serialize(self) -> bytes`` as appends of packed groups and byte strings."""
+
+    def __init__(self, namespace: dict[str, Any], class_of: Callable[[str], type[Message]]) -> None:
+        super().__init__(namespace, class_of)
+        self.codes: list[str] = []
+        self.args: list[str] = []
+
+    def flush(self, depth: int) -> None:
+        if self.codes:
+            name = self.struct("".join(self.codes))
+            self.emit(depth, f"_w({name}.pack({', '.join(self.args)}))")
+            self.codes, self.args = [], []
+
+    def string(self, depth: int, expr: str, what: str) -> None:
+        self.emit(depth, f"_x = {expr}")
+        self.emit(depth, "if _x.__class__ is not bytes:")
+        self.emit(depth + 1, "_x = _x.encode('utf-8', 'surrogateescape')")
+        self.codes.append("I")
+        self.args.append("len(_x)")
+        self.flush(depth)
+        self.emit(depth, "_w(_x)")
+
+    def message(self, spec: MsgSpec, expr: str, depth: int) -> None:
+        for f in spec.fields:
+            self.field(f, f"{expr}.{f.name}", depth, f"{spec.full_name}.{f.name}")
+
+    def field(self, f: Field, expr: str, depth: int, what: str) -> None:
+        if not f.array:
+            if f.base in PRIMITIVE_CODES:
+                self.codes.append(PRIMITIVE_CODES[f.base])
+                self.args.append(expr)
+            elif f.base in _TIME_CODES:
+                self.codes.append(_TIME_CODES[f.base])
+                self.args += [f"{expr}.secs", f"{expr}.nsecs"]
+            elif f.base == "string":
+                self.string(depth, expr, what)
+            else:
+                self.message(self.class_of(f.base)._spec, expr, depth)
+            return
+        if f.base in _BYTE_TYPES:
+            if f.length is not None:
+                self.codes.append(f"{f.length}s")
+                self.args.append(f"_fixed_bytes({expr}, {f.length}, {what!r})")
+                return
+            self.emit(depth, f"_x = {expr}")
+            self.emit(depth, "if _x.__class__ is not bytes:")
+            self.emit(depth + 1, f"_x = _as_bytes(_x, {what!r})")
+            self.codes.append("I")
+            self.args.append("len(_x)")
+            self.flush(depth)
+            self.emit(depth, "_w(_x)")
+            return
+        if f.base in PRIMITIVE_CODES and f.length is not None:
+            self.codes.append(f"{f.length}{PRIMITIVE_CODES[f.base]}")
+            self.args.append(f"*{expr}")
+            return
+        self.flush(depth)
+        seq = self.var("_a")
+        self.emit(depth, f"{seq} = {expr}")
+        if f.length is None:
+            self.emit(depth, f"_w(_S_I.pack(len({seq})))")
+        else:
+            self.emit(depth, f"if len({seq}) != {f.length}:")
+            self.emit(depth + 1, f"raise ValueError('{what} needs {f.length} elements, got %d' % len({seq}))")
+        if f.base in PRIMITIVE_CODES:
+            self.emit(depth, f"_w(_pack_array({PRIMITIVE_CODES[f.base]!r}, {seq}))")
+            return
+        item = self.var("_e")
+        self.emit(depth, f"for {item} in {seq}:")
+        if f.base in _TIME_CODES:
+            self.emit(depth + 1, f"_w({self.struct(_TIME_CODES[f.base])}.pack({item}.secs, {item}.nsecs))")
+        elif f.base == "string":
+            self.string(depth + 1, item, what)
+        else:
+            self.message(self.class_of(f.base)._spec, item, depth + 1)
+            self.flush(depth + 1)
+
+    def build(self, spec: MsgSpec) -> str:
+        self.emit(0, "def _serialize(self):")
+        self.emit(1, "_parts = []")
+        self.emit(1, "_w = _parts.append")
+        self.emit(1, "try:")
+        self.emit(2, "pass")
+        self.message(spec, "self", 2)
+        self.flush(2)
+        self.emit(1, "except Exception as exc:")
+        self.emit(2, "_fail(self, exc)")
+        self.emit(1, "return b''.join(_parts)")
+        return "\n".join(self.lines)
+
+
+class _DeserializeGen(_Writer):
+    """Writes ``_deserialize_into(_m, data) -> end offset`` with ``unpack_from`` and bounds checks."""
+
+    def __init__(self, namespace: dict[str, Any], class_of: Callable[[str], type[Message]],
+                 type_name: str) -> None:
+        super().__init__(namespace, class_of)
+        self.type_name = type_name
+        self.codes: list[str] = []
+        self.targets: list[str] = []
+        self.after: list[str] = []
+        self.size = 0
+
+    def add(self, code: str, target: str) -> None:
+        self.codes.append(code)
+        self.targets.append(target)
+
+    def flush(self, depth: int) -> None:
+        if not self.codes:
+            return
+        fmt = "".join(self.codes)
+        name = self.struct(fmt)
+        targets = ", ".join(self.targets)
+        self.emit(depth, f"({targets},) = {name}.unpack_from(data, pos)")
+        self.emit(depth, f"pos += {struct.calcsize('<' + fmt)}")
+        for line in self.after:
+            self.emit(depth, line)
+        self.codes, self.targets, self.after = [], [], []
+
+    def length_prefixed(self, depth: int, what: str) -> None:
+        """Read a uint32 count into ``_n`` (joined to the pending group) and flush."""
+        self.add("I", "_n")
+        self.flush(depth)
+
+    def check_bytes(self, depth: int, need: str, what: str) -> None:
+        self.emit(depth, f"if pos + {need} > _len:")
+        self.emit(depth + 1, f"raise _truncated({self.type_name!r}, {what!r}, {need}, _len - pos)")
+
+    def new_time(self, depth: int, target: str, kind: str) -> None:
+        var = self.var("_t")
+        cls = "_Time" if kind == "time" else "_Duration"
+        self.emit(depth, f"{var} = {target} = _new({cls})")
+        self.add(_TIME_CODES[kind][0], f"{var}.secs")
+        self.add(_TIME_CODES[kind][1], f"{var}.nsecs")
+        self.after.append(f"if not 0 <= {var}.nsecs < 1000000000: {var}.canon()")
+
+    def message(self, spec: MsgSpec, obj: str, depth: int) -> None:
+        for f in spec.fields:
+            self.field(f, f"{obj}.{f.name}", depth, f"{spec.full_name}.{f.name}")
+
+    def string(self, depth: int, target: str, what: str) -> None:
+        self.length_prefixed(depth, what)
+        self.check_bytes(depth, "_n", what)
+        self.emit(depth, f"{target} = str(data[pos:pos + _n], 'utf-8', 'surrogateescape')")
+        self.emit(depth, "pos += _n")
+
+    def field(self, f: Field, target: str, depth: int, what: str) -> None:
+        if not f.array:
+            if f.base in _READ_CODES:
+                self.add(_READ_CODES[f.base], target)
+            elif f.base in _TIME_CODES:
+                self.new_time(depth, target, f.base)
+            elif f.base == "string":
+                self.string(depth, target, what)
+            else:
+                obj = self.var("_m")
+                self.emit(depth, f"{obj} = {target} = _new({self.cls(f.base)})")
+                self.message(self.class_of(f.base)._spec, obj, depth)
+            return
+        if f.base in _BYTE_TYPES:
+            if f.length is not None:
+                self.add(f"{f.length}s", target)
+                return
+            self.length_prefixed(depth, what)
+            self.check_bytes(depth, "_n", what)
+            self.emit(depth, f"{target} = bytes(data[pos:pos + _n])")
+            self.emit(depth, "pos += _n")
+            return
+        if f.base in _READ_CODES:
+            code = _READ_CODES[f.base]
+            if f.length is not None:
+                self.flush(depth)
+                name = self.struct(f"{f.length}{code}")
+                self.emit(depth, f"{target} = list({name}.unpack_from(data, pos))")
+                self.emit(depth, f"pos += {struct.calcsize('<' + str(f.length) + code)}")
+                return
+            self.length_prefixed(depth, what)
+            size = struct.calcsize("<" + code)
+            self.check_bytes(depth, f"_n * {size}", what)
+            self.emit(depth, f"{target} = list(_unpack_from('<%d{code}' % _n, data, pos))")
+            self.emit(depth, f"pos += _n * {size}")
+            return
+        # arrays of strings, times and messages: a loop over the inlined element code
+        if f.length is None:
+            self.length_prefixed(depth, what)
+            count = self.var("_k")
+            self.emit(depth, f"{count} = _n")
+            element = self.element_min_size(f)
+            if element:
+                self.check_bytes(depth, f"{count} * {element}", what)
+            else:
+                self.emit(depth, f"if {count} > {_MAX_EMPTY_ELEMENTS}:")
+                self.emit(depth + 1, f"raise ValueError('{what}: implausible length %d' % {count})")
+        else:
+            self.flush(depth)
+            count = str(f.length)
+        items = self.var("_l")
+        self.emit(depth, f"{items} = []")
+        self.emit(depth, f"for _ in range({count}):")
+        inner = depth + 1
+        if f.base in _TIME_CODES:
+            var = self.var("_t")
+            cls = "_Time" if f.base == "time" else "_Duration"
+            self.emit(inner, f"{var} = _new({cls})")
+            self.add(_TIME_CODES[f.base][0], f"{var}.secs")
+            self.add(_TIME_CODES[f.base][1], f"{var}.nsecs")
+            self.after.append(f"if not 0 <= {var}.nsecs < 1000000000: {var}.canon()")
+            self.flush(inner)
+            self.emit(inner, f"{items}.append({var})")
+        elif f.base == "string":
+            self.length_prefixed(inner, what)
+            self.check_bytes(inner, "_n", what)
+            self.emit(inner, f"{items}.append(str(data[pos:pos + _n], 'utf-8', 'surrogateescape'))")
+            self.emit(inner, "pos += _n")
+        else:
+            obj = self.var("_m")
+            self.emit(inner, f"{obj} = _new({self.cls(f.base)})")
+            self.message(self.class_of(f.base)._spec, obj, inner)
+            self.flush(inner)
+            self.emit(inner, f"{items}.append({obj})")
+        self.emit(depth, f"{target} = {items}")
+
+    def element_min_size(self, f: Field) -> int:
+        if f.base in _TIME_CODES:
+            return 8
+        if f.base == "string":
+            return 4
+        return self.class_of(f.base)._min_size
+
+    def build(self, spec: MsgSpec) -> str:
+        self.emit(0, "def _deserialize_into(_m, data):")
+        self.emit(1, "pos = 0")
+        self.emit(1, "_len = len(data)")
+        self.message(spec, "_m", 1)
+        self.flush(1)
+        self.emit(1, "return pos")
+        return "\n".join(self.lines)
+
+
+def _default_expr(f: Field, cls_name: Callable[[str], str]) -> str:
+    """genpy's default value of a field, as a Python expression evaluated per instance."""
+    if f.base in PRIMITIVE_CODES:
+        one = "False" if f.base == "bool" else "0.0" if f.base.startswith("float") else "0"
+    elif f.base == "string":
+        one = "''"
+    elif f.base == "time":
+        one = "_Time()"
+    elif f.base == "duration":
+        one = "_Duration()"
+    else:
+        one = f"{cls_name(f.base)}()"
+    if not f.array:
+        return one
+    if f.base in _BYTE_TYPES:
+        return "b''" if f.length is None else f"b'\\x00' * {f.length}"
+    if f.length is None:
+        return "[]"
+    if f.base in PRIMITIVE_CODES or f.base == "string":
+        return f"[{one}] * {f.length}"
+    return f"[{one} for _ in range({f.length})]"
+
+
+def _init_source(spec: MsgSpec, cls_name: Callable[[str], str]) -> str:
+    names = [f.name for f in spec.fields]
+    defaults = [_default_expr(f, cls_name) for f in spec.fields]
+    lines = ["def __init__(self, *args, **kwds):"]
+    if not names:
+        lines += ["    if args or kwds:", "        _bad_args(self, args, kwds)"]
+        return "\n".join(lines)
+    unpack = ", ".join(names) + ("," if len(names) == 1 else "")
+    lines += [
+        "    if args or kwds:",
+        "        if args:",
+        f"            if kwds or len(args) != {len(names)}:",
+        "                _bad_args(self, args, kwds)",
+        f"            {unpack} = args",
+        "        else:",
+    ]
+    lines += [f"            {n} = kwds.pop({n!r}, None)" for n in names]
+    lines += ["            if kwds:", "                _bad_args(self, args, kwds)"]
+    lines += [f"        self.{n} = {d} if {n} is None else {n}" for n, d in zip(names, defaults, strict=True)]
+    lines += ["    else:"]
+    lines += [f"        self.{n} = {d}" for n, d in zip(names, defaults, strict=True)]
+    return "\n".join(lines)
+
+
+def _bad_args(msg: Message, args: tuple[Any, ...], kwds: dict[str, Any]) -> None:
+    name = type(msg).__name__
+    if args and kwds:
+        raise TypeError(f"{name}: the constructor takes positional OR keyword arguments, not both")
+    if args:
+        raise TypeError(
+            f"{name}: expected {len(msg.__slots__)} positional arguments "
+            f"{list(msg.__slots__)}, got {len(args)}"
+        )
+    unknown = ", ".join(sorted(kwds))
+    raise AttributeError(f"{unknown} is not an attribute of {name} (fields: {', '.join(msg.__slots__)})")
+
+
+def generate_class(
+    spec: MsgSpec,
+    *,
+    md5sum: str,
+    full_text: str,
+    class_of: Callable[[str], type[Message]],
+    module: str,
+    class_name: str | None = None,
+) -> type[Message]:
+    """Build the genpy-compatible class of ``spec``; ``class_of`` gives already-built dependencies."""
+    namespace: dict[str, Any] = {
+        "_new": object.__new__,
+        "_Time": Time,
+        "_Duration": Duration,
+        "_S_I": _S_I,
+        "_unpack_from": struct.unpack_from,
+        "_as_bytes": _as_bytes,
+        "_fixed_bytes": _fixed_bytes,
+        "_pack_array": _pack_array,
+        "_truncated": _truncated,
+        "_fail": raise_serialization_error,
+        "_bad_args": _bad_args,
+        "SerializationError": SerializationError,
+    }
+    helper = _Writer(namespace, class_of)
+    sources = [
+        _init_source(spec, helper.cls),
+        _SerializeGen(namespace, class_of).build(spec),
+        _DeserializeGen(namespace, class_of, spec.full_name).build(spec),
+    ]
+    source = "\n\n".join(sources) + "\n"
+    code = compile(source, f"<hrc_bridge.msg generated {spec.full_name}>", "exec")
+    exec(code, namespace)
+    attrs: dict[str, Any] = {
+        "__slots__": tuple(f.name for f in spec.fields),
+        "__module__": module,
+        "__doc__": f"ROS 1 message {spec.full_name} (generated by hrc_bridge.msg).",
+        "_type": spec.full_name,
+        "_md5sum": md5sum,
+        "_full_text": full_text,
+        "_has_header": spec.has_header,
+        "_slot_types": [f.type_ for f in spec.fields],
+        "_spec": spec,
+        "_source": source,
+        "_field_classes": {f.name: class_of(f.base) for f in spec.fields if not f.is_builtin},
+        "__init__": namespace["__init__"],
+        "_serialize": namespace["_serialize"],
+        "_deserialize_into": namespace["_deserialize_into"],
+    }
+    for c in spec.constants:
+        attrs[c.name] = c.value
+    cls = type(class_name or spec.short_name, (Message,), attrs)
+    cls._min_size = min_size(spec, class_of)
+    return cls
