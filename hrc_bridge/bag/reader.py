@@ -137,7 +137,7 @@ class Reader:
     def open(self) -> None:
         """Open the file and read its index (or, with ``recover``, scan its chunks)."""
         try:
-            self._f = open(self.path, "rb")  # noqa: SIM115 (closed in close())
+            self._f = open(self.path, "rb")
         except FileNotFoundError:
             raise BagError(f"{self.path}: no such file") from None
         except IsADirectoryError:
@@ -178,7 +178,9 @@ class Reader:
             conn_count = get_u32(fields, "conn_count")
             chunk_count = get_u32(fields, "chunk_count")
             if fields.get("encryptor"):
-                raise RecordError(f"encrypted bags ({fields['encryptor'].decode(errors='replace')}) are not supported")
+                raise RecordError(
+                    f"encrypted bags ({fields['encryptor'].decode(errors='replace')}) are not supported"
+                )
         except RecordError as exc:
             if not self.recover:
                 raise self._err(f"bag header is damaged: {exc}") from None
@@ -208,7 +210,7 @@ class Reader:
     # indexed bags -------------------------------------------------------------------------
     def _read_index(self, index_pos: int, conn_count: int, chunk_count: int) -> None:
         f, size = self._f, self.size
-        if index_pos >= size:
+        if index_pos > size or (index_pos == size and conn_count + chunk_count):
             raise RecordError(f"index position {index_pos} is past the end of the file ({size})")
         # each record takes at least 8 bytes: bound the counts before looping over them
         if (conn_count + chunk_count) * 8 > size - index_pos:
@@ -288,6 +290,7 @@ class Reader:
                 fields, data_pos, dlen, _ = read_record(f, pos, size, with_data=False)
                 op = op_of(fields)
             except RecordError as exc:
+                self._scan_cut_chunk(pos)
                 self.problems.append(f"stopped at offset {pos}: {exc}")
                 break
             nxt = data_pos + dlen
@@ -306,8 +309,9 @@ class Reader:
             elif op == Op.CONNECTION:
                 try:
                     f.seek(data_pos)
-                    conn = _connection_from(get_u32(fields, "conn"), get_str(fields, "topic"),
-                                            parse_header(f.read(dlen)))
+                    conn = _connection_from(
+                        get_u32(fields, "conn"), get_str(fields, "topic"), parse_header(f.read(dlen))
+                    )
                     self._add_connection(conn)
                 except RecordError as exc:
                     self.problems.append(f"connection record at offset {pos} skipped: {exc}")
@@ -316,7 +320,26 @@ class Reader:
                 break
             pos = nxt
 
-    def _index_chunk(self, chunk: ChunkInfo, raw: bytes) -> None:
+    def _scan_cut_chunk(self, pos: int) -> None:
+        """Keep the complete messages of an uncompressed chunk cut off by the end of the file."""
+        f, size = self._f, self.size
+        try:
+            f.seek(pos)
+            (hlen,) = U32.unpack(f.read(4))
+            if hlen > size - pos - 8:
+                return
+            fields = parse_header(f.read(hlen))
+            if op_of(fields) != Op.CHUNK or get_str(fields, "compression") != "none":
+                return
+            f.seek(pos + 8 + hlen)
+            raw = f.read(size - pos - 8 - hlen)
+            self._index_chunk(
+                ChunkInfo(pos, "none", len(raw), pos + 8 + hlen, len(raw), 0, 0, {}), raw, cut=True
+            )
+        except (RecordError, struct.error):
+            return
+
+    def _index_chunk(self, chunk: ChunkInfo, raw: bytes, cut: bool = False) -> None:
         """Index the records of one decompressed chunk; keep it if it holds any message."""
         pos, end = 0, len(raw)
         entries: list[tuple[int, int, int]] = []
@@ -335,8 +358,11 @@ class Reader:
                 op = op_of(fields)
                 if op == Op.CONNECTION:
                     self._add_connection(
-                        _connection_from(get_u32(fields, "conn"), get_str(fields, "topic"),
-                                         parse_header(raw[dpos : dpos + dlen]))
+                        _connection_from(
+                            get_u32(fields, "conn"),
+                            get_str(fields, "topic"),
+                            parse_header(raw[dpos : dpos + dlen]),
+                        )
                     )
                 elif op == Op.MSGDATA:
                     conn = get_u32(fields, "conn")
@@ -346,11 +372,22 @@ class Reader:
                 else:
                     raise RecordError(f"unexpected record op {op}")
             except RecordError as exc:
-                self.problems.append(f"chunk at offset {chunk.pos}: {exc} at chunk offset {pos}; "
-                                     f"kept {len(entries)} messages before it")
+                if not cut:
+                    self.problems.append(
+                        f"chunk at offset {chunk.pos}: {exc} at chunk offset {pos}; "
+                        f"kept {len(entries)} messages before it"
+                    )
                 break
             pos = dpos + dlen
         if entries:
+            if cut:  # keep only the complete records: the chunk ends where the last one does
+                last = entries[-1][1]
+                (hlen,) = U32.unpack_from(raw, last)
+                (dlen,) = U32.unpack_from(raw, last + 4 + hlen)
+                chunk.size = chunk.data_len = last + 8 + hlen + dlen
+                self.problems.append(
+                    f"chunk at offset {chunk.pos} is cut off; kept its {len(entries)} complete messages"
+                )
             chunk.entries = entries
             chunk.start = min(e[0] for e in entries)
             chunk.end = max(e[0] for e in entries)
@@ -400,7 +437,9 @@ class Reader:
         return self._by_id[conn_id]
 
     # messages -----------------------------------------------------------------------------
-    def _select(self, connections: Iterable[Connection] | None, topics: Iterable[str] | None) -> set[int] | None:
+    def _select(
+        self, connections: Iterable[Connection] | None, topics: Iterable[str] | None
+    ) -> set[int] | None:
         if connections is None and topics is None:
             return None
         ids = {c.id for c in connections} if connections is not None else set(self._by_id)
@@ -428,7 +467,9 @@ class Reader:
             out.extend(
                 (t, n, off, cid)
                 for t, off, cid in chunk.entries
-                if (ids is None or cid in ids) and (start is None or t >= start) and (stop is None or t < stop)
+                if (ids is None or cid in ids)
+                and (start is None or t >= start)
+                and (stop is None or t < stop)
             )
         if order == "time":
             # (time, chunk, offset) tuples: stable for equal stamps in file order
@@ -495,10 +536,14 @@ class Reader:
                 except struct.error:
                     hend, dlen = size, size
                 if hend + 4 + dlen > size:
-                    raise self._err(f"chunk at offset {self.chunks[n].pos}: message record at {off} overruns it")
+                    raise self._err(
+                        f"chunk at offset {self.chunks[n].pos}: message record at {off} overruns it"
+                    )
                 if raw.find(b"op=\x02", off + 4, hend) >= 0:
                     break
                 if raw.find(b"op=\x07", off + 4, hend) < 0:
-                    raise self._err(f"chunk at offset {self.chunks[n].pos}: index points at {off}, not a message")
+                    raise self._err(
+                        f"chunk at offset {self.chunks[n].pos}: index points at {off}, not a message"
+                    )
                 off = hend + 4 + dlen  # a connection record just before the message
             yield by_id[cid], t, raw[hend + 4 : hend + 4 + dlen]

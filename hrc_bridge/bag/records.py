@@ -107,7 +107,9 @@ def get_str(fields: dict[str, bytes], name: str) -> str:
         raise RecordError(f"record header field {name!r} is not UTF-8") from None
 
 
-def read_record(f, pos: int, file_size: int, with_data: bool = True) -> tuple[dict[str, bytes], int, int, bytes]:
+def read_record(
+    f, pos: int, file_size: int, with_data: bool = True
+) -> tuple[dict[str, bytes], int, int, bytes]:
     """Read the record at ``pos`` of an open file.
 
     Returns (header fields, data position, data length, data or b'' when not ``with_data``).

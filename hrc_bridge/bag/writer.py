@@ -157,16 +157,22 @@ class Writer(RosbagsWriter):
     def write_connection(self, connection: RosbagsConnection, bio: Any) -> None:
         """Write a connection record with the exact header fields of our connection."""
         fields = self.ours[connection.id].header
-        rec = _field("conn", U32.pack(connection.id)) + _field("op", b"\x07") + _field("topic", fields["topic"])
+        rec = (
+            _field("conn", U32.pack(connection.id)) + _field("op", b"\x07") + _field("topic", fields["topic"])
+        )
         data = b"".join(_field(k, v) for k, v in fields.items())
         bio.write(U32.pack(len(rec)) + rec + U32.pack(len(data)) + data)
 
-    def write(self, connection: Connection | RosbagsConnection, timestamp: int, data: bytes | memoryview) -> None:
+    def write(
+        self, connection: Connection | RosbagsConnection, timestamp: int, data: bytes | memoryview
+    ) -> None:
         """Append one message (stamp in ns, raw serialized bytes) to the current chunk."""
         if not self.bio:
             raise BagError(f"{self.path}: bag is not open")
         cid = connection.id
-        if self._rb.get(cid) is None or (self.ours[cid] is not connection and self._rb[cid] is not connection):
+        if self._rb.get(cid) is None or (
+            self.ours[cid] is not connection and self._rb[cid] is not connection
+        ):
             raise BagError(f"{self.path}: connection {cid} was not added to this bag")
         chunk = self.chunks[-1]
         buf = chunk.data
