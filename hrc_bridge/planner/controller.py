@@ -1,0 +1,778 @@
+"""The supportive controller (``hrc-bridge supportive-controller``, node ``/supportive_controller``).
+
+hrc_bridge's version of the original ``hrc/scripts/supportive.py`` + ``BaseController``
+(``original_system.md`` section 5): it homes both arms, then loops: ask the planner for an action,
+map it onto a ``DoAction`` call of the arm whose object database holds the object (or onto speech),
+turn the outcome into an observation, and feed it back, until the belief that the task is finished
+exceeds 0.8. Every decision is published on ``/supportive_controller/decision``
+(``hrc_bridge_msgs/SupportiveDecision``), the planner's full configuration and seed on the latched
+``/supportive_controller/config`` (``std_msgs/String``, JSON), so that a session bag can be
+re-planned (``hrc-bridge regress``); the original's timer JSON log is written to
+``<path>/timer-<user>.json``.
+
+Mapping (section 5.2): ``bring <o>`` -> ``get_pass``, ``clear <o>`` -> ``cleanup`` on the left arm if
+the renamed object (``top`` -> ``table_top``, ``screws`` -> ``screws_box``, ``joints`` ->
+``brackets_box``) is in ``/action_provider/objects_left`` (``_N`` suffixes collapsed: ``leg_1..4`` ->
+``leg``), else on the right; ``hold H``/``hold V`` -> right ``hold_leg``/``hold_top`` with objects
+``[60, 180]``; ``wait`` and ``ask hold`` are speech only. Observations (5.3): the upper-cuff press of
+the serving arm (the human took the object) or success -> ``none``, ``No object detected`` ->
+``not-found``, any other failure -> ``fail``; a hold waits for the grasp and the release presses.
+
+Fixes of the original's bugs (spec G9 and 5.3), on by default and not switchable:
+
+* the answers to "Tell me when you are done." and "Do you want me to hold?" are used (the original
+  threw the reply of ``ask()`` away and only listened again afterwards);
+* the listening windows are 10 s of sim time (the original passed a bound method as the timeout, a
+  ``TypeError`` at HEAD; 10 s is the experiment-era value);
+* the timer log's ``belief preference`` is the hold-preference probability p_H (the original logged
+  the HTM quotient a second time);
+* the timer log is written after every step and on abort, exception or Ctrl-C (the original saved it
+  only on a clean stop, losing the log of an aborted session);
+* the controller waits (bounded) for the services instead of assuming them (``/rpi_integration/
+  testing`` defaulted to True), every service call has a timeout, and a call that raises (e.g. the
+  robot process died) yields ``fail`` instead of a request that never finishes and a controller that
+  waits forever for a button; the next call waits for the (respawned) service again;
+* ``/ros_speech2text/speech_context`` is set (the original called ``get_param``).
+
+Planner: :mod:`hrc_bridge.planner` in its default (improved) mode; ``--faithful`` selects the
+original's semantics and settings (20 iterations, exploration 50, 200 particles, 3-subtask horizon).
+Decisions are computed synchronously with a fixed number of iterations, so a session is a pure
+function of the seed, the parameters and the observations, which is what ``regress`` relies on.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+__all__ = [
+    "HOLD_OBJECTS",
+    "RENAMES",
+    "ControllerOptions",
+    "ObjectDB",
+    "RobotCall",
+    "SupportiveController",
+    "Timer",
+    "main",
+    "observation_of",
+]
+
+NODE_NAME = "supportive_controller"
+DECISION_TOPIC = "/supportive_controller/decision"
+CONFIG_TOPIC = "/supportive_controller/config"
+DECISION_TYPE = "hrc_bridge_msgs/SupportiveDecision"
+
+#: Planner object -> robot object name (``OBJECTS_RENAME`` of supportive.py).
+RENAMES = {"top": "table_top", "screws": "screws_box", "joints": "brackets_box"}
+#: The objects sent with hold requests, meant as the two cuff timeouts (spec G5).
+HOLD_OBJECTS = (60, 180)
+HOLD_ACTIONS = {"hold H": "hold_leg", "hold V": "hold_top", "hold": "hold_leg"}
+FINISHED_THRESHOLD = 0.8
+
+SAY_DONE_QUESTION = "Tell me when you are done."
+SAY_OK = "OK"
+SAY_HOLD_QUESTION = "Do you want me to hold?"
+SAY_NOT_UNDERSTOOD = "I didn't get what you meant."
+SAY_FINISHED = "I believe we are done here."
+DONE_CONTEXT = ["done", "I'm done", "finished"]
+HOLD_CONTEXT = ["Yes", "No", "don't"]
+
+NO_OBJECT = "No object detected"  # DoActionResponse.NO_OBJ
+BUTTON = "button"  # response recorded when the cuff press came before the service reply
+
+
+class ControllerError(RuntimeError):
+    """A session cannot go on (unknown action or object, no robot); one line naming the problem."""
+
+
+# -------------------------------------------------------------------------------------------------
+# Planner action -> robot call, response -> observation (no transport needed)
+
+
+@dataclass(frozen=True)
+class RobotCall:
+    """One ``DoAction`` request: which arm, which action, which object ids."""
+
+    arm: str
+    action: str
+    objects: tuple[int, ...]
+
+    def __str__(self) -> str:
+        return f"{self.arm} {self.action} {list(self.objects)}"
+
+
+class ObjectDB:
+    """The arms' object databases as the planner sees them (``_N`` ids collapsed, left first)."""
+
+    _SUFFIX = re.compile(r"(.*)_[0-9]+$")
+
+    def __init__(self, objects_left: Mapping[str, int], objects_right: Mapping[str, int]):
+        self.left = self.collapse(objects_left)
+        self.right = self.collapse(objects_right)
+
+    @classmethod
+    def collapse(cls, db: Mapping[str, int]) -> dict[str, list[int]]:
+        """``{'leg_1': 150, 'leg_2': 151}`` -> ``{'leg': [150, 151]}`` (dict order kept)."""
+        out: dict[str, list[int]] = {}
+        for name, oid in db.items():
+            match = cls._SUFFIX.match(str(name))
+            out.setdefault(match.group(1) if match else str(name), []).append(int(oid))
+        return out
+
+    def locate(self, planner_object: str) -> tuple[str, list[int]]:
+        """The arm and ids of a planner object; :class:`ControllerError` if neither arm has it."""
+        name = RENAMES.get(planner_object, planner_object)
+        if name in self.left:
+            return "left", self.left[name]
+        if name in self.right:
+            return "right", self.right[name]
+        raise ControllerError(f"object {planner_object!r} ({name}) is in neither arm's object database")
+
+    def call_for(self, action: str) -> RobotCall | None:
+        """The ``DoAction`` call of a planner action, or None for the speech-only ones."""
+        if action in ("wait", "ask hold"):
+            return None
+        if action in HOLD_ACTIONS:
+            return RobotCall("right", HOLD_ACTIONS[action], HOLD_OBJECTS)
+        verb, _, obj = action.partition(" ")
+        if verb in ("bring", "clear") and obj:
+            arm, ids = self.locate(obj)
+            return RobotCall(arm, "get_pass" if verb == "bring" else "cleanup", tuple(ids))
+        raise ControllerError(f"unknown planner action {action!r}")
+
+
+def observation_of(success: bool | None, response: str) -> str:
+    """The observation of a bring/clear outcome (spec 5.3); ``success=None``: the cuff came first."""
+    if success is None or success:
+        return "none"
+    if response == NO_OBJECT:
+        return "not-found"
+    return "fail"
+
+
+# -------------------------------------------------------------------------------------------------
+# The original's timer log
+
+
+class Timer:
+    """``timer.py``: a list of ``{timestamp, elapsed, value}`` records, saved as JSON.
+
+    ``clock`` returns the time in integer nanoseconds (``rospy.Time.now()``). Unlike the original,
+    :meth:`save` is atomic and is called after every step and on abort, so a log is never lost.
+    """
+
+    def __init__(self, path: str | os.PathLike[str] | None, clock: Callable[[], int]):
+        self.path = Path(path) if path else None
+        self.clock = clock
+        self.records: list[dict[str, Any]] = []
+        self.t0 = 0
+
+    def start(self) -> None:
+        self.t0 = self.clock()
+        self.log("started")
+
+    def log(self, value: Any) -> None:
+        now = self.clock()
+        self.records.append({"timestamp": str(now), "elapsed": (now - self.t0) / 1e9, "value": value})
+
+    def save(self) -> None:
+        if self.path is None:
+            return
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = self.path.with_name(self.path.name + ".tmp")
+        tmp.write_text(json.dumps(self.records))
+        os.replace(tmp, self.path)
+
+
+# -------------------------------------------------------------------------------------------------
+# The planner, as the controller drives it
+
+
+@dataclass
+class PlannerConfig:
+    """Everything that determines the planner's decisions (published on the config topic)."""
+
+    faithful: bool = False
+    seed: int = 0
+    task: str = "live"
+    overrides: dict[str, Any] = field(default_factory=dict)  # planner parameters set on the CLI
+
+    def to_json(self) -> str:
+        return json.dumps(
+            {"faithful": self.faithful, "seed": self.seed, "task": self.task, "overrides": self.overrides},
+            sort_keys=True,
+        )
+
+    @classmethod
+    def from_json(cls, text: str) -> PlannerConfig:
+        data = json.loads(text)
+        return cls(
+            bool(data["faithful"]),
+            int(data["seed"]),
+            str(data.get("task", "live")),
+            dict(data.get("overrides", {})),
+        )
+
+
+class Planner:
+    """The supportive planner behind the controller: choose, update, and report the belief."""
+
+    def __init__(self, config: PlannerConfig):
+        from hrc_bridge.planner import pomcp
+
+        self.config = config
+        self.runner = pomcp.live_policy(faithful=config.faithful, seed=config.seed, **config.overrides)
+        self.history: list[str] = []
+
+    def description(self) -> dict[str, Any]:
+        """The full planner configuration (model and solver parameters), for the record."""
+        return self.runner.describe()
+
+    def choose(self) -> tuple[str, float]:
+        start = time.perf_counter()
+        action = self.runner.get_action()
+        return action, time.perf_counter() - start
+
+    def update(self, action: str, observation: str) -> None:
+        self.runner.step(action, observation)
+        self.history += [action, observation]
+
+    @property
+    def p_h(self) -> float:
+        return float(self.runner.p_hold())
+
+    @property
+    def p_finished(self) -> float:
+        return float(self.runner.p_finished())
+
+    def htm_belief(self) -> tuple[list[str], list[float]]:
+        nodes, values = self.runner.htm_belief()
+        return list(nodes), [float(v) for v in values]
+
+    def belief(self) -> list[float]:
+        return [float(v) for v in self.runner.belief()]
+
+
+# -------------------------------------------------------------------------------------------------
+# The robot and the human, over the graph
+
+
+@dataclass
+class ControllerOptions:
+    """Timeouts and limits of a session (seconds; ``sim`` ones are in sim time)."""
+
+    call_timeout: float = 900.0  # wall seconds for one DoAction call (a hold may wait 210 s sim)
+    service_timeout: float = 60.0  # wall seconds to wait for a service to (re)appear
+    speech_timeout: float = 30.0  # wall seconds for one TTS call
+    ask_window: float = 15.0  # sim seconds to wait for the reply to a question
+    listen_window: float = 10.0  # sim seconds of each further listening window (G9 fix)
+    listen_windows: int = 8
+    max_steps: int = 200
+    hold_release_pause: float = 0.5  # sim seconds between the hold's two presses
+
+
+class _Request:
+    """A ``DoAction`` call running in its own thread (the original's ``ServiceRequest``).
+
+    Unlike the original, a call that raises *finishes* (with ``error`` set): the caller sees a
+    failure instead of waiting forever.
+    """
+
+    def __init__(self, call: RobotCall, proxy: Any, timeout: float, on_done: Callable[[], None]):
+        self.call = call
+        self.done = threading.Event()
+        self.success: bool | None = None
+        self.response = ""
+        self.error = ""
+        self._thread = threading.Thread(
+            target=self._run, args=(proxy, timeout, on_done), daemon=True, name=f"doaction-{call.arm}"
+        )
+        self._thread.start()
+
+    def _run(self, proxy: Any, timeout: float, on_done: Callable[[], None]) -> None:
+        result: list[Any] = []
+        worker = threading.Thread(target=lambda: result.append(_call(proxy, self.call)), daemon=True)
+        worker.start()
+        worker.join(timeout)
+        if worker.is_alive():
+            self.success, self.error = False, f"no reply within {timeout:g} s"
+        elif isinstance(result[0], BaseException):
+            self.success, self.error = False, f"{type(result[0]).__name__}: {result[0]}"
+        else:
+            self.success, self.response = bool(result[0].success), str(result[0].response)
+        if self.error:
+            self.response = self.error
+        self.done.set()
+        on_done()
+
+
+def _call(proxy: Any, call: RobotCall) -> Any:
+    try:
+        return proxy(call.action, list(call.objects))
+    except BaseException as exc:  # ServiceException, a dead peer, a shutdown: all mean 'fail'
+        return exc
+
+
+class _Finished:
+    """The "nothing pending" sentinel of an arm (the original's ``FakeServiceRequest``)."""
+
+    done = threading.Event()
+    done.set()
+    success, response, error = True, "", ""
+
+
+class RobotLink:
+    """The planner's view of the robot and the human: arms, cuffs, speech out and speech in."""
+
+    def __init__(self, rospy: Any, options: ControllerOptions, log: Callable[[str], None]):
+        from hrc_bridge.msgs.baxter_core_msgs.msg import DigitalIOState
+        from hrc_bridge.msgs.human_robot_collaboration_msgs.srv import DoAction
+        from hrc_bridge.msgs.ros_speech2text.msg import transcript
+        from hrc_bridge.msgs.svox_tts.srv import Speech
+
+        self.rospy, self.options, self.log = rospy, options, log
+        self.doaction = DoAction
+        self.speech_type = Speech
+        self.wake = threading.Condition()
+        self.pending: dict[str, Any] = {"left": _Finished(), "right": _Finished()}
+        self.proxies: dict[str, Any] = {}
+        self.presses = {"left": 0, "right": 0}
+        self.transcripts: list[str] = []
+        self.pressed_state = DigitalIOState.PRESSED
+        self._subs = [
+            rospy.Subscriber(
+                f"/robot/digital_io/{arm}_upper_button/state",
+                DigitalIOState,
+                self._on_button,
+                callback_args=arm,
+                queue_size=10,
+            )
+            for arm in ("left", "right")
+        ]
+        self._subs.append(
+            rospy.Subscriber("/speech_to_text/transcript", transcript, self._on_transcript, queue_size=10)
+        )
+        self._last_state = {"left": 0, "right": 0}
+
+    # --- inputs --------------------------------------------------------------------------------
+
+    def _on_button(self, msg: Any, arm: str) -> None:
+        with self.wake:
+            # a press is an edge to PRESSED (the cuff state streams at robot rate)
+            if msg.state == self.pressed_state and self._last_state[arm] != self.pressed_state:
+                self.presses[arm] += 1
+                self.wake.notify_all()
+            self._last_state[arm] = msg.state
+
+    def _on_transcript(self, msg: Any) -> None:
+        with self.wake:
+            self.transcripts.append(str(msg.transcript))
+            self.wake.notify_all()
+
+    def _notify(self) -> None:
+        with self.wake:
+            self.wake.notify_all()
+
+    def wait_until(self, predicate: Callable[[], Any], sim_timeout: float | None) -> Any:
+        """Wait for ``predicate()`` to be truthy; bounded in sim time and, as a guard, in wall time
+        (a dead clock must not hang the controller)."""
+        rospy = self.rospy
+        start_sim, start_wall = rospy.get_time(), time.monotonic()
+        wall_guard = None if sim_timeout is None else 3.0 * sim_timeout + 5.0
+        with self.wake:
+            while True:
+                value = predicate()
+                if value:
+                    return value
+                if rospy.is_shutdown():
+                    raise ControllerError("shutdown requested")
+                if sim_timeout is not None and (
+                    rospy.get_time() - start_sim >= sim_timeout or time.monotonic() - start_wall >= wall_guard
+                ):
+                    return value
+                self.wake.wait(0.02)
+
+    # --- arms ----------------------------------------------------------------------------------
+
+    def proxy(self, arm: str) -> Any:
+        if arm not in self.proxies:
+            self.proxies[arm] = self.rospy.ServiceProxy(f"/action_provider/service_{arm}", self.doaction)
+        return self.proxies[arm]
+
+    def wait_for_services(self, arms: Sequence[str] = ("left", "right")) -> None:
+        for arm in arms:
+            name = f"/action_provider/service_{arm}"
+            try:
+                self.rospy.wait_for_service(name, timeout=self.options.service_timeout)
+            except Exception as exc:
+                raise ControllerError(
+                    f"{name} did not appear within {self.options.service_timeout:g} s ({type(exc).__name__})"
+                ) from None
+
+    def start(self, call: RobotCall) -> Any:
+        """Start ``call`` once the arm's previous request has finished (per-arm serialisation)."""
+        previous = self.pending[call.arm]
+        if not previous.done.wait(self.options.call_timeout):
+            self.log(f"{call.arm} arm still busy after {self.options.call_timeout:g} s")
+        if previous.error:
+            # the last call failed at the transport level: the robot may be restarting
+            try:
+                self.rospy.wait_for_service(
+                    f"/action_provider/service_{call.arm}", timeout=self.options.service_timeout
+                )
+            except Exception:
+                self.log(f"/action_provider/service_{call.arm} is not back yet")
+        request = _Request(call, self.proxy(call.arm), self.options.call_timeout, self._notify)
+        self.pending[call.arm] = request
+        return request
+
+    def wait_request_or_press(self, request: Any, arm: str) -> bool:
+        """Wait until ``request`` finishes or the arm's upper cuff is pressed; True if pressed first."""
+        with self.wake:
+            presses = self.presses[arm]
+        outcome = self.wait_until(
+            lambda: "done" if request.done.is_set() else ("press" if self.presses[arm] > presses else None),
+            None,
+        )
+        return outcome == "press" and not request.done.is_set()
+
+    def home_both(self) -> None:
+        requests = [self.start(RobotCall(arm, "home", ())) for arm in ("left", "right")]
+        for request in requests:
+            request.done.wait(self.options.call_timeout)
+            if not request.success:
+                self.log(f"home on the {request.call.arm} arm: {request.response or 'failed'}")
+
+    # --- speech --------------------------------------------------------------------------------
+
+    def say(self, sentence: str, wait: bool = True) -> None:
+        def speak() -> None:
+            try:
+                proxy = self.rospy.ServiceProxy("/svox_tts/speech", self.speech_type)
+                result: list[Any] = []
+                worker = threading.Thread(target=lambda: result.append(_speak(proxy, sentence)), daemon=True)
+                worker.start()
+                worker.join(self.options.speech_timeout)
+                if worker.is_alive() or (result and isinstance(result[0], BaseException)):
+                    self.log(f"speech {sentence!r} failed: {result[0] if result else 'timeout'}")
+            except Exception as exc:
+                self.log(f"speech {sentence!r} failed: {exc}")
+
+        if wait:
+            speak()
+        else:
+            threading.Thread(target=speak, daemon=True).start()
+
+    def listen_mark(self) -> int:
+        with self.wake:
+            return len(self.transcripts)
+
+    def next_transcript(self, mark: int, sim_timeout: float) -> tuple[str | None, int]:
+        """The first transcript after ``mark`` within ``sim_timeout``, and the new mark."""
+        found = self.wait_until(lambda: len(self.transcripts) > mark, sim_timeout)
+        if not found:
+            return None, mark
+        return self.transcripts[mark], mark + 1
+
+    def ask(self, question: str, context: list[str]) -> tuple[str | None, int]:
+        """Say ``question`` without waiting and listen for one reply (the reply is *used*)."""
+        try:
+            self.rospy.set_param("/ros_speech2text/speech_context", context)
+        except Exception as exc:
+            self.log(f"cannot set the speech context: {exc}")
+        mark = self.listen_mark()  # listen from before the question, so a quick reply counts
+        self.say(question, wait=False)
+        return self.next_transcript(mark, self.options.ask_window)
+
+
+def _speak(proxy: Any, sentence: str) -> Any:
+    try:
+        return proxy(5, sentence, 0)  # mode SAY
+    except BaseException as exc:
+        return exc
+
+
+# -------------------------------------------------------------------------------------------------
+# The session loop
+
+
+@dataclass
+class Outcome:
+    """What one planner action turned into on the robot."""
+
+    observation: str
+    call: RobotCall | None = None
+    response: str = ""
+
+
+class SupportiveController:
+    """``POMCPController``: the planner loop over a :class:`RobotLink`."""
+
+    def __init__(
+        self,
+        rospy: Any,
+        planner: Planner,
+        link: RobotLink,
+        db: ObjectDB,
+        timer: Timer,
+        options: ControllerOptions,
+        log: Callable[[str], None] = print,
+    ):
+        from hrc_bridge.msg import get_message_class
+        from hrc_bridge.msgs.std_msgs.msg import String
+
+        self.rospy, self.planner, self.link, self.db, self.timer = rospy, planner, link, db, timer
+        self.options, self.log = options, log
+        self.decision_type = get_message_class(DECISION_TYPE)
+        self.decisions = rospy.Publisher(DECISION_TOPIC, self.decision_type, queue_size=100)
+        self.config_pub = rospy.Publisher(CONFIG_TOPIC, String, queue_size=1, latch=True)
+        self.config_pub.publish(String(data=json.dumps(self.record_config(), sort_keys=True)))
+        self.step = 0
+        self.robot_actions = 0
+
+    def record_config(self) -> dict[str, Any]:
+        return {
+            "planner": json.loads(self.planner.config.to_json()),
+            "description": self.planner.description(),
+            "objects_left": self.db.left,
+            "objects_right": self.db.right,
+            "finished_threshold": FINISHED_THRESHOLD,
+        }
+
+    # --- one action ----------------------------------------------------------------------------
+
+    def execute(self, action: str) -> Outcome:
+        call = self.db.call_for(action)
+        if action == "wait":
+            return self.action_wait()
+        if action == "ask hold":
+            return self.action_ask_hold()
+        assert call is not None
+        self.robot_actions += 1
+        request = self.link.start(call)
+        pressed = self.link.wait_request_or_press(request, call.arm)
+        if call.action.startswith("hold"):
+            if pressed:  # the grasp press; then wait for the release press (or the reply)
+                self.rospy.sleep(self.options.hold_release_pause)
+                pressed = self.link.wait_request_or_press(request, call.arm)
+            if pressed:
+                return Outcome("none", call, BUTTON)
+            return Outcome("none" if request.success else "fail", call, request.response)
+        if pressed:
+            return Outcome("none", call, BUTTON)
+        return Outcome(observation_of(request.success, request.response), call, request.response)
+
+    def action_wait(self) -> Outcome:
+        reply, mark = self.link.ask(SAY_DONE_QUESTION, DONE_CONTEXT)
+        for _ in range(self.options.listen_windows + 1):
+            if reply is not None and ("done" in reply.lower() or "finish" in reply.lower()):
+                self.link.say(SAY_OK)
+                return Outcome("none", None, reply)
+            reply, mark = self.link.next_transcript(mark, self.options.listen_window)
+        return Outcome("none", None, "")
+
+    def action_ask_hold(self) -> Outcome:
+        reply, _ = self.link.ask(SAY_HOLD_QUESTION, HOLD_CONTEXT)
+        text = (reply or "").lower()
+        if "yes" in text:
+            return Outcome("yes", None, reply or "")
+        if "no" in text or "don't" in text:
+            return Outcome("no", None, reply or "")
+        self.link.say(SAY_NOT_UNDERSTOOD, wait=False)
+        return Outcome("none", None, reply or "")
+
+    # --- the loop ------------------------------------------------------------------------------
+
+    def run(self) -> int:
+        """Run the session; 0 once the task is believed finished, 1 if it had to stop early."""
+        self.timer.start()
+        self.timer.save()
+        try:
+            self.link.wait_for_services()
+            self.rospy.set_param("/action_provider/internal_recovery", True)
+            self.link.home_both()
+            while self.planner.p_finished <= FINISHED_THRESHOLD:
+                if self.step >= self.options.max_steps:
+                    raise ControllerError(f"no end after {self.step} decisions (--max-steps)")
+                self.one_step()
+            self.link.say(SAY_FINISHED)
+            self.timer.log("Stop")
+            self.log(
+                f"task finished after {self.step} decisions and {self.robot_actions} robot actions "
+                f"(P(finished) = {self.planner.p_finished:.3f}, p_H = {self.planner.p_h:.3f})"
+            )
+            return 0
+        except (ControllerError, KeyboardInterrupt) as exc:
+            reason = "interrupted" if isinstance(exc, KeyboardInterrupt) else str(exc)
+            self.timer.log(f"Abort: {reason}")
+            self.log(f"aborting: {reason}")
+            return 1
+        finally:
+            self.timer.save()
+            try:
+                self.link.home_both()
+            except Exception as exc:
+                self.log(f"homing at the end failed: {exc}")
+
+    def one_step(self) -> None:
+        p_h_before = self.planner.p_h
+        nodes, quotient = self.planner.htm_belief()
+        start = self.rospy.get_rostime()
+        action, planning_time = self.planner.choose()
+        self.timer.log(
+            {
+                "step": self.step,
+                "action": action,
+                "history": list(self.planner.history),
+                "belief": self.planner.belief(),
+                "belief quotient": quotient,
+                "belief preference": p_h_before,
+            }
+        )
+        outcome = self.execute(action)
+        self.planner.update(action, outcome.observation)
+        nodes, quotient = self.planner.htm_belief()
+        call = outcome.call
+        msg = self.decision_type(
+            step=self.step,
+            action=action,
+            observation=outcome.observation,
+            arm=call.arm if call else "",
+            robot_action=call.action if call else "",
+            objects=list(call.objects) if call else [],
+            response=outcome.response,
+            p_h=self.planner.p_h,
+            p_h_before=p_h_before,
+            p_finished=self.planner.p_finished,
+            htm_nodes=nodes,
+            htm_belief=quotient,
+            planning_time=planning_time,
+            start=start,
+            end=self.rospy.get_rostime(),
+        )
+        msg.header.stamp = msg.end
+        msg.header.seq = self.step
+        self.decisions.publish(msg)
+        self.log(
+            f"step {self.step}: {action} -> {outcome.observation}  p_H={self.planner.p_h:.2f}  "
+            f"P(done)={self.planner.p_finished:.2f}  t={msg.end.to_sec():.1f}s  "
+            f"plan={planning_time * 1000:.0f}ms" + (f"  [{call}: {outcome.response or 'ok'}]" if call else "")
+        )
+        self.timer.save()
+        self.step += 1
+
+
+# -------------------------------------------------------------------------------------------------
+# CLI
+
+
+def _parse_override(text: str) -> tuple[str, Any]:
+    name, sep, value = text.partition("=")
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
+    try:
+        return name, json.loads(value)
+    except json.JSONDecodeError:
+        return name, value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="hrc-bridge supportive-controller",
+        description="The supportive planner process (node /supportive_controller, the original "
+        "scripts/supportive.py): plans with POMCP and drives the robot until the task is done.",
+    )
+    parser.add_argument(
+        "path", nargs="?", default=None, help="directory for timer-<user>.json (none: no log)"
+    )
+    parser.add_argument("user", nargs="?", default="user", help="user name in the log file names")
+    parser.add_argument(
+        "--faithful", action="store_true", help="the original planner's semantics and settings"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="planner random seed (default 0)")
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        type=_parse_override,
+        default=[],
+        metavar="NAME=VALUE",
+        help="override a planner parameter (JSON value); repeatable",
+    )
+    parser.add_argument("--max-steps", type=int, default=200, help="abort after this many decisions")
+    parser.add_argument("--call-timeout", type=float, default=900.0, help="wall seconds per DoAction call")
+    parser.add_argument(
+        "--service-timeout", type=float, default=60.0, help="wall seconds to wait for the robot's services"
+    )
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``hrc-bridge supportive-controller [path] [user] [options] [name:=remap ...]``."""
+    from hrc_bridge import rospy
+
+    argv = list(sys.argv[1:] if argv is None else argv)
+    ros_args = [a for a in argv if ":=" in a]
+    opts = build_parser().parse_args([a for a in argv if ":=" not in a])
+    options = ControllerOptions(
+        call_timeout=opts.call_timeout, service_timeout=opts.service_timeout, max_steps=opts.max_steps
+    )
+
+    def log(text: str) -> None:
+        print(text, flush=True)
+
+    try:
+        config = PlannerConfig(opts.faithful, opts.seed, "live", dict(opts.overrides))
+        planner = Planner(config)
+    except (ValueError, TypeError, KeyError) as exc:
+        print(f"hrc-bridge supportive-controller: bad planner configuration: {exc}", file=sys.stderr)
+        return 2
+    rospy.init_node(NODE_NAME, argv=["supportive_controller", *ros_args], disable_signals=True)
+    stop = threading.Event()
+
+    def on_signal(signum: int, _frame: object) -> None:
+        stop.set()
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    try:
+        try:
+            objects_left = rospy.get_param("/action_provider/objects_left")
+            objects_right = rospy.get_param("/action_provider/objects_right")
+        except KeyError as exc:
+            print(
+                f"hrc-bridge supportive-controller: parameter {exc} is not set (is the robot side "
+                "launched? see launch_scripts/modular_furniture.launch)",
+                file=sys.stderr,
+            )
+            return 2
+        db = ObjectDB(objects_left, objects_right)
+        timer_path = Path(opts.path) / f"timer-{opts.user}.json" if opts.path else None
+        timer = Timer(timer_path, lambda: rospy.get_rostime().to_nsec())
+        link = RobotLink(rospy, options, log)
+        controller = SupportiveController(rospy, planner, link, db, timer, options, log)
+        log(
+            f"supportive controller: {'faithful' if opts.faithful else 'default'} planner, seed {opts.seed}; "
+            f"objects left {db.left}, right {db.right}"
+        )
+        code = controller.run()
+        time.sleep(0.3)  # let the last decision reach the recorder
+        return code
+    except KeyboardInterrupt:
+        return 130
+    except ControllerError as exc:
+        print(f"hrc-bridge supportive-controller: {exc}", file=sys.stderr)
+        return 1
+    finally:
+        rospy.signal_shutdown("supportive controller exiting")
