@@ -82,10 +82,8 @@ class RecordedSession:
     decisions: list[RecordedDecision] = field(default_factory=list)
 
     @property
-    def planner_config(self) -> Any:
-        from hrc_bridge.planner.controller import PlannerConfig
-
-        return PlannerConfig.from_json(json.dumps(self.config["planner"]))
+    def seed(self) -> int:
+        return int(self.config["planner"]["planner"]["seed"])
 
 
 def load_session(path: str | Path) -> RecordedSession:
@@ -156,10 +154,8 @@ def regress(
     from hrc_bridge.planner.controller import Planner
 
     session = path if isinstance(path, RecordedSession) else load_session(path)
-    config = session.planner_config
-    if overrides:
-        config.overrides = {**config.overrides, **overrides}
-    planner = Planner(config)
+    planner = Planner.from_record(session.config["planner"], overrides)
+    planner.warm_up()
     result = RegressionResult(session, 0)
     for rec in session.decisions:
         if abs(planner.p_h - rec.p_h_before) > tolerance:

@@ -51,7 +51,7 @@ import sys
 import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -198,45 +198,75 @@ class Timer:
 # The planner, as the controller drives it
 
 
-@dataclass
-class PlannerConfig:
-    """Everything that determines the planner's decisions (published on the config topic)."""
+def apply_overrides(doc: dict[str, Any], overrides: Mapping[str, Any]) -> dict[str, Any]:
+    """A copy of a planner record (``PolicyRunner.to_dict()``) with parameters changed.
 
-    faithful: bool = False
-    seed: int = 0
-    task: str = "live"
-    overrides: dict[str, Any] = field(default_factory=dict)  # planner parameters set on the CLI
-
-    def to_json(self) -> str:
-        return json.dumps(
-            {"faithful": self.faithful, "seed": self.seed, "task": self.task, "overrides": self.overrides},
-            sort_keys=True,
-        )
-
-    @classmethod
-    def from_json(cls, text: str) -> PlannerConfig:
-        data = json.loads(text)
-        return cls(
-            bool(data["faithful"]),
-            int(data["seed"]),
-            str(data.get("task", "live")),
-            dict(data.get("overrides", {})),
-        )
+    A name is looked up among the search parameters (``PlannerConfig``: ``iterations``,
+    ``exploration``, ``seed``, ...) first, then among the model's (``SupportiveParams``:
+    ``cost_hold``, ``p_preferences``, ...); an unknown name raises :class:`ValueError`.
+    """
+    doc = json.loads(json.dumps(doc))
+    for name, value in overrides.items():
+        if name in doc["planner"]:
+            doc["planner"][name] = value
+        elif name in doc["model"]["params"]:
+            doc["model"]["params"][name] = value
+        else:
+            raise ValueError(f"unknown planner parameter {name!r}")
+    return doc
 
 
 class Planner:
-    """The supportive planner behind the controller: choose, update, and report the belief."""
+    """The supportive planner (:class:`hrc_bridge.planner.pomcp.PolicyRunner`) as the controller
+    drives it: choose, update, report the belief, and record its configuration."""
 
-    def __init__(self, config: PlannerConfig):
+    def __init__(self, runner: Any):
+        self.runner = runner
+        self.history: list[str] = []  # flat, alternating action and observation (the timer log's)
+
+    @classmethod
+    def create(
+        cls, faithful: bool = False, seed: int = 0, overrides: Mapping[str, Any] | None = None
+    ) -> Planner:
+        """The live task's planner: default (improved) or faithful mode, with parameter overrides."""
         from hrc_bridge.planner import pomcp
 
-        self.config = config
-        self.runner = pomcp.live_policy(faithful=config.faithful, seed=config.seed, **config.overrides)
-        self.history: list[str] = []
+        doc = pomcp.make_runner("live", faithful=faithful, seed=seed).to_dict()
+        return cls.from_record(apply_overrides(doc, overrides or {}))
 
-    def description(self) -> dict[str, Any]:
-        """The full planner configuration (model and solver parameters), for the record."""
-        return self.runner.describe()
+    @classmethod
+    def from_record(cls, doc: dict[str, Any], overrides: Mapping[str, Any] | None = None) -> Planner:
+        """A fresh planner from a recorded configuration (same seed: same decisions)."""
+        from hrc_bridge.planner import pomcp
+
+        if overrides:
+            doc = apply_overrides(doc, overrides)
+        doc = {**doc, "history": []}
+        return cls(pomcp.PolicyRunner.from_dict(doc))
+
+    def record(self) -> dict[str, Any]:
+        """Task, model parameters, planner parameters and seed (JSON-able)."""
+        doc = self.runner.to_dict()
+        doc["history"] = []
+        return doc
+
+    @property
+    def faithful(self) -> bool:
+        return bool(self.runner.config.faithful)
+
+    @property
+    def seed(self) -> int:
+        return int(self.runner.config.seed)
+
+    def warm_up(self) -> None:
+        self.runner.warm_up()
+
+    def start(self) -> None:
+        """Plan in the background while the robot acts (a fixed budget: decisions stay reproducible)."""
+        self.runner.start()
+
+    def stop(self) -> None:
+        self.runner.stop()
 
     def choose(self) -> tuple[str, float]:
         start = time.perf_counter()
@@ -244,23 +274,23 @@ class Planner:
         return action, time.perf_counter() - start
 
     def update(self, action: str, observation: str) -> None:
-        self.runner.step(action, observation)
+        self.runner.update(observation, action)
         self.history += [action, observation]
 
     @property
     def p_h(self) -> float:
-        return float(self.runner.p_hold())
+        return float(self.runner.p_preference)
 
     @property
     def p_finished(self) -> float:
-        return float(self.runner.p_finished())
+        return float(self.runner.p_finished)
 
     def htm_belief(self) -> tuple[list[str], list[float]]:
-        nodes, values = self.runner.htm_belief()
-        return list(nodes), [float(v) for v in values]
+        belief = self.runner.htm_belief
+        return list(belief), [float(v) for v in belief.values()]
 
     def belief(self) -> list[float]:
-        return [float(v) for v in self.runner.belief()]
+        return [float(v) for v in self.runner.belief]
 
 
 # -------------------------------------------------------------------------------------------------
@@ -542,8 +572,9 @@ class SupportiveController:
 
     def record_config(self) -> dict[str, Any]:
         return {
-            "planner": json.loads(self.planner.config.to_json()),
-            "description": self.planner.description(),
+            "planner": self.planner.record(),
+            "seed": self.planner.seed,
+            "faithful": self.planner.faithful,
             "objects_left": self.db.left,
             "objects_right": self.db.right,
             "finished_threshold": FINISHED_THRESHOLD,
@@ -601,6 +632,8 @@ class SupportiveController:
             self.link.wait_for_services()
             self.rospy.set_param("/action_provider/internal_recovery", True)
             self.link.home_both()
+            self.planner.warm_up()
+            self.planner.start()
             while self.planner.p_finished <= FINISHED_THRESHOLD:
                 if self.step >= self.options.max_steps:
                     raise ControllerError(f"no end after {self.step} decisions (--max-steps)")
@@ -618,6 +651,7 @@ class SupportiveController:
             self.log(f"aborting: {reason}")
             return 1
         finally:
+            self.planner.stop()
             self.timer.save()
             try:
                 self.link.home_both()
@@ -732,8 +766,7 @@ def main(argv: list[str] | None = None) -> int:
         print(text, flush=True)
 
     try:
-        config = PlannerConfig(opts.faithful, opts.seed, "live", dict(opts.overrides))
-        planner = Planner(config)
+        planner = Planner.create(opts.faithful, opts.seed, dict(opts.overrides))
     except (ValueError, TypeError, KeyError) as exc:
         print(f"hrc-bridge supportive-controller: bad planner configuration: {exc}", file=sys.stderr)
         return 2
