@@ -168,7 +168,10 @@ def refine_corners_lines(gray: np.ndarray, corners: np.ndarray, cells: int = MAR
         base = a + ts[:, None] * d
         grid = base[:, None, :] + offsets[None, :, None] * outward  # (n, m, 2)
         prof = cv2.remap(
-            img, grid[..., 0].astype(np.float32), grid[..., 1].astype(np.float32), cv2.INTER_LINEAR,
+            img,
+            grid[..., 0].astype(np.float32),
+            grid[..., 1].astype(np.float32),
+            cv2.INTER_LINEAR,
             borderMode=cv2.BORDER_REPLICATE,
         )
         lo, hi = prof.min(axis=1), prof.max(axis=1)
@@ -236,7 +239,10 @@ class ArucoDetector:
         """Pose of a marker with the given (4, 2) corners: (T_camera_marker, RMS reprojection px)."""
         img_pts = np.asarray(corners, dtype=np.float64).reshape(4, 1, 2)
         ok, rvec, tvec = cv2.solvePnP(
-            self._object_points, img_pts, self.camera.K, self.camera.dist_coeffs,
+            self._object_points,
+            img_pts,
+            self.camera.K,
+            self.camera.dist_coeffs,
             flags=cv2.SOLVEPNP_IPPE_SQUARE,
         )
         if not ok:
@@ -268,7 +274,11 @@ class ArucoDetector:
             for d in detections:
                 rvec = cv2.Rodrigues(d.T_camera_marker[:3, :3])[0]
                 cv2.drawFrameAxes(
-                    out, self.camera.K, self.camera.dist_coeffs, rvec, d.T_camera_marker[:3, 3],
+                    out,
+                    self.camera.K,
+                    self.camera.dist_coeffs,
+                    rvec,
+                    d.T_camera_marker[:3, 3],
                     self.marker_size / 2,
                 )
         return out
@@ -405,7 +415,11 @@ def apply_marker_texture(
 
     tex = load_marker_texture(client_id, marker_id, quiet_zone=quiet_zone)
     pb.changeVisualShape(
-        body_id, link_index, textureUniqueId=tex, rgbaColor=[1, 1, 1, 1], specularColor=[0, 0, 0],
+        body_id,
+        link_index,
+        textureUniqueId=tex,
+        rgbaColor=[1, 1, 1, 1],
+        specularColor=[0, 0, 0],
         physicsClientId=client_id,
     )
     return tex
@@ -434,12 +448,18 @@ def create_marker_body(
     if collision:
         s = marker_face_size(size, quiet_zone) / 2.0
         cs = pb.createCollisionShape(
-            pb.GEOM_BOX, halfExtents=[s, s, thickness / 2.0],
-            collisionFramePosition=[0, 0, -thickness / 2.0], physicsClientId=client_id,
+            pb.GEOM_BOX,
+            halfExtents=[s, s, thickness / 2.0],
+            collisionFramePosition=[0, 0, -thickness / 2.0],
+            physicsClientId=client_id,
         )
     body = pb.createMultiBody(
-        baseMass=mass, baseCollisionShapeIndex=cs, baseVisualShapeIndex=vs,
-        basePosition=list(position), baseOrientation=list(orientation), physicsClientId=client_id,
+        baseMass=mass,
+        baseCollisionShapeIndex=cs,
+        baseVisualShapeIndex=vs,
+        basePosition=list(position),
+        baseOrientation=list(orientation),
+        physicsClientId=client_id,
     )
     apply_marker_texture(client_id, body, -1, marker_id, quiet_zone)
     return body

@@ -313,8 +313,13 @@ def render(
         # render k times larger and average k x k blocks, as a sensor integrates over its pixel area
         k = int(supersample)
         big = PinholeCamera(
-            cam.width * k, cam.height * k, cam.fx * k, cam.fy * k,
-            cam.cx * k + (k - 1) / 2.0, cam.cy * k + (k - 1) / 2.0, cam.frame_id,
+            cam.width * k,
+            cam.height * k,
+            cam.fx * k,
+            cam.fy * k,
+            cam.cx * k + (k - 1) / 2.0,
+            cam.cy * k + (k - 1) / 2.0,
+            cam.frame_id,
         )
         out = render(client_id, T_world_camera, big, near, far, renderer, light, with_depth, 1)
         if with_depth:

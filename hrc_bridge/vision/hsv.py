@@ -6,7 +6,8 @@ order of name:
 1. BGR -> HSV (OpenCV, H in [0, 180]); ``inRange`` with inclusive bounds; if H.min > H.max the hue
    wraps through red: [0, H.max] U [H.min, 180].
 2. 3x3 morphology, one iteration per call: erode x2, dilate x4, erode x2.
-3. ``findContours`` (RETR_TREE; CHAIN_APPROX_NONE here, SIMPLE in the original: same contours); keep contours with int(area) > area_threshold.
+3. ``findContours`` (RETR_TREE; CHAIN_APPROX_NONE here, SIMPLE in the original: same contours);
+   keep contours with int(area) > area_threshold.
 4. None left: the object is not there. Otherwise merge the points of all kept contours.
 5. Pose: ``solvePnP`` (ITERATIVE, Levenberg-Marquardt) of 4 image corners against the object
    points (-W/2,-H/2,0), (-W/2,+H/2,0), (+W/2,+H/2,0), (+W/2,-H/2,0), W = long side, H = short side.
@@ -326,7 +327,9 @@ class HSVDetector:
             raise ValueError(f"expected a BGR uint8 image (H, W, 3), got {img.dtype} {img.shape}")
         h, w = img.shape[:2]
         if (w, h) != (self.camera.width, self.camera.height):
-            raise ValueError(f"image is {w}x{h} but camera_info says {self.camera.width}x{self.camera.height}")
+            raise ValueError(
+                f"image is {w}x{h} but camera_info says {self.camera.width}x{self.camera.height}"
+            )
         hsv = cv2.cvtColor(img, cv2.COLOR_BGR2HSV)
         union = np.zeros((h, w), np.uint8)
         found = []
@@ -358,7 +361,10 @@ class HSVDetector:
             corners = cv2.boxPoints(rect).astype(np.float64)
         corners = order_corners(corners)
         ok, rvec, tvec = cv2.solvePnP(
-            spec.object_points, corners.reshape(4, 1, 2), self.camera.K, self.camera.dist_coeffs,
+            spec.object_points,
+            corners.reshape(4, 1, 2),
+            self.camera.K,
+            self.camera.dist_coeffs,
             flags=cv2.SOLVEPNP_ITERATIVE,
         )
         if not ok or not np.all(np.isfinite(tvec)) or float(tvec[2, 0]) <= 0:
@@ -367,7 +373,11 @@ class HSVDetector:
         T[:3, :3] = cv2.Rodrigues(rvec)[0]
         T[:3, 3] = tvec.reshape(3)
         area = float(sum(cv2.contourArea(c) for c in contours))
-        rect_t = ((float(rect[0][0]), float(rect[0][1])), (float(rect[1][0]), float(rect[1][1])), float(rect[2]))
+        rect_t = (
+            (float(rect[0][0]), float(rect[0][1])),
+            (float(rect[1][0]), float(rect[1][1])),
+            float(rect[2]),
+        )
         return ObjectDetection(
             spec.name, spec.object_id, np.array(rect_t[0]), corners, T, area, method, rect_t
         )
@@ -391,7 +401,9 @@ class HSVDetector:
 # simulation colours ---------------------------------------------------------------------------------
 
 
-def shading_factor(normal: Sequence[float] = (0.0, 0.0, 1.0), light: Mapping[str, Any] | None = None) -> float:
+def shading_factor(
+    normal: Sequence[float] = (0.0, 0.0, 1.0), light: Mapping[str, Any] | None = None
+) -> float:
     """TinyRenderer's brightness factor of a face with this world normal (no specular)."""
     settings = dict(DEFAULT_LIGHT)
     if light:
@@ -415,7 +427,7 @@ def target_hsv(spec: ObjectSpec) -> tuple[int, int, int]:
         return RENDER_HSV[spec.name]
     lo, hi = spec.hsv.h
     h = ((lo + hi + 180) / 2) % 180 if spec.hsv.wraps else (lo + hi) / 2
-    return int(round(h)), int(round(sum(spec.hsv.s) / 2)), int(round(sum(spec.hsv.v) / 2))
+    return round(h), round(sum(spec.hsv.s) / 2), round(sum(spec.hsv.v) / 2)
 
 
 def object_rgba(
@@ -466,11 +478,20 @@ def create_object_body(
     h = DEFAULT_HEIGHTS.get(obj.name, 0.03) if height is None else float(height)
     half = [obj.width / 2.0, obj.height / 2.0, h / 2.0]
     vs = pb.createVisualShape(
-        pb.GEOM_BOX, halfExtents=half, rgbaColor=object_rgba(obj), specularColor=[0, 0, 0],
+        pb.GEOM_BOX,
+        halfExtents=half,
+        rgbaColor=object_rgba(obj),
+        specularColor=[0, 0, 0],
         physicsClientId=client_id,
     )
-    cs = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=half, physicsClientId=client_id) if collision else -1
+    cs = (
+        pb.createCollisionShape(pb.GEOM_BOX, halfExtents=half, physicsClientId=client_id) if collision else -1
+    )
     return pb.createMultiBody(
-        baseMass=mass, baseCollisionShapeIndex=cs, baseVisualShapeIndex=vs,
-        basePosition=list(position), baseOrientation=list(orientation), physicsClientId=client_id,
+        baseMass=mass,
+        baseCollisionShapeIndex=cs,
+        baseVisualShapeIndex=vs,
+        basePosition=list(position),
+        baseOrientation=list(orientation),
+        physicsClientId=client_id,
     )
