@@ -1,0 +1,357 @@
+"""``hrc-bridge demo``: the paper's live experiment, Conditions A and B, in simulation.
+
+Runs ``launch_scripts/supportive.launch`` (robot process with a pybullet Baxter, ArUco and HSV
+detectors, the simulated builder, the planner and a recorder) once per condition, each on a
+loopback graph of its own (a free port: no router, no ROS, nothing else on the machine disturbed).
+Condition A's builder wants the robot to hold; Condition B's does not and presses the lower cuff
+(the paper's error signal) when it holds. While a session runs, each decision is shown as it comes;
+afterwards the demo prints the paper's history table (action, observation, p_H) per condition and
+the results table (completion time in sim time, number of robot actions) beside the paper's
+(649 s / 21 actions in A, 747 s / 14 in B), checks the outcome the paper reports, and writes the two
+session bags to ``sessions/`` and a PNG of p_H over time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import json
+import os
+import re
+import sys
+import threading
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import IO, Any
+
+__all__ = ["ConditionResult", "main", "run_condition"]
+
+PAPER = {"A": {"time": 649.0, "actions": 21}, "B": {"time": 747.0, "actions": 14}}
+SIMULATED = (
+    "simulated here: the Baxter robot and its hand cameras (pybullet), the camera detectors running on "
+    "rendered images, the human builder (seeded; her hold preference set by the condition), speech "
+    "(text on /svox_tts/speech_output and /speech_to_text/transcript, no audio)"
+)
+STEP_LINE = re.compile(r"^\[supportive_controller\] (step \d+: .*)$")
+TOOLS = ("screws", "screwdriver", "joints")
+
+
+@dataclass
+class ConditionResult:
+    """One condition's session, read back from its bag and its timer log."""
+
+    condition: str
+    seed: int
+    bag: str
+    exit_code: int
+    exit_reason: str
+    wall_time: float
+    decisions: list[dict[str, Any]] = field(default_factory=list)
+    completion_time: float = 0.0  # sim seconds from start to the planner's stop
+    robot_actions: int = 0
+    final_p_h: float = 0.0
+    checks: dict[str, bool] = field(default_factory=dict)
+    problems: list[str] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return self.exit_code == 0 and all(self.checks.values())
+
+    @property
+    def sim_speed(self) -> float:
+        return self.completion_time / self.wall_time if self.wall_time else 0.0
+
+
+class _Progress(io.TextIOBase):
+    """The launcher's output sink: keeps everything in a log, shows the planner's steps live."""
+
+    def __init__(self, condition: str, log: IO[str], show: bool, out: IO[str]):
+        self.condition, self.log, self.show, self.out = condition, log, show, out
+        self.buffer_ = ""
+        self.lock = threading.Lock()
+        self.steps = 0
+
+    def writable(self) -> bool:
+        return True
+
+    def write(self, text: str) -> int:
+        with self.lock:
+            self.log.write(text)
+            self.buffer_ += text
+            while "\n" in self.buffer_:
+                line, self.buffer_ = self.buffer_.split("\n", 1)
+                match = STEP_LINE.match(line)
+                if match:
+                    self.steps += 1
+                    if self.show:
+                        self.out.write(f"  [{self.condition}] {match.group(1)}\n")
+                        self.out.flush()
+                elif self.show and (" has died" in line or "respawning" in line or "Traceback" in line):
+                    self.out.write(f"  [{self.condition}] {line}\n")
+        return len(text)
+
+    def flush(self) -> None:
+        self.log.flush()
+
+
+def run_condition(
+    condition: str,
+    seed: int,
+    out_dir: Path,
+    realtime: float = 0.0,
+    timeout: float = 1800.0,
+    show: bool = True,
+    out: IO[str] | None = None,
+    extra_args: dict[str, str] | None = None,
+) -> ConditionResult:
+    """Launch one session of supportive.launch on an isolated graph; read back its bag."""
+    from hrc_bridge.launch import LAUNCH_SCRIPTS, Launcher, load_launch
+
+    out = out or sys.stdout
+    out_dir.mkdir(parents=True, exist_ok=True)
+    bag = out_dir / f"session_{condition}.bag"
+    for stale in (bag, bag.with_name(bag.name + ".active")):
+        if stale.exists():
+            stale.unlink()
+    args = {
+        "condition": condition,
+        "seed": str(seed),
+        "realtime": str(realtime),
+        "bag": str(bag),
+        "log_path": str(out_dir),
+        "user": f"demo_{condition}",
+        **(extra_args or {}),
+    }
+    config = load_launch(LAUNCH_SCRIPTS / "supportive.launch", args)
+    with open(out_dir / f"session_{condition}.log", "w") as log:
+        progress = _Progress(condition, log, show, out)
+        launcher = Launcher(config, isolated=True, out=progress, sigint_timeout=20.0)
+        start = time.monotonic()
+        try:
+            launcher.start()
+            launcher.spin(timeout=timeout)
+        finally:
+            launcher.shutdown()
+        wall = time.monotonic() - start
+    result = ConditionResult(condition, seed, str(bag), launcher.exit_code, launcher.exit_reason, wall)
+    _read_back(result, out_dir / f"timer-demo_{condition}.json")
+    return result
+
+
+def _read_back(result: ConditionResult, timer_path: Path) -> None:
+    from hrc_bridge.bag.regress import SessionError, load_session
+
+    try:
+        session = load_session(result.bag)
+    except SessionError as exc:
+        result.problems.append(str(exc))
+        result.checks["session recorded"] = False
+        return
+    result.decisions = [asdict(d) for d in session.decisions]
+    decisions = session.decisions
+    result.robot_actions = sum(1 for d in decisions if d.robot_action)
+    result.final_p_h = decisions[-1].p_h
+    result.completion_time = decisions[-1].end - decisions[0].start
+    if timer_path.is_file():
+        records = json.loads(timer_path.read_text())
+        stops = [r for r in records if r["value"] == "Stop"]
+        if stops:
+            result.completion_time = float(stops[-1]["elapsed"])
+    ok = [d for d in decisions if d.observation == "none"]
+    brought = {d.action.split(" ", 1)[1] for d in ok if d.action.startswith("bring ")}
+    cleared = {d.action.split(" ", 1)[1] for d in ok if d.action.startswith("clear ")}
+    legs = sum(1 for d in ok if d.action == "bring leg")
+    holds = [d for d in decisions if d.action.startswith("hold")]
+    result.checks["task finished (P(done) > 0.8)"] = result.exit_code == 0 and decisions[-1].p_finished > 0.8
+    result.checks["4 legs and the top brought"] = legs >= 4 and "top" in brought
+    result.checks["every tool brought"] = all(t in brought for t in TOOLS)
+    result.checks["workspace cleared"] = all(t in cleared for t in TOOLS)
+    if result.condition == "A":
+        result.checks["the robot holds"] = any(d.observation == "none" for d in holds)
+        result.checks["final p_H > 0.9"] = result.final_p_h > 0.9
+    else:
+        first_fail = next(
+            (i for i, d in enumerate(decisions) if d.action.startswith("hold") and d.observation == "fail"),
+            None,
+        )
+        if first_fail is None:
+            result.checks["a hold fails (the builder's error signal)"] = not holds
+            result.checks["no hold"] = not holds
+        else:
+            result.checks["p_H < 0.1 after the failed hold"] = decisions[first_fail].p_h < 0.1
+            result.checks["no hold after the failed hold"] = not any(
+                d.action.startswith("hold") for d in decisions[first_fail + 1 :]
+            )
+
+
+# -------------------------------------------------------------------------------------------------
+# Output
+
+
+def history_table(results: list[ConditionResult]) -> str:
+    """The paper's Table II: per condition, action / observation / p_H, side by side."""
+    cols = []
+    for r in results:
+        rows = [(d["action"], d["observation"], f"{d['p_h']:.2f}") for d in r.decisions]
+        cols.append((f"Condition {r.condition} ({'hold' if r.condition == 'A' else 'no-hold'})", rows))
+    height = max(len(rows) for _, rows in cols) if cols else 0
+    widths = [(18, 9, 5)] * len(cols)
+    head1 = "  ".join(f"{title:<{sum(w) + 4}}" for (title, _), w in zip(cols, widths))
+    head2 = "  ".join(f"{'action':<{w[0]}}  {'obs':<{w[1]}}  {'p_H':>{w[2]}}" for w in widths)
+    lines = [head1.rstrip(), head2, "  ".join("-" * (sum(w) + 4) for w in widths)]
+    for i in range(height):
+        cells = []
+        for (_, rows), w in zip(cols, widths):
+            a, o, p = rows[i] if i < len(rows) else ("", "", "")
+            cells.append(f"{a:<{w[0]}}  {o:<{w[1]}}  {p:>{w[2]}}")
+        lines.append("  ".join(cells).rstrip())
+    return "\n".join(lines)
+
+
+def results_table(results: list[ConditionResult]) -> str:
+    """The paper's Table I beside ours."""
+    lines = [f"{'':<30}" + "".join(f"{'Condition ' + r.condition:>22}" for r in results)]
+    lines.append(
+        f"{'completion time (sim) [s]':<30}"
+        + "".join(f"{r.completion_time:>12.0f} (paper {PAPER[r.condition]['time']:.0f})" for r in results)
+    )
+    lines.append(
+        f"{'robot actions':<30}"
+        + "".join(f"{r.robot_actions:>13d} (paper {PAPER[r.condition]['actions']:d})" for r in results)
+    )
+    lines.append(f"{'decisions':<30}" + "".join(f"{len(r.decisions):>22d}" for r in results))
+    lines.append(f"{'final p_H':<30}" + "".join(f"{r.final_p_h:>22.2f}" for r in results))
+    lines.append(f"{'wall time [s]':<30}" + "".join(f"{r.wall_time:>22.1f}" for r in results))
+    lines.append(f"{'sim time / wall time':<30}" + "".join(f"{r.sim_speed:>21.1f}x" for r in results))
+    return "\n".join(lines)
+
+
+def plot_p_h(results: list[ConditionResult], path: Path) -> None:
+    """p_H (after each observation) over sim time, one line per condition, holds marked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 4), dpi=100)
+    for r in results:
+        if not r.decisions:
+            continue
+        t0 = r.decisions[0]["start"]
+        xs = [0.0] + [d["end"] - t0 for d in r.decisions]
+        ys = [r.decisions[0]["p_h_before"]] + [d["p_h"] for d in r.decisions]
+        (line,) = ax.step(xs, ys, where="post", label=f"Condition {r.condition}")
+        holds = [
+            (d["end"] - t0, d["p_h"], d["observation"]) for d in r.decisions if d["action"].startswith("hold")
+        ]
+        for x, y, o in holds:
+            ax.plot(x, y, "x" if o == "fail" else "o", color=line.get_color())
+    ax.set_xlabel("sim time [s]")
+    ax.set_ylabel("p_H (belief: the human wants holds)")
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_title("Hold preference estimate during the session (o hold, x failed hold)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+# -------------------------------------------------------------------------------------------------
+# CLI
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``hrc-bridge demo [--condition A|B|both] [--seed N] [--realtime F] [--json] [--out DIR]``."""
+    parser = argparse.ArgumentParser(
+        prog="hrc-bridge demo",
+        description="Run the paper's live experiment in simulation: Condition A (the builder wants "
+        "holds) then Condition B (she does not), each a full session of supportive.launch on a "
+        "loopback graph of its own. Prints the history and results tables, writes the session bags "
+        "and a PNG of p_H to the output directory.",
+    )
+    parser.add_argument("--condition", choices=("A", "B", "both"), default="both")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the world, the builder and the planner")
+    parser.add_argument(
+        "--realtime",
+        type=float,
+        default=0.0,
+        help="real-time factor of the simulation (1 = real time; 0 = as fast as possible)",
+    )
+    parser.add_argument("--json", action="store_true", help="print the results as JSON instead of tables")
+    parser.add_argument(
+        "--out",
+        default=os.environ.get("HRC_BRIDGE_SESSIONS", "sessions"),
+        help="output directory for bags, logs and the plot (default: sessions)",
+    )
+    parser.add_argument("--timeout", type=float, default=1800.0, help="wall seconds allowed per condition")
+    parser.add_argument(
+        "--faithful", action="store_true", help="the original planner (see supportive-controller)"
+    )
+    opts = parser.parse_args(argv)
+    if opts.realtime < 0:
+        print("hrc-bridge demo: --realtime must be >= 0", file=sys.stderr)
+        return 2
+    out_dir = Path(opts.out)
+    conditions = ["A", "B"] if opts.condition == "both" else [opts.condition]
+    show = not opts.json
+    say = (lambda text: print(text, flush=True)) if show else (lambda text: None)
+    say(
+        f"hrc-bridge demo: the supportive session of the paper, Condition{'s' if len(conditions) > 1 else ''} "
+        f"{' and '.join(conditions)} (seed {opts.seed}, "
+        f"{'as fast as possible' if not opts.realtime else f'{opts.realtime:g}x real time'})"
+    )
+    say(f"  {SIMULATED}; nothing else is simulated: planner, transport, launch and recorder are the product.")
+    results = []
+    from hrc_bridge.launch import LaunchError
+
+    for condition in conditions:
+        say(
+            f"\nCondition {condition}: {'the builder wants holds' if condition == 'A' else 'the builder does not want holds'}"
+        )
+        try:
+            result = run_condition(
+                condition,
+                opts.seed,
+                out_dir,
+                opts.realtime,
+                opts.timeout,
+                show,
+                extra_args={"faithful": "true"} if opts.faithful else None,
+            )
+        except LaunchError as exc:
+            print(f"hrc-bridge demo: {exc}", file=sys.stderr)
+            return 2
+        results.append(result)
+        say(
+            f"  -> {result.exit_reason}; {len(result.decisions)} decisions, bag {result.bag}, "
+            f"log {out_dir / f'session_{condition}.log'}"
+        )
+    plot = out_dir / "p_hold.png"
+    if any(r.decisions for r in results):
+        plot_p_h(results, plot)
+    if opts.json:
+        print(
+            json.dumps(
+                {
+                    "results": [
+                        {**asdict(r), "ok": r.ok, "sim_speed": r.sim_speed, "paper": PAPER[r.condition]}
+                        for r in results
+                    ],
+                    "plot": str(plot),
+                    "simulated": SIMULATED,
+                },
+                indent=1,
+            )
+        )
+    else:
+        say("\nHistories (the paper's Table II):\n" + history_table(results))
+        say("\nResults (the paper's Table I):\n" + results_table(results))
+        for r in results:
+            for check, passed in r.checks.items():
+                say(f"  [{'ok' if passed else 'FAILED'}] Condition {r.condition}: {check}")
+            for problem in r.problems:
+                say(f"  [FAILED] Condition {r.condition}: {problem}")
+        say(f"\nbags: {', '.join(r.bag for r in results)}; plot: {plot}")
+    return 0 if all(r.ok for r in results) else 1
