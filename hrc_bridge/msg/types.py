@@ -77,10 +77,12 @@ class Registry:
         self._md5: dict[str, str] = {}
         self._classes: dict[str, type[Message]] = {}
         self._srv_classes: dict[str, type[ServiceDefinition]] = {}
+        self._packages: frozenset[str] | None = None
 
     # --- specs ---------------------------------------------------------------------------------
     def add_msg(self, spec: MsgSpec) -> None:
         self.msgs[spec.full_name] = spec
+        self._packages = None
 
     def add_srv(self, spec: SrvSpec) -> None:
         self.srvs[spec.full_name] = spec
@@ -202,6 +204,14 @@ class Registry:
     # --- listing -----------------------------------------------------------------------------
     def message_names(self) -> Iterator[str]:
         yield from self.msgs
+
+    def packages(self) -> frozenset[str]:
+        """Packages with at least one message or service (cached until a type is added)."""
+        packages = self._packages
+        if packages is None:
+            names = [*self.message_names(), *self.srvs]
+            packages = self._packages = frozenset(n.split("/")[0] for n in names)
+        return packages
 
 
 class GlobalRegistry(Registry):

@@ -22,8 +22,7 @@ def known_packages() -> set[str]:
     """Packages that have messages or services (bundled, Noetic or registered)."""
     from hrc_bridge.msg import registry
 
-    reg = registry()
-    return {n.split("/")[0] for n in reg.message_names()} | {n.split("/")[0] for n in reg.srvs}
+    return registry().packages()
 
 
 def _type_module_getattr(package: str, kind: str):
