@@ -48,6 +48,7 @@ def check_types(reader: Reader) -> list[Finding]:
                     conn.topic,
                     conn.type,
                     "unknown type (not in the bundled definitions); it decodes from the bag's own definition",
+                    fatal=False,
                 )
             )
             continue

@@ -48,10 +48,14 @@ def _median(values: list[float]) -> float:
 
 def topic_frequencies(reader: Reader) -> dict[str, float]:
     """Median message rate per topic (Hz), from the index as ``rosbag info --freq`` computes it."""
+    # rosbag's per-connection index: sorted within each chunk, chunks in file order
     per_conn: dict[int, list[int]] = {c.id: [] for c in reader.connections}
     for chunk in reader.chunks:
+        in_chunk: dict[int, list[int]] = {}
         for t, _, cid in chunk.entries:
-            per_conn[cid].append(t)
+            in_chunk.setdefault(cid, []).append(t)
+        for cid, stamps in in_chunk.items():
+            per_conn[cid].extend(sorted(stamps))
     freqs: dict[str, float] = {}
     for topic, info in reader.topics.items():
         stamps = [t / 1e9 for t in heapq.merge(*(per_conn[c.id] for c in info.connections))]
