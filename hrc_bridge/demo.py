@@ -18,6 +18,8 @@ import io
 import json
 import os
 import re
+import signal
+import subprocess
 import sys
 import threading
 import time
@@ -71,6 +73,7 @@ class _Progress(io.TextIOBase):
         self.buffer_ = ""
         self.lock = threading.Lock()
         self.steps = 0
+        self.exit_reason = ""
 
     def writable(self) -> bool:
         return True
@@ -82,6 +85,8 @@ class _Progress(io.TextIOBase):
             while "\n" in self.buffer_:
                 line, self.buffer_ = self.buffer_.split("\n", 1)
                 match = STEP_LINE.match(line)
+                if line.startswith("[launch] shutting down: "):
+                    self.exit_reason = line[len("[launch] shutting down: ") :]
                 if match:
                     self.steps += 1
                     if self.show:
@@ -105,8 +110,12 @@ def run_condition(
     out: IO[str] | None = None,
     extra_args: dict[str, str] | None = None,
 ) -> ConditionResult:
-    """Launch one session of supportive.launch on an isolated graph; read back its bag."""
-    from hrc_bridge.launch import LAUNCH_SCRIPTS, Launcher, load_launch
+    """One session of supportive.launch, launched on a graph of its own; its bag read back.
+
+    The launcher runs as a subprocess (``hrc-bridge launch --isolated``) so that each condition has
+    its own Zenoh session and port, and the demo process stays off the graph.
+    """
+    from hrc_bridge.launch import LAUNCH_SCRIPTS, load_launch
 
     out = out or sys.stdout
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -123,20 +132,58 @@ def run_condition(
         "user": f"demo_{condition}",
         **(extra_args or {}),
     }
-    config = load_launch(LAUNCH_SCRIPTS / "supportive.launch", args)
+    launch_file = LAUNCH_SCRIPTS / "supportive.launch"
+    load_launch(launch_file, args)  # bad arguments fail here, with file and line, before anything starts
+    cmd = [
+        sys.executable,
+        "-m",
+        "hrc_bridge",
+        "launch",
+        "--isolated",
+        "--sigint-timeout",
+        "20",
+        str(launch_file),
+        *(f"{k}:={v}" for k, v in args.items()),
+    ]
+    reason = ""
     with open(out_dir / f"session_{condition}.log", "w") as log:
         progress = _Progress(condition, log, show, out)
-        launcher = Launcher(config, isolated=True, out=progress, sigint_timeout=20.0)
         start = time.monotonic()
+        proc = subprocess.Popen(
+            cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL
+        )
+        assert proc.stdout is not None
+        reader = threading.Thread(target=_pump, args=(proc.stdout, progress), daemon=True)
+        reader.start()
         try:
-            launcher.start()
-            launcher.spin(timeout=timeout)
+            proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            reason = f"timed out after {timeout:g} s"
+            proc.send_signal(signal.SIGINT)
+            try:
+                proc.wait(60)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait(10)
+        except KeyboardInterrupt:
+            proc.send_signal(signal.SIGINT)
+            proc.wait(60)
+            raise
         finally:
-            launcher.shutdown()
+            reader.join(10)
         wall = time.monotonic() - start
-    result = ConditionResult(condition, seed, str(bag), launcher.exit_code, launcher.exit_reason, wall)
+    code = proc.returncode if not reason else 124
+    result = ConditionResult(
+        condition, seed, str(bag), code, reason or progress.exit_reason or f"exit {code}", wall
+    )
     _read_back(result, out_dir / f"timer-demo_{condition}.json")
     return result
+
+
+def _pump(stream: IO[bytes], sink: _Progress) -> None:
+    for raw in iter(stream.readline, b""):
+        sink.write(raw.decode(errors="replace"))
+    stream.close()
 
 
 def _read_back(result: ConditionResult, timer_path: Path) -> None:
@@ -197,12 +244,12 @@ def history_table(results: list[ConditionResult]) -> str:
         cols.append((f"Condition {r.condition} ({'hold' if r.condition == 'A' else 'no-hold'})", rows))
     height = max(len(rows) for _, rows in cols) if cols else 0
     widths = [(18, 9, 5)] * len(cols)
-    head1 = "  ".join(f"{title:<{sum(w) + 4}}" for (title, _), w in zip(cols, widths))
+    head1 = "  ".join(f"{title:<{sum(w) + 4}}" for (title, _), w in zip(cols, widths, strict=True))
     head2 = "  ".join(f"{'action':<{w[0]}}  {'obs':<{w[1]}}  {'p_H':>{w[2]}}" for w in widths)
     lines = [head1.rstrip(), head2, "  ".join("-" * (sum(w) + 4) for w in widths)]
     for i in range(height):
         cells = []
-        for (_, rows), w in zip(cols, widths):
+        for (_, rows), w in zip(cols, widths, strict=True):
             a, o, p = rows[i] if i < len(rows) else ("", "", "")
             cells.append(f"{a:<{w[0]}}  {o:<{w[1]}}  {p:>{w[2]}}")
         lines.append("  ".join(cells).rstrip())
@@ -298,7 +345,7 @@ def main(argv: list[str] | None = None) -> int:
     show = not opts.json
     say = (lambda text: print(text, flush=True)) if show else (lambda text: None)
     say(
-        f"hrc-bridge demo: the supportive session of the paper, Condition{'s' if len(conditions) > 1 else ''} "
+        f"hrc-bridge demo: the paper's supportive session, Condition{'s' if len(conditions) > 1 else ''} "
         f"{' and '.join(conditions)} (seed {opts.seed}, "
         f"{'as fast as possible' if not opts.realtime else f'{opts.realtime:g}x real time'})"
     )
@@ -307,9 +354,7 @@ def main(argv: list[str] | None = None) -> int:
     from hrc_bridge.launch import LaunchError
 
     for condition in conditions:
-        say(
-            f"\nCondition {condition}: {'the builder wants holds' if condition == 'A' else 'the builder does not want holds'}"
-        )
+        say(f"\nCondition {condition}: the builder {'wants' if condition == 'A' else 'does not want'} holds")
         try:
             result = run_condition(
                 condition,

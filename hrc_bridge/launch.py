@@ -907,7 +907,9 @@ class Launcher:
             self._spawn(proc)
 
     def _start_core(self) -> None:
-        # The Core reads the graph configuration from this process's environment.
+        # The Core joins the graph through this process's Zenoh session, which reads the graph
+        # configuration from the environment when it first opens: set it before. (A session this
+        # process has already opened keeps its graph; run the CLI in a subprocess to isolate.)
         for key in ("HRC_BRIDGE_ZENOH_PORT", "HRC_BRIDGE_ZENOH_CONFIG", "HRC_BRIDGE_NS"):
             self._saved_env[key] = os.environ.get(key)
             if key in self.env:
@@ -916,13 +918,8 @@ class Launcher:
                 os.environ.pop(key, None)
         from hrc_bridge.transport.core import Core
 
-        self.core = Core()
+        self.core = Core(params=dict(self.config.params))
         self.core.start()
-        set_param = _param_setter(self.core)
-        for name in self.config.deleted:
-            _param_deleter(self.core)(name)
-        for name, value in self.config.params.items():
-            set_param(name, value)
 
     def _spawn(self, proc: _Proc) -> None:
         spec = proc.spec
@@ -1063,37 +1060,6 @@ def _signal_group(popen: subprocess.Popen[bytes], sig: signal.Signals) -> None:
     try:
         os.killpg(popen.pid, sig)
     except (ProcessLookupError, PermissionError):
-        pass
-
-
-def _param_setter(core: Any) -> Callable[[str, Any], None]:
-    """The embedded Core's way of setting a parameter."""
-    for attr in ("set_param", "params"):
-        target = getattr(core, attr, None)
-        if callable(target):
-            return target
-        if target is not None and callable(getattr(target, "set", None)):
-            return target.set
-        if target is not None and callable(getattr(target, "set_param", None)):
-            return target.set_param
-    raise RuntimeError("hrc_bridge.transport.core.Core offers no way to set parameters")
-
-
-def _param_deleter(core: Any) -> Callable[[str], None]:
-    for attr in ("delete_param", "params"):
-        target = getattr(core, attr, None)
-        if callable(target):
-            return lambda name: _ignore_missing(target, name)
-        for method in ("delete", "delete_param"):
-            if target is not None and callable(getattr(target, method, None)):
-                return lambda name, f=getattr(target, method): _ignore_missing(f, name)
-    return lambda name: None
-
-
-def _ignore_missing(func: Callable[[str], Any], name: str) -> None:
-    try:
-        func(name)
-    except KeyError:
         pass
 
 
