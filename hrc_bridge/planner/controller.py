@@ -436,7 +436,9 @@ class RobotLink:
 
     def proxy(self, arm: str) -> Any:
         if arm not in self.proxies:
-            self.proxies[arm] = self.rospy.ServiceProxy(f"/action_provider/service_{arm}", self.doaction)
+            self.proxies[arm] = self.rospy.ServiceProxy(
+                f"/action_provider/service_{arm}", self.doaction, timeout=self.options.call_timeout
+            )
         return self.proxies[arm]
 
     def wait_for_services(self, arms: Sequence[str] = ("left", "right")) -> None:
@@ -488,7 +490,9 @@ class RobotLink:
     def say(self, sentence: str, wait: bool = True) -> None:
         def speak() -> None:
             try:
-                proxy = self.rospy.ServiceProxy("/svox_tts/speech", self.speech_type)
+                proxy = self.rospy.ServiceProxy(
+                    "/svox_tts/speech", self.speech_type, timeout=self.options.speech_timeout
+                )
                 result: list[Any] = []
                 worker = threading.Thread(target=lambda: result.append(_speak(proxy, sentence)), daemon=True)
                 worker.start()
