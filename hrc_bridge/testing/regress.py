@@ -47,7 +47,9 @@ class SessionRegress:
     def __call__(self, bag: str | Path, tolerance: float = 1e-6, **overrides: Any) -> RegressionResult:
         return regress(self.session(bag), overrides or None, tolerance)
 
-    def assert_identical(self, bag: str | Path, tolerance: float = 1e-6, **overrides: Any) -> RegressionResult:
+    def assert_identical(
+        self, bag: str | Path, tolerance: float = 1e-6, **overrides: Any
+    ) -> RegressionResult:
         """Fail the test with the first differing decision unless the re-planned session is identical."""
         result = self(bag, tolerance, **overrides)
         if not result.identical:
