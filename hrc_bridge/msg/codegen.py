@@ -67,9 +67,10 @@ _NUMPY_CODES = {"b": "i1", "B": "u1", "h": "i2", "H": "u2", "i": "i4", "I": "u4"
                 "f": "f4", "d": "f8", "?": "u1"}
 
 
-def _truncated(type_name: str, what: str, need: int, have: int) -> DeserializationError:
+def _truncated(type_name: str, what: str, need: int, pos: int, size: int) -> DeserializationError:
     return DeserializationError(
-        f"{type_name}: truncated data: {what} needs {need} bytes at offset, only {have} left"
+        f"{type_name}: truncated data: {what} needs {need} bytes at offset {pos}, "
+        f"only {size - pos} of {size} left"
     )
 
 
@@ -247,7 +248,7 @@ class _DeserializeGen(_Writer):
 
     def check_bytes(self, depth: int, need: str, what: str) -> None:
         self.emit(depth, f"if pos + {need} > _len:")
-        self.emit(depth + 1, f"raise _truncated({self.type_name!r}, {what!r}, {need}, _len - pos)")
+        self.emit(depth + 1, f"raise _truncated({self.type_name!r}, {what!r}, {need}, pos, _len)")
 
     def new_time(self, depth: int, target: str, kind: str) -> None:
         var = self.var("_t")

@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import pickle
 
+import oracle
 import pytest
 
 import hrc_bridge.msg as m
-import oracle
-from hrc_bridge.msg.spec import PRIMITIVE_CODES, split_type
+from hrc_bridge.msg.spec import split_type
 
 pytestmark = oracle.requires_ros1
 
@@ -151,7 +151,7 @@ def genpy_results() -> tuple[dict, dict, dict]:
 
 
 def test_msg_interop_every_bundled_type_is_compared(genpy_results):
-    trees, _, results = genpy_results
+    _trees, _, results = genpy_results
     reg = m.registry()
     bundled = {n for n in reg.bundled if n not in reg.srvs} | set(reg.service_halves)
     missing = sorted(n for n in bundled if results.get(n) is None)
@@ -160,7 +160,7 @@ def test_msg_interop_every_bundled_type_is_compared(genpy_results):
 
 
 def test_msg_interop_same_bytes_as_genpy(genpy_results):
-    trees, ours, results = genpy_results
+    _trees, ours, results = genpy_results
     compared = 0
     for name, res in results.items():
         if res is None:
