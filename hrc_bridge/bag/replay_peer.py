@@ -1,0 +1,307 @@
+"""``hrc-bridge replay-peer BAG``: a recorded robot and human, served to a live planner.
+
+The peer stands in for everything the planner talks to in a session bag: it serves the
+``DoAction`` services ``/action_provider/service_left|right`` and ``/svox_tts/speech`` with the
+recorded responses, and replays the human (upper/lower cuff presses, speech transcripts) at the
+recorded moments. Every recorded event is anchored to the stimulus before it (a call from the
+planner: a ``DoAction`` or a ``Speech`` request); when the live planner makes the matching call,
+the events of that anchor are replayed at the same sim-time offsets, and the call is answered after
+the recorded duration. So a planner that decides as the recorded one did gets the very same session
+back, and one that departs is told at once (the peer logs the first unexpected call and answers it
+``success=False``).
+
+The peer also publishes ``/clock`` (``--speed`` sim seconds per wall second, default 10): run the
+planner with ``/use_sim_time`` set, as ``launch_scripts/replay.launch`` does. Its exit code is 0 if
+every call matched the recording, 1 otherwise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import bisect
+import heapq
+import sys
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+__all__ = ["Anchor", "Recording", "ReplayPeer", "load_recording", "main"]
+
+ARMS = ("left", "right")
+DOACTION = {f"/action_provider/service_{arm}": arm for arm in ARMS}
+SPEECH = "/svox_tts/speech"
+BUTTONS = [f"/robot/digital_io/{arm}_{cuff}_button/state" for arm in ARMS for cuff in ("upper", "lower")]
+TRANSCRIPT = "/speech_to_text/transcript"
+
+
+@dataclass
+class Anchor:
+    """A recorded call of the planner, its response and the human events that followed it."""
+
+    service: str
+    key: tuple[Any, ...]  # what must match: (action, objects) or (mode, sentence)
+    time: float  # sim time of the request
+    response: Any = None
+    response_delay: float | None = None  # sim seconds from request to response
+    events: list[tuple[float, str, Any]] = field(default_factory=list)  # (offset, topic, message)
+
+
+@dataclass
+class Recording:
+    """The replayable content of a session bag."""
+
+    path: str
+    start: float  # sim time of the first message
+    prelude: list[tuple[float, str, Any]] = field(default_factory=list)  # events before any call
+    anchors: dict[str, list[Anchor]] = field(default_factory=dict)  # per service, in call order
+
+
+def _request_key(service: str, msg: Any) -> tuple[Any, ...]:
+    if service == SPEECH:
+        return (int(msg.mode), str(msg.string))
+    return (str(msg.action), tuple(int(o) for o in msg.objects))
+
+
+def load_recording(path: str | Path) -> Recording:
+    """Read the calls, responses and human events of a session bag (sim times via ``/clock``)."""
+    from hrc_bridge.bag import Bag
+
+    services = [*DOACTION, SPEECH]
+    topics = [f"{s}/request" for s in services] + [f"{s}/response" for s in services] + BUTTONS + [TRANSCRIPT]
+    clock_bag: list[float] = []
+    clock_sim: list[float] = []
+    raw: list[tuple[float, str, Any]] = []
+    with Bag(path) as bag:
+        for topic, msg, t in bag.read_messages(topics=[*topics, "/clock"]):
+            if topic == "/clock":
+                clock_bag.append(t.to_sec())
+                clock_sim.append(msg.clock.to_sec())
+            else:
+                raw.append((t.to_sec(), topic, msg))
+
+    def sim(bag_time: float) -> float:
+        if not clock_bag:
+            return bag_time
+        i = bisect.bisect_right(clock_bag, bag_time) - 1
+        if i < 0:
+            return clock_sim[0]
+        return clock_sim[i] + min(bag_time - clock_bag[i], 0.05)  # between ticks: little sim time passes
+
+    events = [(sim(t), topic, msg) for t, topic, msg in raw]
+    events.sort(key=lambda e: e[0])
+    rec = Recording(str(path), events[0][0] if events else 0.0, anchors={s: [] for s in services})
+    pending: dict[str, list[Anchor]] = {s: [] for s in services}
+    last: Anchor | None = None
+    last_button: dict[str, int] = {}
+    for t, topic, msg in events:
+        service, _, kind = topic.rpartition("/")
+        if kind == "request" and service in rec.anchors:
+            anchor = Anchor(service, _request_key(service, msg), t)
+            rec.anchors[service].append(anchor)
+            pending[service].append(anchor)
+            last = anchor
+        elif kind == "response" and service in rec.anchors:
+            if pending[service]:
+                anchor = pending[service].pop(0)
+                anchor.response, anchor.response_delay = msg, max(0.0, t - anchor.time)
+        else:
+            if topic in BUTTONS:
+                # keep the changes of state only: the cuffs stream at robot rate
+                if last_button.get(topic) == msg.state:
+                    continue
+                last_button[topic] = msg.state
+            if last is None:
+                rec.prelude.append((t - rec.start, topic, msg))
+            else:
+                last.events.append((t - last.time, topic, msg))
+    return rec
+
+
+class ReplayPeer:
+    """Serve a :class:`Recording` on the graph (see the module docstring)."""
+
+    def __init__(
+        self, recording: Recording, rospy: Any, speed: float = 10.0, log: Callable[[str], None] = print
+    ):
+        from hrc_bridge.msg import get_message_class
+
+        self.rec, self.rospy, self.speed, self.log = recording, rospy, speed, log
+        self.next_call = {service: 0 for service in recording.anchors}
+        self.mismatches: list[str] = []
+        self.calls = 0
+        self._lock = threading.Condition()
+        self._queue: list[tuple[float, int, str, Any]] = []  # (sim time, seq, topic, msg)
+        self._seq = 0
+        self._stop = threading.Event()
+        self._t0_wall = time.monotonic()
+        self._t0_sim = recording.start
+        clock_type = get_message_class("rosgraph_msgs/Clock")
+        self._clock_msg = clock_type
+        self.clock_pub = rospy.Publisher("/clock", clock_type, queue_size=10)
+        self.pubs: dict[str, Any] = {}
+        for topic, type_name in [
+            *((b, "baxter_core_msgs/DigitalIOState") for b in BUTTONS),
+            (TRANSCRIPT, "ros_speech2text/transcript"),
+        ]:
+            self.pubs[topic] = rospy.Publisher(topic, get_message_class(type_name), queue_size=10)
+        from hrc_bridge.msg import get_service_class
+
+        self.srv_types = {
+            name: get_service_class("human_robot_collaboration_msgs/DoAction") for name in DOACTION
+        }
+        self.srv_types[SPEECH] = get_service_class("svox_tts/Speech")
+        self.services = [
+            rospy.Service(name, srv, self._handler(name)) for name, srv in self.srv_types.items()
+        ]
+
+    # --- time ----------------------------------------------------------------------------------
+
+    def now(self) -> float:
+        return self._t0_sim + (time.monotonic() - self._t0_wall) * self.speed
+
+    def _publish_clock(self) -> None:
+        from hrc_bridge.msg import Time
+
+        self.clock_pub.publish(self._clock_msg(clock=Time.from_sec(self.now())))
+
+    def schedule(self, at: float, topic: str, msg: Any) -> None:
+        with self._lock:
+            heapq.heappush(self._queue, (at, self._seq, topic, msg))
+            self._seq += 1
+            self._lock.notify_all()
+
+    def run(self, duration: float | None = None, idle_exit: float | None = None) -> int:
+        """Publish the clock and the scheduled events until stopped, ``duration`` wall seconds, or
+        ``idle_exit`` wall seconds after the last recorded call was served."""
+        for offset, topic, msg in self.rec.prelude:
+            self.schedule(self._t0_sim + offset, topic, msg)
+        deadline = None if duration is None else time.monotonic() + duration
+        last_call_wall = None
+        while not self._stop.is_set() and not self.rospy.is_shutdown():
+            self._publish_clock()
+            now = self.now()
+            with self._lock:
+                due = []
+                while self._queue and self._queue[0][0] <= now:
+                    due.append(heapq.heappop(self._queue))
+            for _, _, topic, msg in due:
+                if topic in self.pubs:
+                    self.pubs[topic].publish(msg)
+            if self.finished() and not self._queue:
+                last_call_wall = last_call_wall or time.monotonic()
+                if idle_exit is not None and time.monotonic() - last_call_wall >= idle_exit:
+                    break
+            if deadline is not None and time.monotonic() >= deadline:
+                break
+            time.sleep(0.01)
+        return 0 if not self.mismatches and self.finished() else 1
+
+    def stop(self) -> None:
+        self._stop.set()
+
+    def finished(self) -> bool:
+        return all(self.next_call[s] >= len(a) for s, a in self.rec.anchors.items())
+
+    # --- calls ---------------------------------------------------------------------------------
+
+    def _handler(self, service: str) -> Callable[[Any], Any]:
+        def handle(request: Any) -> Any:
+            return self._serve(service, request)
+
+        return handle
+
+    def _serve(self, service: str, request: Any) -> Any:
+        key = _request_key(service, request)
+        with self._lock:
+            index = self.next_call[service]
+            anchors = self.rec.anchors[service]
+            anchor = anchors[index] if index < len(anchors) else None
+            if anchor is None or anchor.key != key:
+                recorded = "nothing" if anchor is None else repr(anchor.key)
+                problem = f"{service} call {index}: got {key!r}, the recording has {recorded}"
+                self.mismatches.append(problem)
+                self.log(f"replay-peer: diverged: {problem}")
+                return self._failure(service)
+            self.next_call[service] += 1
+            self.calls += 1
+            start = self.now()
+        for offset, topic, msg in anchor.events:
+            self.schedule(start + offset, topic, msg)
+        if anchor.response is None:
+            self.log(f"replay-peer: {service} call {index} has no recorded response; failing it")
+            return self._failure(service)
+        until = start + (anchor.response_delay or 0.0)
+        while self.now() < until and not self._stop.is_set():
+            time.sleep(0.005)
+        # a fresh instance of the service's own response class, with the recorded values
+        cls = self.srv_types[service]._response_class
+        return cls(**{slot: getattr(anchor.response, slot) for slot in cls.__slots__})
+
+    def _failure(self, service: str) -> Any:
+        cls = self.srv_types[service]._response_class
+        if service == SPEECH:
+            return cls(success=False)
+        return cls(success=False, response="replay: the planner departed from the recording")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``hrc-bridge replay-peer BAG [--speed S] [--idle-exit S] [--duration S]``."""
+    parser = argparse.ArgumentParser(
+        prog="hrc-bridge replay-peer",
+        description="Serve the recorded robot (DoAction, TTS) and human (cuff presses, speech) of a "
+        "session bag to a live planner process, with a /clock of its own. Exit 0 if every call of the "
+        "planner matched the recording.",
+    )
+    parser.add_argument("bag", help="a session bag")
+    parser.add_argument("--speed", type=float, default=10.0, help="sim seconds per wall second (default 10)")
+    parser.add_argument(
+        "--idle-exit",
+        type=float,
+        default=None,
+        metavar="S",
+        help="exit S wall seconds after the last recorded call was served",
+    )
+    parser.add_argument("--duration", type=float, default=None, metavar="S", help="exit after S wall seconds")
+    argv = list(sys.argv[1:] if argv is None else argv)
+    ros_args = [a for a in argv if ":=" in a]
+    opts = parser.parse_args([a for a in argv if ":=" not in a])
+    if opts.speed <= 0:
+        print("hrc-bridge replay-peer: --speed must be > 0", file=sys.stderr)
+        return 2
+    from hrc_bridge.bag import BagError
+
+    try:
+        recording = load_recording(opts.bag)
+    except (BagError, OSError) as exc:
+        print(f"hrc-bridge replay-peer: {exc}", file=sys.stderr)
+        return 2
+    calls = sum(len(a) for a in recording.anchors.values())
+    if not calls:
+        print(
+            f"hrc-bridge replay-peer: {opts.bag}: no recorded service calls (not a session bag?)",
+            file=sys.stderr,
+        )
+        return 2
+    from hrc_bridge import rospy
+
+    rospy.init_node("replay_peer", argv=["replay_peer", *ros_args], disable_signals=True)
+    peer = ReplayPeer(recording, rospy, opts.speed, log=lambda s: print(s, flush=True))
+    import signal
+
+    signal.signal(signal.SIGINT, lambda *_: peer.stop())
+    signal.signal(signal.SIGTERM, lambda *_: peer.stop())
+    print(f"replay-peer: serving {calls} recorded calls of {opts.bag} at {opts.speed:g}x", flush=True)
+    try:
+        code = peer.run(opts.duration, opts.idle_exit)
+    finally:
+        rospy.signal_shutdown("replay finished")
+    served = peer.calls
+    print(
+        f"replay-peer: {served}/{calls} calls served, "
+        f"{'no divergence' if not peer.mismatches else 'diverged: ' + peer.mismatches[0]}",
+        flush=True,
+    )
+    return code
