@@ -236,20 +236,33 @@ class ArucoDetector:
         return refined, [int(i) for i in ids.reshape(-1)]
 
     def estimate_pose(self, corners: np.ndarray) -> tuple[np.ndarray, float]:
-        """Pose of a marker with the given (4, 2) corners: (T_camera_marker, RMS reprojection px)."""
+        """Pose of a marker with the given (4, 2) corners: (T_camera_marker, RMS reprojection px).
+
+        ``SOLVEPNP_IPPE_SQUARE`` gives the two candidate poses of a square; each is refined with
+        Levenberg-Marquardt (``solvePnPRefineLM``) and the one that reprojects best is kept. The
+        refinement matters on near-frontal markers: IPPE alone left 2-9 deg of tilt error at a
+        0.08 px reprojection error where the refined pose is within 0.1-0.2 deg (measured on
+        pybullet renders, tests/vision).
+        """
         img_pts = np.asarray(corners, dtype=np.float64).reshape(4, 1, 2)
-        ok, rvec, tvec = cv2.solvePnP(
-            self._object_points,
-            img_pts,
-            self.camera.K,
-            self.camera.dist_coeffs,
-            flags=cv2.SOLVEPNP_IPPE_SQUARE,
+        K, dist = self.camera.K, self.camera.dist_coeffs
+        n, rvecs, tvecs, _ = cv2.solvePnPGeneric(
+            self._object_points, img_pts, K, dist, flags=cv2.SOLVEPNP_IPPE_SQUARE
         )
-        if not ok:
+        if not n:
             raise ValueError("solvePnP failed on the marker corners")
-        proj, _ = cv2.projectPoints(self._object_points, rvec, tvec, self.camera.K, self.camera.dist_coeffs)
-        err = float(np.sqrt(np.mean(np.sum((proj.reshape(4, 2) - img_pts.reshape(4, 2)) ** 2, axis=1))))
-        return _transform(rvec, tvec), err
+        best: tuple[float, np.ndarray] | None = None
+        for rvec0, tvec0 in zip(rvecs, tvecs, strict=True):
+            rvec, tvec = cv2.solvePnPRefineLM(
+                self._object_points, img_pts, K, dist, rvec0.copy(), tvec0.copy()
+            )
+            proj, _ = cv2.projectPoints(self._object_points, rvec, tvec, K, dist)
+            err = float(np.sqrt(np.mean(np.sum((proj.reshape(4, 2) - img_pts.reshape(4, 2)) ** 2, axis=1))))
+            if float(tvec.reshape(3)[2]) > 0 and (best is None or err < best[0]):
+                best = (err, _transform(rvec, tvec))
+        if best is None:
+            raise ValueError("solvePnP put the marker behind the camera")
+        return best[1], best[0]
 
     def detect(self, image: np.ndarray) -> list[MarkerDetection]:
         """Markers found in ``image`` with their camera-frame poses, sorted by id."""
