@@ -196,8 +196,11 @@ class _SerializeGen(_Writer):
         elif f.base == "string":
             self.string(depth + 1, item, what)
         else:
+            before = len(self.lines)
             self.message(self.class_of(f.base)._spec, item, depth + 1)
             self.flush(depth + 1)
+            if len(self.lines) == before:  # elements with no fields (std_msgs/Empty[])
+                self.emit(depth + 1, "pass")
 
     def build(self, spec: MsgSpec) -> str:
         self.emit(0, "def _serialize(self):")
