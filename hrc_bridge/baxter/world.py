@@ -34,7 +34,7 @@ import numpy as np
 import pybullet as p
 
 from hrc_bridge.baxter import model as baxter_model
-from hrc_bridge.vision import aruco
+from hrc_bridge.vision import aruco, hsv
 from hrc_bridge.vision.camera import PinholeCamera, baxter_hand_camera, render
 
 #: Physics and control step: the original's control loops run at THREAD_FREQ = 100 Hz.
@@ -46,10 +46,10 @@ RIGHT_POOL_Z = -0.325
 
 WOOD = (0.86, 0.72, 0.52, 1.0)
 
-# colours inside the original HSV ranges (original_system.md 4) under the renderer's light
-RED_HANDLE = (0.19, 0.10, 0.115, 1.0)
-BLUE_BOX = (0.15, 0.30, 0.52, 1.0)
-GREEN_BOX = (0.10, 0.30, 0.14, 1.0)
+# colours that render inside the original HSV ranges (original_system.md 4) under the cameras' light
+RED_HANDLE = tuple(hsv.object_rgba("screwdriver"))
+BLUE_BOX = tuple(hsv.object_rgba("screws_box"))
+GREEN_BOX = tuple(hsv.object_rgba("brackets_box"))
 STEEL = (0.6, 0.6, 0.62, 1.0)
 
 
@@ -195,11 +195,8 @@ class Renderer:
         self._physics = physics
         self._bodies: dict[str, int] = {}
         self._markers: dict[str, tuple[int, float]] = {}  # name -> (marker body, z offset of the face)
-        floor = p.createVisualShape(
-            p.GEOM_BOX, halfExtents=[3, 3, 0.01], rgbaColor=[0.35, 0.35, 0.35, 1], specularColor=[0, 0, 0],
-            physicsClientId=self.client,
-        )
-        p.createMultiBody(0, -1, floor, basePosition=[0, 0, -0.94], physicsClientId=self.client)
+        # no floor: a large polygon across the image costs TinyRenderer ~50 ms a frame; beyond the
+        # tables the cameras see the (white) background, which no detector mistakes for an object
         for table in TABLES:
             vis = p.createVisualShape(
                 p.GEOM_BOX, halfExtents=[table.size[0] / 2, table.size[1] / 2, table.thickness / 2],
@@ -372,10 +369,10 @@ class World:
         """``T_world_camera`` of an arm's hand camera (URDF link ``<arm>_hand_camera_link``, TF ``/<arm>_hand_camera``)."""
         return pose_matrix(*self.robot.link_pose(f"{arm}_hand_camera_link"))
 
-    def camera_image(self, arm: str) -> np.ndarray:
-        """RGB image (400, 640, 3) of an arm's hand camera, rendered now."""
+    def camera_image(self, arm: str, camera: PinholeCamera | None = None) -> np.ndarray:
+        """RGB image of an arm's hand camera (by default its 640x400 model), rendered now."""
         self.renders += 1
-        return self.renderer.image(self.cameras[arm], self.camera_pose(arm))
+        return self.renderer.image(camera or self.cameras[arm], self.camera_pose(arm))
 
     def close(self) -> None:
         """Disconnect both pybullet clients."""
