@@ -47,7 +47,7 @@ def _class_for(conn: Connection) -> type:
         cls = hmsg.get_message_class(conn.type)
         if cls._md5sum == conn.md5sum:
             return cls
-    except ValueError:
+    except Exception:  # UnknownTypeError, or a name the registry cannot even parse (damaged bag)
         pass
     if not conn.definition.strip() or conn.definition.strip() == "*":
         raise BagError(

@@ -110,12 +110,14 @@ class Reader:
     """Read a ROS 1 bag; use as a context manager.
 
     ``Reader(path)`` refuses unindexed or damaged bags with a BagError (like ``rosbag``);
-    ``Reader(path, recover=True)`` reads whatever is intact and lists the rest in ``problems``.
+    ``Reader(path, recover=True)`` reads whatever is intact and lists the rest in ``problems``;
+    ``scan=True`` ignores the index and rebuilds it from the chunks (what reindex does).
     """
 
-    def __init__(self, path: str | os.PathLike[str], *, recover: bool = False) -> None:
+    def __init__(self, path: str | os.PathLike[str], *, recover: bool = False, scan: bool = False) -> None:
         self.path = Path(path)
-        self.recover = recover
+        self.recover = recover or scan
+        self.scan = scan  # ignore the index, rebuild it from the chunks (reindex)
         self.version = "2.0"
         self.size = 0
         self.indexed = False
@@ -188,6 +190,9 @@ class Reader:
             self._scan(_HDR_FIRST)
             return
         first = data_pos + dlen
+        if self.scan:
+            self._scan(first)
+            return
         if index_pos == 0:
             if chunk_count == 0 and conn_count == 0 and self.size <= first:
                 self.indexed = True  # a closed empty bag: nothing to read

@@ -32,7 +32,7 @@ def reindex(
     """
     src = Path(path)
     dst = Path(out) if out is not None else target_for(src, None)
-    with Reader(src, recover=True) as reader:
+    with Reader(src, scan=True) as reader:
         if dst.resolve() == src.resolve():
             backup = src.with_name(src.name.removesuffix(".bag") + ".orig.bag")
             if backup.exists() and not force:

@@ -40,7 +40,8 @@ for comp in ("none", "bz2", "lz4"):
                 b.write("/state", ArmState(state="WORKING", action="get", object="leg"), t,
                         connection_header=hdr(ArmState, "/state", callerid="/action_provider", latching="1"))
             # several connections on one topic (two publishers)
-            b.write("/multi", Int32(data=i), t, connection_header=hdr(Int32, "/multi", callerid="/a" if i % 2 else "/b"))
+            caller = "/a" if i % 2 else "/b"
+            b.write("/multi", Int32(data=i), t, connection_header=hdr(Int32, "/multi", callerid=caller))
             m = Outer(); m.a = i; m.name = "n%d" % i; m.inner.x = i * 1.5
             b.write("/foo", m, t)
             # stamps going backwards across chunks

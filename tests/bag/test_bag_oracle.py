@@ -24,7 +24,8 @@ out = []
 d = lambda v: v.decode() if isinstance(v, bytes) else v
 with rosbag.Bag(sys.argv[1]) as b:
     for topic, raw, t, hdr in b.read_messages(raw=True, return_connection_header=True):
-        out.append([topic, raw[0], raw[2], t.to_nsec(), raw[1].hex(), d(hdr.get("callerid")), d(hdr.get("latching"))])
+        extra = [d(hdr.get("callerid")), d(hdr.get("latching"))]
+        out.append([topic, raw[0], raw[2], t.to_nsec(), raw[1].hex(), *extra])
 print(json.dumps(out))
 """
 
