@@ -59,6 +59,7 @@ def _run(argv: list[str], verb: str) -> int:
             "-j", "--bz2", dest="lz4", action="store_false", help="use bz2 compression (default)"
         )
         kind.add_argument("--lz4", action="store_true", help="use LZ4 compression")
+        parser.set_defaults(lz4=False)
     args = parser.parse_args(argv)
     compression = ("lz4" if args.lz4 else "bz2") if verb == "compress" else "none"
     status = 0

@@ -38,6 +38,10 @@ def copy_bag(
     out = Path(out)
     if compression is None:
         compression = reader.chunks[0].compression if reader.chunks else "none"
+    if not out.parent.is_dir():
+        from .records import BagError
+
+        raise BagError(f"{out.parent}: no such directory")
     tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
     if tmp.exists():
         tmp.unlink()

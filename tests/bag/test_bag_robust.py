@@ -68,7 +68,7 @@ def test_bag_truncated_bag_info_reports_what_can_be_read(tmp_path):
     with Reader(path) as r:
         third = r.chunks[len(r.chunks) // 2].pos
     path.write_bytes(data[: third + 200])  # cut inside a chunk in the middle: the index is gone too
-    with pytest.raises(BagError, match="unindexed|index"):
+    with pytest.raises(BagError, match=r"unindexed|index"):
         Reader(path).open()
     got = all_messages(path, recover=True)
     assert got and got == full[: len(got)]  # a prefix, intact
