@@ -47,14 +47,16 @@ BAXTER_HAND_CAMERA_INTRINSICS: dict[str, float] = {
 #: TF frame of each hand camera, as in baxter_description and the original launch files.
 HAND_CAMERA_FRAMES: dict[str, str] = {"left": "/left_hand_camera", "right": "/right_hand_camera"}
 
-#: Default lighting of ``render``: a light from above and slightly in front, no specular highlight.
-#: ``hsv.py`` calibrates object colours against exactly this lighting.
+#: Default lighting of ``render``: ceiling light straight from above (world +z), no specular, no
+#: shadows. A face renders at ``albedo * (0.2 + 0.8 * max(0, n.z))``: upward faces at full albedo,
+#: vertical faces at a fifth of it, which keeps the sides of the coloured boxes out of the HSV ranges
+#: (``hsv.py`` calibrates its object colours against exactly this lighting).
 DEFAULT_LIGHT: dict[str, Any] = {
-    "lightDirection": [0.3, 0.2, 1.0],
+    "lightDirection": [0.0, 0.0, 1.0],
     "lightColor": [1.0, 1.0, 1.0],
     "lightDistance": 2.0,
-    "lightAmbientCoeff": 0.6,
-    "lightDiffuseCoeff": 0.4,
+    "lightAmbientCoeff": 0.2,
+    "lightDiffuseCoeff": 0.8,
     "lightSpecularCoeff": 0.0,
     "shadow": 0,
 }

@@ -38,10 +38,12 @@ Simulation side (the robot room colours its objects with these): ``RENDER_HSV`` 
 render each default object's top face with; ``object_rgba`` turns it into the pybullet
 ``rgbaColor`` that renders as exactly that HSV under ``camera.DEFAULT_LIGHT`` (TinyRenderer shades
 ``albedo * (ambient + diffuse * max(0, n.l))``, no specular). All three of the original's ranges
-can be met: red handle H 175 S 118 V 45, blue box H 115 S 168 V 90 (dark enough that the box's
-sides, shaded to V <= 66, fall below the range and only the top face segments), green box H 60 S 163
-V 60 (its sides, V 37-44, are inside the range: at oblique views they join the blob). The blue and
-green ranges overlap (H 80-100, V 70-96), so the render colours sit outside the overlap.
+can be met, with the top face inside the range and the vertical sides (a fifth as bright under the
+ceiling light) below its V minimum, so that only the top face segments, as the size-based pose
+assumes: red handle H 175 S 118 V 34 (sides V 7 < 10), blue box H 115 S 168 V 120 (sides 24 < 70),
+green box H 60 S 163 V 58 (sides 12 < 20). The blue and green ranges overlap (H 80-100, V 70-96),
+so the render colours sit outside the overlap. Measured: with the sides inside the range the
+position error at a 20-40 deg view tilt was 10-80 mm; without, under 10 mm (bench/vision.py).
 ``create_object_body`` makes the box bodies.
 """
 
@@ -69,9 +71,9 @@ DEFAULT_OBJECTS_DB: dict[str, dict[str, Any]] = {
 
 #: OpenCV HSV of the top face of each default object as we render it (see module doc).
 RENDER_HSV: dict[str, tuple[int, int, int]] = {
-    "screwdriver": (175, 118, 45),
-    "screws_box": (115, 168, 90),
-    "brackets_box": (60, 163, 60),
+    "screwdriver": (175, 118, 34),
+    "screws_box": (115, 168, 120),
+    "brackets_box": (60, 163, 58),
 }
 
 #: Default heights of the simulated objects (m): a 3 cm handle, 5 cm boxes.
@@ -242,52 +244,65 @@ def order_corners(quad: np.ndarray) -> np.ndarray:
     return np.roll(q, -best, axis=0)
 
 
-def _polygon_corners(points: np.ndarray, boundary: np.ndarray) -> np.ndarray | None:
-    """4 refined corners of the blob, or None when it is not a convex quadrilateral."""
-    hull = cv2.convexHull(points.reshape(-1, 1, 2).astype(np.float32))
-    perimeter = cv2.arcLength(hull, True)
-    quad = None
-    for frac in (0.02, 0.03, 0.04, 0.05, 0.015, 0.06, 0.08):
-        approx = cv2.approxPolyDP(hull, frac * perimeter, True)
-        if len(approx) == 4 and cv2.isContourConvex(approx):
-            quad = approx.reshape(4, 2).astype(np.float64)
-            break
-    if quad is None:
+def refine_quad(boundary: np.ndarray, quad: np.ndarray) -> np.ndarray | None:
+    """Corners of the blob from lines fitted to its boundary pixels near each side of ``quad``.
+
+    ``quad`` (4, 2) is a first guess (the ``minAreaRect`` box: always the right topology, even for
+    thin objects). Each boundary point is assigned to its nearest side; the points in the middle
+    70 % of a side, within a band of a fifth of the short side, get a total-least-squares line,
+    pushed half a pixel outwards (contours run through the centres of the boundary pixels); adjacent
+    lines are intersected. None when a side has too few points or the result is not a convex quad
+    near the guess.
+    """
+    q = _clockwise(np.asarray(quad, dtype=np.float64).reshape(4, 2))
+    pts = np.asarray(boundary, dtype=np.float64).reshape(-1, 2)
+    sides = np.linalg.norm(np.roll(q, -1, axis=0) - q, axis=1)
+    short = float(sides.min())
+    if short < 4:
         return None
-    quad = _clockwise(quad)
-    # refine: a line per side through the boundary points near it, pushed half a pixel outwards
-    lines = []
-    pts = boundary.reshape(-1, 2).astype(np.float64)
+    band = max(2.0, 0.2 * short)
+    dists, alongs = [], []
     for k in range(4):
-        a, b = quad[k], quad[(k + 1) % 4]
-        length = float(np.linalg.norm(b - a))
-        if length < 6:
-            return quad
-        d = (b - a) / length
+        a = q[k]
+        d = (q[(k + 1) % 4] - a) / sides[k]
         outward = np.array([d[1], -d[0]])  # clockwise on screen (y down)
-        rel = pts - a
-        along = rel @ d
-        dist = rel @ outward
-        sel = (along > 0.15 * length) & (along < 0.85 * length) & (np.abs(dist) < max(2.0, 0.05 * length))
-        if sel.sum() < 5:
-            lines.append((a + 0.5 * outward, d))
-            continue
+        dists.append((pts - a) @ outward)
+        alongs.append((pts - a) @ d)
+    nearest = np.argmin(np.abs(np.array(dists)), axis=0)
+    lines = []
+    for k in range(4):
+        sel = (
+            (nearest == k)
+            & (np.abs(dists[k]) < band)
+            & (alongs[k] > 0.15 * sides[k])
+            & (alongs[k] < 0.85 * sides[k])
+        )
         p = pts[sel]
-        mean = p.mean(axis=0)
-        _, _, vt = np.linalg.svd(p - mean, full_matrices=False)
-        direction = vt[0] if vt[0] @ d >= 0 else -vt[0]
-        normal = np.array([direction[1], -direction[0]])
-        lines.append((mean + 0.5 * normal, direction))
-    out = quad.copy()
+        if len(p) < 5:
+            return None
+        for _ in range(2):  # one pass of outlier rejection (occluders, merged blobs)
+            mean = p.mean(axis=0)
+            _, _, vt = np.linalg.svd(p - mean, full_matrices=False)
+            normal = np.array([-vt[0][1], vt[0][0]])
+            resid = np.abs((p - mean) @ normal)
+            keep = resid <= max(1.0, 3.0 * float(np.median(resid)))
+            if keep.all() or keep.sum() < 5:
+                break
+            p = p[keep]
+        direction = vt[0] if vt[0] @ (q[(k + 1) % 4] - q[k]) >= 0 else -vt[0]
+        outward = np.array([direction[1], -direction[0]])
+        lines.append((mean + 0.5 * outward, direction))
+    out = np.empty_like(q)
     for k in range(4):
         (p1, d1), (p2, d2) = lines[(k - 1) % 4], lines[k]
         A = np.array([d1, -d2]).T
         if abs(np.linalg.det(A)) < 1e-6:
-            continue
-        s = np.linalg.solve(A, p2 - p1)
-        corner = p1 + s[0] * d1
-        if np.linalg.norm(corner - quad[k]) < 0.15 * perimeter / 4:
-            out[k] = corner
+            return None
+        out[k] = p1 + np.linalg.solve(A, p2 - p1)[0] * d1
+    if np.max(np.linalg.norm(out - q, axis=1)) > 0.35 * short + 2.0:
+        return None
+    if not cv2.isContourConvex(out.astype(np.float32).reshape(-1, 1, 2)):
+        return None
     return out
 
 
@@ -354,24 +369,15 @@ class HSVDetector:
         corners = None
         method = "rect"
         if self.corner_method == "polygon":
-            corners = _polygon_corners(points, points)
+            corners = refine_quad(points, cv2.boxPoints(rect))
             if corners is not None:
                 method = "polygon"
         if corners is None:
             corners = cv2.boxPoints(rect).astype(np.float64)
         corners = order_corners(corners)
-        ok, rvec, tvec = cv2.solvePnP(
-            spec.object_points,
-            corners.reshape(4, 1, 2),
-            self.camera.K,
-            self.camera.dist_coeffs,
-            flags=cv2.SOLVEPNP_ITERATIVE,
-        )
-        if not ok or not np.all(np.isfinite(tvec)) or float(tvec[2, 0]) <= 0:
+        T = self._solve_pnp(spec, corners)
+        if T is None:
             return None
-        T = np.eye(4)
-        T[:3, :3] = cv2.Rodrigues(rvec)[0]
-        T[:3, 3] = tvec.reshape(3)
         area = float(sum(cv2.contourArea(c) for c in contours))
         rect_t = (
             (float(rect[0][0]), float(rect[0][1])),
@@ -381,6 +387,35 @@ class HSVDetector:
         return ObjectDetection(
             spec.name, spec.object_id, np.array(rect_t[0]), corners, T, area, method, rect_t
         )
+
+    def _solve_pnp(self, spec: ObjectSpec, corners: np.ndarray) -> np.ndarray | None:
+        """Levenberg-Marquardt PnP: the original's ITERATIVE solution plus IPPE's two planar
+        candidates, each refined with ``solvePnPRefineLM``; the best reprojection wins. ITERATIVE
+        alone fell into a wrong local minimum on thin objects seen obliquely (79 deg off at 0.6 m,
+        40 deg tilt, where the IPPE start gives 2 deg)."""
+        obj, img = spec.object_points, corners.reshape(4, 1, 2)
+        K, dist = self.camera.K, self.camera.dist_coeffs
+        starts = []
+        ok, rvec, tvec = cv2.solvePnP(obj, img, K, dist, flags=cv2.SOLVEPNP_ITERATIVE)
+        if ok:
+            starts.append((rvec, tvec))
+        n, rvecs, tvecs, _ = cv2.solvePnPGeneric(obj, img, K, dist, flags=cv2.SOLVEPNP_IPPE)
+        starts.extend(zip(rvecs[:n], tvecs[:n], strict=True))
+        best: tuple[float, np.ndarray, np.ndarray] | None = None
+        for rvec0, tvec0 in starts:
+            rvec, tvec = cv2.solvePnPRefineLM(obj, img, K, dist, rvec0.copy(), tvec0.copy())
+            if not (np.all(np.isfinite(tvec)) and float(tvec.reshape(3)[2]) > 0):
+                continue
+            proj, _ = cv2.projectPoints(obj, rvec, tvec, K, dist)
+            err = float(np.sum((proj.reshape(4, 2) - corners) ** 2))
+            if best is None or err < best[0]:
+                best = (err, rvec, tvec)
+        if best is None:
+            return None
+        T = np.eye(4)
+        T[:3, :3] = cv2.Rodrigues(best[1])[0]
+        T[:3, 3] = best[2].reshape(3)
+        return T
 
     def draw(self, bgr: np.ndarray, detections: Sequence[ObjectDetection]) -> np.ndarray:
         """Copy of the image with each object's box, name and 3-D axes (``image_result``)."""
