@@ -178,7 +178,7 @@ class Gripper:
                     bodyA=self._body, linkIndexA=link, physicsClientId=self.world.client
                 ):
                     name = self.world.body_names.get(contact[2])
-                    if name is not None:
+                    if name is not None and contact[8] < 0.001:
                         touching.setdefault(name, set()).add(side)
         for name, sides in touching.items():
             if sides == {"l", "r"}:
@@ -220,6 +220,7 @@ class Gripper:
         held = self.world.objects.get(self.held) if self.held else None
         for link in self.links:
             for contact in p.getContactPoints(bodyA=self._body, linkIndexA=link, physicsClientId=self.world.client):
-                if contact[2] != self._body and contact[2] != held:
+                # bullet reports contacts within its collision margin: count only touching ones
+                if contact[2] != self._body and contact[2] != held and contact[8] < 0.0005:
                     return True
         return False

@@ -32,6 +32,14 @@ OBJ_NOT_FOUND_NUM_ATTEMPTS = 30
 HSV_AREA_THRESHOLD = 250
 
 
+def _touches_border(corners: np.ndarray, camera: PinholeCamera, margin: float = 2.0) -> bool:
+    pts = np.asarray(corners, dtype=float)
+    return bool(
+        (pts[:, 0] < margin).any() or (pts[:, 1] < margin).any()
+        or (pts[:, 0] > camera.width - 1 - margin).any() or (pts[:, 1] > camera.height - 1 - margin).any()
+    )
+
+
 class PerceptionClient:
     """Detections of one arm's objects from its hand camera, with the original's wait semantics."""
 
@@ -74,6 +82,10 @@ class PerceptionClient:
                 found[det.marker_id] = det.ros_pose_in(T)[:3, 3]
         else:
             for det in detector.detect(cv2.cvtColor(image, cv2.COLOR_RGB2BGR)):
+                # an object cut by the image border gives a biased centre: keep the last estimate
+                # (close to the object, the offset hand camera sees only part of it)
+                if _touches_border(det.corners, camera):
+                    continue
                 found[det.object_id] = det.pose_in(T)[:3, 3]
         return {oid: pos for oid, pos in found.items() if oid not in self.hidden}
 
