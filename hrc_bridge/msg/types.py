@@ -131,7 +131,10 @@ class Registry:
         if key not in self.msgs and self._lazy_msg(key) is None:
             if self.parent is not None and self.parent.find_msg(key) is not None:
                 return self.parent.md5sum(key)
-            srv = self.srv_spec(key)
+            try:
+                srv = self.srv_spec(key)
+            except UnknownTypeError:
+                raise UnknownTypeError(f"unknown message or service type '{name}'") from None
             return md5_of_texts(md5_text(srv.request, self.md5sum), md5_text(srv.response, self.md5sum))
         cached = self._md5.get(key)
         if cached is None:
@@ -146,7 +149,10 @@ class Registry:
         spec = self.find_msg(key)
         if spec is None:
             # a service: its full text is the .srv file (what rosservice/rossrv show)
-            return self.srv_spec(key).text
+            try:
+                return self.srv_spec(key).text
+            except UnknownTypeError:
+                raise UnknownTypeError(f"unknown message or service type '{name}'") from None
         return genmsg_full_text(spec, self.msg_spec)
 
     # --- classes -----------------------------------------------------------------------------
@@ -299,6 +305,9 @@ def typestore() -> Typestore:
                             add.update(get_types_from_msg(reg.msgs[name].text, f"{pkg}/msg/{short}"))
                 store.register(add)
                 _TYPESTORE = store
+                # types registered from definitions before the store existed
+                _add_to_typestore([reg.msgs[n] for n in sorted(reg.msgs) if n not in reg.bundled
+                                   and n not in reg.service_halves])
     return _TYPESTORE
 
 

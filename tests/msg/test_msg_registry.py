@@ -69,6 +69,8 @@ def test_msg_registry_bytes_agree_with_rosbags_for_every_type():
     for name in names:
         cls = m.get_message_class(name)
         pkg, short = name.split("/")
+        if f"{pkg}/msg/{short}" not in store.types and name not in m.registry().bundled:
+            continue  # registered by another test with a definition rosbags cannot take
         for _ in range(3):
             msg = cls(*[_random_value(t, rng) for t in cls._slot_types])
             data = m.serialize(msg)
