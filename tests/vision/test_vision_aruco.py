@@ -1,0 +1,181 @@
+"""ArUco detection and pose on pybullet renders of textured markers (no synthetic warps).
+
+Goals of issue 5: position error under 5 mm and angle under 2 deg up to 35 cm; detections at 15-60
+cm; robustness to noise, blur and partial occlusion; no false detections on an empty scene.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import cv2
+import numpy as np
+import pytest
+
+from hrc_bridge.vision.aruco import (
+    ROS_AXES,
+    ArucoDetector,
+    dictionary,
+    marker_object_points,
+    marker_texture,
+)
+from hrc_bridge.vision.sim import Scene, camera_pose, degrade, pose_error
+
+
+@pytest.fixture(scope="module")
+def marker_scene():
+    scene = Scene()
+    scene.add_marker(200, [0.0, 0.0, 0.0], yaw_deg=0.0)
+    yield scene
+    scene.close()
+
+
+@pytest.fixture(scope="module")
+def renders(marker_scene):
+    """Cached renders by (distance, tilt, roll, supersample): rendering is the slow part."""
+    cache: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+
+    def get(distance: float, tilt: float, roll: float, supersample: int = 1, azimuth: float = 30.0):
+        key = (distance, tilt, roll, supersample, azimuth)
+        if key not in cache:
+            target = marker_scene.truth["marker_200"]
+            T = camera_pose(target[:3, 3], distance, tilt, azimuth, roll)
+            cache[key] = (marker_scene.render(T, supersample), np.linalg.inv(T) @ target)
+        return cache[key]
+
+    return get
+
+
+@pytest.fixture(scope="module")
+def detector(marker_scene):
+    return ArucoDetector(marker_scene.camera, 0.05)
+
+
+def test_texture_is_the_original_dictionary():
+    d = cv2.aruco.ArucoDetector(dictionary(), cv2.aruco.DetectorParameters())
+    for marker_id in (0, 26, 150, 153, 200, 1023):
+        tex = marker_texture(marker_id)
+        assert tex.shape == (9 * 16, 9 * 16, 3)
+        assert (tex[:16] == 255).all()  # white quiet zone
+        img = cv2.copyMakeBorder(tex, 20, 20, 20, 20, cv2.BORDER_CONSTANT, value=(255, 255, 255))
+        _, ids, _ = d.detectMarkers(img)
+        assert ids is not None and ids.ravel().tolist() == [marker_id]
+    with pytest.raises(ValueError, match="0-1023"):
+        marker_texture(1024)
+
+
+@pytest.mark.parametrize("distance", [0.15, 0.25, 0.35])
+def test_accuracy_up_to_35cm(renders, detector, distance):
+    """Position < 5 mm, angle < 2 deg for tilts 0-60 deg and in-plane rotations 0-70 deg."""
+    worst = (0.0, 0.0)
+    for tilt, roll in itertools.product((0, 30, 60), (0, 20, 70)):
+        img, truth = renders(distance, tilt, roll)
+        found = detector.detect(img)
+        assert [d.marker_id for d in found] == [200], (tilt, roll)
+        dt, dr = pose_error(found[0].T_camera_marker, truth)
+        assert dt < 5.0 and dr < 2.0, (distance, tilt, roll, dt, dr)
+        worst = max(worst[0], dt), max(worst[1], dr)
+    assert worst[0] > 0.0  # real measurements, not a copy of the truth
+
+
+@pytest.mark.parametrize("distance", [0.45, 0.6])
+def test_far_markers_are_found(renders, detector, distance):
+    for tilt, roll in ((0, 10), (40, 30)):
+        img, truth = renders(distance, tilt, roll)
+        found = detector.detect(img)
+        assert [d.marker_id for d in found] == [200]
+        dt, _ = pose_error(found[0].T_camera_marker, truth)
+        assert dt < 15.0, (distance, tilt, roll, dt)
+
+
+def test_corner_refinement_beats_plain_subpix(renders, detector):
+    """The line-fit refinement is what brings the near-frontal tilt error under 2 deg."""
+    img, truth = renders(0.35, 0, 20)
+    gray = cv2.cvtColor(img, cv2.COLOR_RGB2GRAY)
+    params = cv2.aruco.DetectorParameters()
+    params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
+    corners, _, _ = cv2.aruco.ArucoDetector(dictionary(), params).detectMarkers(gray)
+    T_sub, _ = detector.estimate_pose(corners[0].reshape(4, 2))
+    T_ref, _ = detector.estimate_pose(detector.detect_corners(gray)[0][0])
+    cam = detector.camera
+    true_px = cam.project((truth @ np.c_[marker_object_points(0.05), np.ones(4)].T).T[:, :3])
+    err_sub = np.abs(corners[0].reshape(4, 2) - true_px).max()
+    err_ref = np.abs(detector.detect_corners(gray)[0][0] - true_px).max()
+    assert err_ref < 0.15 < err_sub
+    assert pose_error(T_ref, truth)[1] <= pose_error(T_sub, truth)[1] + 0.1
+
+
+def test_antialiased_camera_is_better_on_the_pixel_aligned_diagonal(renders, detector):
+    """Frontal marker at exactly 45 deg: an aliased staircase carries no sub-pixel information, a
+    supersampled (anti-aliased, camera-like) render does."""
+    img, truth = renders(0.35, 0, 45, supersample=2)
+    found = detector.detect(img)
+    dt, dr = pose_error(found[0].T_camera_marker, truth)
+    assert dt < 2.0 and dr < 1.0
+
+
+@pytest.mark.parametrize(("noise", "blur"), [(3.0, 0.0), (0.0, 1.0), (6.0, 1.5)])
+def test_noise_and_blur(renders, detector, noise, blur):
+    for distance, tilt, roll in ((0.25, 30, 20), (0.35, 0, 20)):
+        img, truth = renders(distance, tilt, roll)
+        found = detector.detect(degrade(img, noise, blur, seed=7))
+        assert [d.marker_id for d in found] == [200]
+        dt, dr = pose_error(found[0].T_camera_marker, truth)
+        assert dt < 5.0 and dr < 2.0, (distance, tilt, roll, noise, blur, dt, dr)
+
+
+def test_several_markers_partial_occlusion_and_ros_axes():
+    with Scene() as scene:
+        ids = {
+            150: (-0.09, -0.06, 10),
+            151: (0.09, -0.06, -20),
+            152: (-0.09, 0.06, 35),
+            153: (0.09, 0.06, 90),
+        }
+        for marker_id, (x, y, yaw) in ids.items():
+            scene.add_marker(marker_id, [x, y, 0.0], yaw_deg=yaw)
+        T = camera_pose([0, 0, 0], 0.32, 15, 60, 5)
+        detector = ArucoDetector(scene.camera)
+        found = detector.detect(scene.render(T))
+        assert [d.marker_id for d in found] == [150, 151, 152, 153]
+        for d in found:
+            truth = np.linalg.inv(T) @ scene.truth[f"marker_{d.marker_id}"]
+            dt, dr = pose_error(d.T_camera_marker, truth)
+            assert dt < 5.0 and dr < 2.0
+            # aruco_ros axes: x = marker up (cv y), y = out of the face (cv z), z = right (cv x)
+            R = d.pose_ros[:3, :3]
+            assert np.allclose(R, d.T_camera_marker[:3, :3] @ ROS_AXES)
+            assert np.allclose(R[:, 1], truth[:3, 2], atol=0.05)
+            assert np.allclose(R[:, 0], truth[:3, 1], atol=0.05)
+            assert np.allclose(d.center, d.corners.mean(axis=0))
+        # a box over a corner of 151: it is lost, never misreported; the others keep their poses
+        corner = scene.truth["marker_151"] @ np.array([0.025, -0.025, 0.0, 1.0])
+        scene.add_occluder([corner[0], corner[1], 0.02], [0.012, 0.012, 0.002])
+        found = detector.detect(scene.render(T))
+        assert [d.marker_id for d in found] == [150, 152, 153]
+        # in the reference frame: T_base_camera @ pose_ros puts the marker at its world position
+        for d in found:
+            world = d.ros_pose_in(T)
+            assert np.linalg.norm(world[:3, 3] - scene.truth[f"marker_{d.marker_id}"][:3, 3]) < 0.005
+
+
+def test_no_false_detections_on_an_empty_scene():
+    with Scene() as scene:
+        for name, xy in (
+            ("screwdriver", (0.0, 0.0)),
+            ("screws_box", (0.15, 0.05)),
+            ("brackets_box", (-0.15, 0.0)),
+        ):
+            scene.add_object(name, xy, yaw_deg=25)
+        detector = ArucoDetector(scene.camera)
+        for distance, tilt, roll in ((0.2, 0, 0), (0.4, 30, 40), (0.6, 50, 10)):
+            img = scene.render(camera_pose([0, 0, 0], distance, tilt, 30, roll))
+            assert detector.detect(img) == []
+            assert detector.detect(degrade(img, 8.0, 0.0, seed=1)) == []
+
+
+def test_bad_images_are_rejected_with_a_message(detector):
+    with pytest.raises(ValueError, match="640x400"):
+        detector.detect(np.zeros((200, 320, 3), np.uint8))
+    with pytest.raises(ValueError, match="uint8"):
+        detector.detect(np.zeros((400, 640, 3), np.float32))
