@@ -47,6 +47,13 @@ def small_bags(folder: Path) -> list[Path]:
                     m.pose.position.x = i
                     w.write(b, 10**9 * 7 + i * 10**7 + 1, serialize(m))
         out.append(path)
+    # big messages in uncompressed chunks: the reader's message-by-message (pread) path
+    path = folder / "fuzz_big.bag"
+    with Writer(path, chunk_threshold=1 << 20, overwrite=True) as w:
+        c = w.add_connection("/big", "std_msgs/String")
+        for i in range(3):
+            w.write(c, 10**9 + i, serialize(text(data=chr(65 + i) * 70_000)))
+    out.append(path)
     return out
 
 

@@ -46,7 +46,10 @@ from .records import (
 )
 
 _IDX = struct.Struct("<IIi")  # sec, nsec, offset (offset is < 2**31 for any chunk we accept)
-_HDR_FIRST = 4096 + 13  # first record after the padded bag header in files we write
+_HDR_FIRST = 4096 + 13
+_DIRECT = (
+    64 * 1024
+)  # mean message size from which uncompressed chunks are read message by message  # first record after the padded bag header in files we write
 
 
 @dataclass(frozen=True, eq=False)
@@ -501,6 +504,36 @@ class Reader:
         self._cache = (n, raw)
         return raw
 
+    def _direct_message(self, chunk: ChunkInfo, off: int) -> bytes:
+        """The data of the message record at ``off`` of an uncompressed chunk, read with pread."""
+        if self._f is None:
+            raise self._err("bag is closed")
+        fd = self._f.fileno()
+        while True:
+            head = os.pread(fd, min(4096, max(0, chunk.size - off)), chunk.data_pos + off)
+            if len(head) < 8:
+                raise self._err(f"chunk at offset {chunk.pos}: message record at {off} is cut off")
+            (hlen,) = U32.unpack_from(head, 0)
+            if hlen + 8 > len(head):
+                if hlen + 8 > chunk.size - off:
+                    raise self._err(f"chunk at offset {chunk.pos}: message record at {off} overruns it")
+                head = os.pread(fd, hlen + 8, chunk.data_pos + off)
+            (dlen,) = U32.unpack_from(head, 4 + hlen)
+            if off + 8 + hlen + dlen > chunk.size:
+                raise self._err(f"chunk at offset {chunk.pos}: message record at {off} overruns it")
+            if head.find(b"op=\x02", 4, 4 + hlen) >= 0:
+                break
+            if head.find(b"op=\x07", 4, 4 + hlen) < 0:
+                raise self._err(f"chunk at offset {chunk.pos}: index points at {off}, not a message")
+            off += 8 + hlen + dlen
+        start = 8 + hlen
+        if start + dlen <= len(head):
+            return head[start : start + dlen]
+        data = os.pread(fd, dlen, chunk.data_pos + off + start)
+        if len(data) != dlen:
+            raise self._err(f"chunk at offset {chunk.pos}: message at {off} is cut off")
+        return data
+
     def messages(
         self,
         connections: Iterable[Connection] | None = None,
@@ -518,10 +551,18 @@ class Reader:
         by_id = self._by_id
         unpack = U32.unpack_from
         bad: set[int] = set()
-        current, raw, size = -1, b"", 0
+        current, raw, size, direct = -1, b"", 0, False
         for t, n, off, cid in self.entries(connections, topics, start, stop, order):
             if n != current:
                 if n in bad:
+                    continue
+                chunk = self.chunks[n]
+                # uncompressed chunks of big messages (images): read each message straight from the
+                # file, one copy, instead of the whole chunk and then a slice of it
+                direct = chunk.compression == "none" and chunk.size >= _DIRECT * max(1, len(chunk.entries))
+                if direct:
+                    current = n
+                    yield by_id[cid], t, self._direct_message(chunk, off)
                     continue
                 try:
                     raw = self._chunk_data(n)
@@ -532,6 +573,9 @@ class Reader:
                     bad.add(n)
                     continue
                 current, size = n, len(raw)
+            if direct:
+                yield by_id[cid], t, self._direct_message(self.chunks[n], off)
+                continue
             while True:
                 # message data record: header length, header (op=0x02), data length, data
                 try:
