@@ -148,7 +148,8 @@ def bench_read(folder: Path) -> None:
                 f"rosbags {count / rb:>10,.0f} msg/s   ratio {rb / ours:5.2f}x (goal >= 0.8)"
             )
             if deb:
-                line += f"   Debian rosbag {count / deb[kind]:>9,.0f} msg/s   ratio {deb[kind] / ours:5.2f}x (goal >= 2)"
+                line += (f"   Debian rosbag {count / deb[kind]:>9,.0f} msg/s"
+                         f"   ratio {deb[kind] / ours:5.2f}x (goal >= 2)")
             print(line, flush=True)
 
 

@@ -46,10 +46,9 @@ from .records import (
 )
 
 _IDX = struct.Struct("<IIi")  # sec, nsec, offset (offset is < 2**31 for any chunk we accept)
-_HDR_FIRST = 4096 + 13
-_DIRECT = (
-    64 * 1024
-)  # mean message size from which uncompressed chunks are read message by message  # first record after the padded bag header in files we write
+_HDR_FIRST = 4096 + 13  # first record after the padded bag header in files we write
+# mean message size from which uncompressed chunks are read message by message (pread)
+_DIRECT = 64 * 1024
 
 
 @dataclass(frozen=True, eq=False)
