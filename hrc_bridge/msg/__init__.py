@@ -5,7 +5,7 @@ Public API (see the module docstrings for details)::
     from hrc_bridge.msg import (get_message_class, get_service_class, typestore, md5sum, full_text,
                                 register_definition, serialize, deserialize, AnyMsg, Message,
                                 Time, Duration, UnknownTypeError, DeserializationError,
-                                SerializationError)
+                                SerializationError, fill_message_args, to_dict, strify_message)
 
 Product code imports classes as ``from hrc_bridge.msgs.std_msgs.msg import String`` (virtual modules,
 :mod:`hrc_bridge.msgs`) or with :func:`get_message_class`.
@@ -13,6 +13,7 @@ Product code imports classes as ``from hrc_bridge.msgs.std_msgs.msg import Strin
 
 from __future__ import annotations
 
+from hrc_bridge.msg.convert import fill_message_args, to_dict
 from hrc_bridge.msg.errors import (
     DeserializationError,
     InvalidDefinitionError,
@@ -44,6 +45,7 @@ __all__ = [
     "UnknownTypeError",
     "any_msg_class",
     "deserialize",
+    "fill_message_args",
     "full_text",
     "get_message_class",
     "get_service_class",
@@ -55,6 +57,7 @@ __all__ = [
     "serialize",
     "service_types",
     "strify_message",
+    "to_dict",
     "typestore",
 ]
 

@@ -47,6 +47,16 @@ class Message:
         deserialize_into(self, data)
         return self
 
+    def serialize_numpy(self, buff: Any, numpy: Any = None) -> None:
+        """genpy's numpy variant (``rospy.numpy_msg``): numpy arrays are accepted by ``serialize`` too."""
+        buff.write(self._serialize())
+
+    def deserialize_numpy(self, data: bytes | bytearray | memoryview, numpy: Any = None) -> Message:
+        """genpy's numpy variant: like ``deserialize``, with primitive arrays as numpy arrays."""
+        deserialize_into(self, data)
+        _arrays_to_numpy(self)
+        return self
+
     def _get_types(self) -> list[str]:
         return self._slot_types
 
@@ -100,6 +110,28 @@ def _values_equal(a: Any, b: Any) -> bool:
     if isinstance(a, _BYTES_TYPES) and isinstance(b, _BYTES_TYPES):
         return bytes(a) == bytes(b)
     return bool(a == b)
+
+
+_NUMPY_DTYPES = {"bool": "bool", "int8": "i1", "byte": "i1", "int16": "<i2", "uint16": "<u2",
+                 "int32": "<i4", "uint32": "<u4", "int64": "<i8", "uint64": "<u8", "float32": "<f4",
+                 "float64": "<f8", "uint8": "u1", "char": "u1"}
+
+
+def _arrays_to_numpy(msg: Message) -> None:
+    import numpy
+
+    for name, type_ in zip(msg.__slots__, msg._slot_types, strict=True):
+        base, array, _ = split_type(type_)
+        value = getattr(msg, name)
+        if array and base in _NUMPY_DTYPES:
+            if isinstance(value, _BYTES_TYPES):
+                value = numpy.frombuffer(value, dtype=numpy.uint8)
+            setattr(msg, name, numpy.asarray(value, dtype=_NUMPY_DTYPES[base]))
+        elif isinstance(value, Message):
+            _arrays_to_numpy(value)
+        elif array and value and isinstance(value[0], Message):
+            for item in value:
+                _arrays_to_numpy(item)
 
 
 def deserialize_into(msg: Message, data: bytes | bytearray | memoryview) -> None:

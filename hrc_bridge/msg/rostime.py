@@ -131,7 +131,7 @@ class TVal:
 class Time(TVal):
     """ROS ``time``: non-negative seconds and nanoseconds since the epoch."""
 
-    __slots__ = ()
+    __slots__ = ("secs", "nsecs")  # noqa: RUF023 - genpy order (positional fill order)
 
     def __init__(self, secs: float = 0, nsecs: int = 0) -> None:
         super().__init__(secs, nsecs)
@@ -168,7 +168,7 @@ class Time(TVal):
 class Duration(TVal):
     """ROS ``duration``: signed seconds and nanoseconds (canonical form has ``0 <= nsecs < 1e9``)."""
 
-    __slots__ = ()
+    __slots__ = ("secs", "nsecs")  # noqa: RUF023 - genpy order (positional fill order)
 
     def _kind(self) -> type:
         return Duration
