@@ -48,15 +48,15 @@ BAXTER_HAND_CAMERA_INTRINSICS: dict[str, float] = {
 HAND_CAMERA_FRAMES: dict[str, str] = {"left": "/left_hand_camera", "right": "/right_hand_camera"}
 
 #: Default lighting of ``render``: ceiling light straight from above (world +z), no specular, no
-#: shadows. A face renders at ``albedo * (0.2 + 0.8 * max(0, n.z))``: upward faces at full albedo,
-#: vertical faces at a fifth of it, which keeps the sides of the coloured boxes out of the HSV ranges
+#: shadows. A face renders at ``albedo * (0.15 + 0.85 * max(0, n.z))``: upward faces at full albedo,
+#: vertical faces at 15 % of it, which keeps the sides of the coloured boxes out of the HSV ranges
 #: (``hsv.py`` calibrates its object colours against exactly this lighting).
 DEFAULT_LIGHT: dict[str, Any] = {
     "lightDirection": [0.0, 0.0, 1.0],
     "lightColor": [1.0, 1.0, 1.0],
     "lightDistance": 2.0,
-    "lightAmbientCoeff": 0.2,
-    "lightDiffuseCoeff": 0.8,
+    "lightAmbientCoeff": 0.15,
+    "lightDiffuseCoeff": 0.85,
     "lightSpecularCoeff": 0.0,
     "shadow": 0,
 }

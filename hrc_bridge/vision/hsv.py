@@ -38,10 +38,10 @@ Simulation side (the robot room colours its objects with these): ``RENDER_HSV`` 
 render each default object's top face with; ``object_rgba`` turns it into the pybullet
 ``rgbaColor`` that renders as exactly that HSV under ``camera.DEFAULT_LIGHT`` (TinyRenderer shades
 ``albedo * (ambient + diffuse * max(0, n.l))``, no specular). All three of the original's ranges
-can be met, with the top face inside the range and the vertical sides (a fifth as bright under the
+can be met, with the top face inside the range and the vertical sides (15 % as bright under the
 ceiling light) below its V minimum, so that only the top face segments, as the size-based pose
-assumes: red handle H 175 S 118 V 34 (sides V 7 < 10), blue box H 115 S 168 V 120 (sides 24 < 70),
-green box H 60 S 163 V 58 (sides 12 < 20). The blue and green ranges overlap (H 80-100, V 70-96),
+assumes: red handle H 175 S 118 V 55 (sides V 8 < 10), blue box H 115 S 168 V 120 (sides 18 < 70),
+green box H 60 S 163 V 58 (sides 9 < 20). The blue and green ranges overlap (H 80-100, V 70-96),
 so the render colours sit outside the overlap. Measured: with the sides inside the range the
 position error at a 20-40 deg view tilt was 10-80 mm; without, under 10 mm (bench/vision.py).
 ``create_object_body`` makes the box bodies.
@@ -71,7 +71,7 @@ DEFAULT_OBJECTS_DB: dict[str, dict[str, Any]] = {
 
 #: OpenCV HSV of the top face of each default object as we render it (see module doc).
 RENDER_HSV: dict[str, tuple[int, int, int]] = {
-    "screwdriver": (175, 118, 34),
+    "screwdriver": (175, 118, 55),
     "screws_box": (115, 168, 120),
     "brackets_box": (60, 163, 58),
 }
