@@ -85,9 +85,12 @@ def _proxy_package(name: str, target: str) -> types.ModuleType:
     """A package ``name`` exposing ``target``'s attributes, whose ``.msg`` is the message package."""
     real = importlib.import_module(target)
     module = types.ModuleType(name, real.__doc__)
-    module.__dict__.update({k: v for k, v in vars(real).items() if not k.startswith("__")})
     module.__path__ = []
+    # delegate every lookup (never a copy, so module-level state stays live)
     module.__getattr__ = lambda attr: getattr(real, attr)
+    module.__dir__ = lambda: dir(real)
+    if hasattr(real, "__all__"):
+        module.__all__ = real.__all__
     return module
 
 

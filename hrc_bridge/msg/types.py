@@ -249,7 +249,8 @@ class GlobalRegistry(Registry):
                 pkg, short = name.split("/")
                 text, _ = _noetic_store().generate_msgdef(f"{pkg}/msg/{short}")
                 own = split_full_text(text, name)[name]
-                self.msgs[name] = parse_msg(own.rstrip("\n") + "\n", name)
+                own = own.rstrip("\n")
+                self.msgs[name] = parse_msg(own + "\n" if own else "", name)
         return self.msgs[name]
 
     def message_names(self) -> Iterator[str]:
