@@ -388,26 +388,29 @@ def _default_expr(f: Field, cls_name: Callable[[str], str]) -> str:
 
 
 def _init_source(spec: MsgSpec, cls_name: Callable[[str], str]) -> str:
+    # locals are prefixed so that no field name ("args", "kwds", "self") can shadow them
     names = [f.name for f in spec.fields]
+    local = [f"_f_{n}" for n in names]
     defaults = [_default_expr(f, cls_name) for f in spec.fields]
-    lines = ["def __init__(self, *args, **kwds):"]
+    lines = ["def __init__(_self, *_args, **_kwds):"]
     if not names:
-        lines += ["    if args or kwds:", "        _bad_args(self, args, kwds)"]
+        lines += ["    if _args or _kwds:", "        _bad_args(_self, _args, _kwds)"]
         return "\n".join(lines)
-    unpack = ", ".join(names) + ("," if len(names) == 1 else "")
+    unpack = ", ".join(local) + ("," if len(local) == 1 else "")
     lines += [
-        "    if args or kwds:",
-        "        if args:",
-        f"            if kwds or len(args) != {len(names)}:",
-        "                _bad_args(self, args, kwds)",
-        f"            {unpack} = args",
+        "    if _args or _kwds:",
+        "        if _args:",
+        f"            if _kwds or len(_args) != {len(names)}:",
+        "                _bad_args(_self, _args, _kwds)",
+        f"            {unpack} = _args",
         "        else:",
     ]
-    lines += [f"            {n} = kwds.pop({n!r}, None)" for n in names]
-    lines += ["            if kwds:", "                _bad_args(self, args, kwds)"]
-    lines += [f"        self.{n} = {d} if {n} is None else {n}" for n, d in zip(names, defaults, strict=True)]
+    lines += [f"            {v} = _kwds.pop({n!r}, None)" for n, v in zip(names, local, strict=True)]
+    lines += ["            if _kwds:", "                _bad_args(_self, _args, _kwds)"]
+    lines += [f"        _self.{n} = {d} if {v} is None else {v}"
+              for n, v, d in zip(names, local, defaults, strict=True)]
     lines += ["    else:"]
-    lines += [f"        self.{n} = {d}" for n, d in zip(names, defaults, strict=True)]
+    lines += [f"        _self.{n} = {d}" for n, d in zip(names, defaults, strict=True)]
     return "\n".join(lines)
 
 
