@@ -168,7 +168,7 @@ def test_msg_classes_any_msg():
 
 
 def test_msg_classes_field_names_that_shadow_constructor_locals():
-    cls = m.register_definition("odd_msgs/Odd", "int32 args\nint32 kwds\nstring self\nint32 _x\n")
+    cls = m.register_definition("odd_msgs/Odd", "int32 args\nint32 kwds\nstring self\nint32 pos\n")
     msg = cls(kwds=2, self="x")
     assert (msg.args, msg.kwds, msg.self) == (0, 2, "x")
     assert m.deserialize(cls, m.serialize(cls(1, 2, "y", 3))) == cls(1, 2, "y", 3)
