@@ -142,9 +142,10 @@ def _types(mode: str, package: str | None = None) -> list[str]:
 
 def _show(mode: str, args: argparse.Namespace) -> str:
     tool = "rosmsg" if mode == "msg" else "rossrv"
-    arg = _check_name(args.type, tool)
-    if arg.endswith("." + mode):
+    arg = args.type
+    if arg.endswith("." + mode):  # rosmsg accepts "std_msgs/String.msg"
         arg = arg[: -len(mode) - 1]
+    arg = _check_name(arg, tool)
     text_of = _msg_text if mode == "msg" else _srv_text
     if getattr(args, "bag", None):
         return _bag_text(args.bag, arg, args.raw) + "\n"
