@@ -202,3 +202,38 @@ def test_msg_interop_str_matches_genpy(genpy_results):
             continue
         msg = m.deserialize(m.get_message_class(name), ours[name])
         assert str(msg) == res["str"], name
+
+
+_DYNAMIC_SIDE = r"""
+import pickle, sys
+import genpy.dynamic
+out = {}
+for name, full_text, ours in pickle.load(sys.stdin.buffer):
+    try:
+        cls = genpy.dynamic.generate_dynamic(name, full_text)[name]
+        msg = cls().deserialize(ours)
+        import io
+        buff = io.BytesIO()
+        msg.serialize(buff)
+        out[name] = (cls._md5sum, buff.getvalue())
+    except Exception as exc:
+        out[name] = ('error', '%s: %s' % (type(exc).__name__, exc))
+sys.stdout.buffer.write(pickle.dumps(out, protocol=4))
+"""
+
+
+def test_msg_interop_full_texts_work_with_genpy_dynamic():
+    """What rosbag does with a bag's message_definition: genpy.dynamic on our full text."""
+    reg = m.registry()
+    names = sorted(n for n in reg.bundled if n not in reg.srvs)
+    batch = []
+    for name in names:
+        cls = m.get_message_class(name)
+        batch.append((name, cls._full_text, m.serialize(build(sample_tree(name)))))
+    result = oracle.run_py(_DYNAMIC_SIDE, input=pickle.dumps(batch, protocol=4), timeout=120)
+    assert result.returncode == 0, result.stderr.decode()[-3000:]
+    out = pickle.loads(result.stdout)
+    for name, _, ours in batch:
+        md5, data = out[name]
+        assert md5 == m.md5sum(name), (name, data)
+        assert data == ours, name
