@@ -21,7 +21,7 @@ import struct
 from collections.abc import Callable
 from typing import Any
 
-from hrc_bridge.msg.errors import DeserializationError, SerializationError
+from hrc_bridge.msg.errors import DeserializationError
 from hrc_bridge.msg.message import Message, raise_serialization_error
 from hrc_bridge.msg.rostime import Duration, Time
 from hrc_bridge.msg.spec import PRIMITIVE_CODES, Field, MsgSpec
@@ -245,7 +245,7 @@ class _DeserializeGen(_Writer):
         self.codes, self.targets, self.after = [], [], []
 
     def length_prefixed(self, depth: int, what: str) -> None:
-        """Read a uint32 count into ``_n`` (joined to the pending group) and flush."""
+        """Read a uint32 count into ``_n`` (joined to the pending fixed-size group) and flush."""
         self.add("I", "_n")
         self.flush(depth)
 
@@ -449,7 +449,6 @@ def generate_class(
         "_truncated": _truncated,
         "_fail": raise_serialization_error,
         "_bad_args": _bad_args,
-        "SerializationError": SerializationError,
     }
     helper = _Writer(namespace, class_of)
     sources = [
