@@ -18,8 +18,13 @@ from hrc_bridge.msg.rostime import Duration, Time, TVal
 from hrc_bridge.msg.spec import BUILTIN_TYPES, split_type
 
 
+def _slots(msg: Message | TVal) -> tuple[str, ...]:
+    # subclasses of Time (rospy.Time) may declare empty __slots__: the fields are always these
+    return ("secs", "nsecs") if isinstance(msg, TVal) else tuple(msg.__slots__)
+
+
 def _fill_value(msg: Message | TVal, name: str, value: Any, keys: Mapping[str, Any], prefix: str) -> None:
-    if name not in msg.__slots__:
+    if name not in _slots(msg):
         raise MessageError(f"No field name [{prefix}{name}]")
     current = getattr(msg, name)
     if isinstance(current, (Message, TVal)):
@@ -70,7 +75,7 @@ def _fill(msg: Message | TVal, args: Any, keys: Mapping[str, Any], prefix: str) 
         for name, value in args.items():
             _fill_value(msg, name, "" if value is None else value, keys, prefix)
     elif isinstance(args, list):
-        slots = msg.__slots__
+        slots = _slots(msg)
         if len(args) != len(slots):
             many = "Too many" if len(args) > len(slots) else "Not enough"
             raise MessageError(f"{many} arguments: given {args}, expected {list(slots)}")
