@@ -149,10 +149,16 @@ def refine_corners_lines(gray: np.ndarray, corners: np.ndarray, cells: int = MAR
     cell's third keep their input value.
     """
     c = np.asarray(corners, dtype=np.float64).reshape(4, 2)
-    img = gray.astype(np.float32)
     side = float(np.mean(np.linalg.norm(c - np.roll(c, -1, axis=0), axis=1)))
     cell = side / cells
     half = float(np.clip(0.4 * cell, 1.0, 4.0))
+    # work on the marker's bounding box only (float conversion of the whole frame costs more)
+    x0 = max(int(np.floor(c[:, 0].min() - half - 2)), 0)
+    y0 = max(int(np.floor(c[:, 1].min() - half - 2)), 0)
+    x1 = min(int(np.ceil(c[:, 0].max() + half + 3)), gray.shape[1])
+    y1 = min(int(np.ceil(c[:, 1].max() + half + 3)), gray.shape[0])
+    img = gray[y0:y1, x0:x1].astype(np.float32)
+    origin = np.array([x0, y0], dtype=np.float64)
     offsets = np.arange(-half, half + 1e-9, 0.25)
     lines = []
     for k in range(4):
@@ -166,7 +172,7 @@ def refine_corners_lines(gray: np.ndarray, corners: np.ndarray, cells: int = MAR
         if len(ts) < 4:
             return c
         base = a + ts[:, None] * d
-        grid = base[:, None, :] + offsets[None, :, None] * outward  # (n, m, 2)
+        grid = base[:, None, :] + offsets[None, :, None] * outward - origin  # (n, m, 2) in the crop
         prof = cv2.remap(
             img,
             grid[..., 0].astype(np.float32),
@@ -175,19 +181,20 @@ def refine_corners_lines(gray: np.ndarray, corners: np.ndarray, cells: int = MAR
             borderMode=cv2.BORDER_REPLICATE,
         )
         lo, hi = prof.min(axis=1), prof.max(axis=1)
-        points = []
-        for i in range(len(ts)):
-            if hi[i] - lo[i] < 20:
-                continue
-            p = prof[i] - (lo[i] + hi[i]) / 2.0
-            cross = np.nonzero((p[:-1] < 0) & (p[1:] >= 0))[0]
-            if len(cross) == 0:
-                continue
-            j = cross[np.argmin(np.abs(offsets[cross]))]
-            frac = p[j] / (p[j] - p[j + 1])
-            off = offsets[j] + frac * (offsets[j + 1] - offsets[j])
-            points.append(base[i] + off * outward)
-        line = _fit_line(np.array(points)) if len(points) >= 4 else None
+        p = prof - ((lo + hi) / 2.0)[:, None]
+        # dark (inside) to bright (outside) crossings; per sample, the one nearest the guess
+        cross = (p[:, :-1] < 0) & (p[:, 1:] >= 0)
+        dist = np.where(cross, np.abs(offsets[:-1])[None, :], np.inf)
+        j = np.argmin(dist, axis=1)
+        rows = np.arange(len(ts))
+        ok = np.isfinite(dist[rows, j]) & (hi - lo >= 20)
+        if ok.sum() < 4:
+            return c
+        j, rows = j[ok], rows[ok]
+        p0, p1 = p[rows, j], p[rows, j + 1]
+        off = offsets[j] + p0 / (p0 - p1) * (offsets[j + 1] - offsets[j])
+        points = base[rows] + off[:, None] * outward
+        line = _fit_line(points)
         if line is None:
             return c
         lines.append(line)
@@ -223,6 +230,9 @@ class ArucoDetector:
         params.cornerRefinementWinSize = 4
         params.cornerRefinementMaxIterations = 50
         params.cornerRefinementMinAccuracy = 0.01
+        # the original's minimum perimeter (aruco 1.x: 0.04 of the image size); OpenCV's 0.03 let a
+        # 6-pixel square inside a far marker's own pattern decode as a second, bogus marker
+        params.minMarkerPerimeterRate = 0.04
         self._detector = cv2.aruco.ArucoDetector(dictionary(), params)
         self._object_points = marker_object_points(self.marker_size)
 

@@ -256,40 +256,40 @@ def refine_quad(boundary: np.ndarray, quad: np.ndarray) -> np.ndarray | None:
     """
     q = _clockwise(np.asarray(quad, dtype=np.float64).reshape(4, 2))
     pts = np.asarray(boundary, dtype=np.float64).reshape(-1, 2)
-    sides = np.linalg.norm(np.roll(q, -1, axis=0) - q, axis=1)
+    edges = np.roll(q, -1, axis=0) - q
+    sides = np.linalg.norm(edges, axis=1)
     short = float(sides.min())
     if short < 4:
         return None
     band = max(2.0, 0.2 * short)
-    dists, alongs = [], []
-    for k in range(4):
-        a = q[k]
-        d = (q[(k + 1) % 4] - a) / sides[k]
-        outward = np.array([d[1], -d[0]])  # clockwise on screen (y down)
-        dists.append((pts - a) @ outward)
-        alongs.append((pts - a) @ d)
-    nearest = np.argmin(np.abs(np.array(dists)), axis=0)
+    dirs = edges / sides[:, None]
+    outs = np.stack([dirs[:, 1], -dirs[:, 0]], axis=1)  # clockwise on screen (y down)
+    dists = pts @ outs.T - np.sum(q * outs, axis=1)  # (N, 4) signed distance to each side line
+    alongs = pts @ dirs.T - np.sum(q * dirs, axis=1)
+    nearest = np.argmin(np.abs(dists), axis=1)
     lines = []
     for k in range(4):
         sel = (
             (nearest == k)
-            & (np.abs(dists[k]) < band)
-            & (alongs[k] > 0.15 * sides[k])
-            & (alongs[k] < 0.85 * sides[k])
+            & (np.abs(dists[:, k]) < band)
+            & (alongs[:, k] > 0.15 * sides[k])
+            & (alongs[:, k] < 0.85 * sides[k])
         )
         p = pts[sel]
         if len(p) < 5:
             return None
         for _ in range(2):  # one pass of outlier rejection (occluders, merged blobs)
             mean = p.mean(axis=0)
-            _, _, vt = np.linalg.svd(p - mean, full_matrices=False)
-            normal = np.array([-vt[0][1], vt[0][0]])
+            cov = np.cov((p - mean).T)
+            direction = np.linalg.eigh(cov)[1][:, 1]  # principal axis
+            normal = np.array([-direction[1], direction[0]])
             resid = np.abs((p - mean) @ normal)
             keep = resid <= max(1.0, 3.0 * float(np.median(resid)))
             if keep.all() or keep.sum() < 5:
                 break
             p = p[keep]
-        direction = vt[0] if vt[0] @ (q[(k + 1) % 4] - q[k]) >= 0 else -vt[0]
+        if direction @ dirs[k] < 0:
+            direction = -direction
         outward = np.array([direction[1], -direction[0]])
         lines.append((mean + 0.5 * outward, direction))
     out = np.empty_like(q)
