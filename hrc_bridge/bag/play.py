@@ -1,0 +1,398 @@
+"""``bag play``: publish the messages of bags onto the graph with their original timing.
+
+As ``rosbag play``: ``--rate``, ``--start``/``-s``, ``--duration``/``-u``, ``--loop``/``-l``,
+``--clock`` with ``--hz``, ``--topics``, remapping ``old:=new``, ``--pause`` and keyboard control
+on a terminal (space pauses and resumes, ``s`` steps one message while paused), ``--immediate``,
+``--delay``/``-d`` (wait after advertising, so subscribers connect), ``--quiet``, ``--keep-alive``.
+Several bags are merged in time order (the C++ player's full sort). Messages are published as the
+bag's raw bytes with the connection's own type, md5 and definition, so types we do not know still
+replay; latched connections are re-latched.
+
+Timing: each message is due at ``wall start + (stamp - bag start) / rate``; the player sleeps until
+about a millisecond before that and spins the rest, which keeps lateness well under 2 ms.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import heapq
+import os
+import select
+import struct
+import sys
+import time
+from array import array
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+from .reader import Connection, Reader
+from .records import BagError
+
+SPIN = 0.001  # the last stretch before a message is due is spun, not slept
+Publish = Callable[[bytes], None]
+
+
+@dataclass
+class PlayOptions:
+    """What ``bag play`` takes (times in seconds)."""
+
+    rate: float = 1.0
+    start: float = 0.0
+    duration: float | None = None
+    loop: bool = False
+    immediate: bool = False
+    delay: float = 0.2
+    clock: bool = False
+    hz: float = 100.0
+    topics: list[str] | None = None
+    remap: dict[str, str] = field(default_factory=dict)
+    pause: bool = False
+    quiet: bool = False
+    keep_alive: bool = False
+
+
+class Sink(Protocol):
+    """Where played messages go: the graph (``GraphSink``) or anything with these methods."""
+
+    def advertise(self, topic: str, conn: Connection, latch: bool) -> Publish: ...
+
+    def clock(self, stamp_ns: int) -> None: ...
+
+    def close(self) -> None: ...
+
+
+class GraphSink:
+    """Publishes on the hrc_bridge graph as node ``/play_<pid>`` (raw bytes, the bag's own types)."""
+
+    def __init__(self, clock: bool = False) -> None:
+        from hrc_bridge import rospy
+
+        self._rospy = rospy
+        rospy.init_node(f"play_{os.getpid()}", disable_signals=True)
+        self._pubs: list[Any] = []
+        self._clock = None
+        if clock:
+            from hrc_bridge.msg import any_msg_class, full_text, md5sum
+
+            cls = any_msg_class(
+                "rosgraph_msgs/Clock", md5sum("rosgraph_msgs/Clock"), full_text("rosgraph_msgs/Clock")
+            )
+            self._clock = rospy.Publisher("/clock", cls, queue_size=1)
+
+    def advertise(self, topic: str, conn: Connection, latch: bool) -> Publish:
+        from hrc_bridge.msg import any_msg_class
+
+        cls = any_msg_class(conn.type, conn.md5sum, conn.definition)
+        pub = self._rospy.Publisher(topic, cls, latch=latch, queue_size=100)
+        self._pubs.append(pub)
+        return pub.publish_bytes
+
+    def clock(self, stamp_ns: int) -> None:
+        if self._clock is not None:
+            self._clock.publish_bytes(struct.pack("<II", *divmod(stamp_ns, 1_000_000_000)))
+
+    def close(self) -> None:
+        for pub in self._pubs:
+            pub.unregister()
+        if self._clock is not None:
+            self._clock.unregister()
+        with contextlib.suppress(Exception):
+            self._rospy.signal_shutdown("bag play done")
+
+
+class Keyboard:
+    """Single key presses from a terminal stdin (cbreak mode), restored on exit; inert otherwise."""
+
+    def __init__(self, fd: int | None = None) -> None:
+        self.fd: int | None = fd  # given: read keys from it as is (a pipe, an already raw tty)
+        self._given = fd is not None
+        self._saved: Any = None
+
+    def __enter__(self) -> Keyboard:
+        if self._given:
+            return self
+        try:
+            if sys.stdin.isatty():
+                import termios
+                import tty
+
+                self.fd = sys.stdin.fileno()
+                self._saved = termios.tcgetattr(self.fd)
+                tty.setcbreak(self.fd)
+        except (OSError, ValueError, ImportError):
+            self.fd = None
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self.fd is not None and not self._given:
+            import termios
+
+            termios.tcsetattr(self.fd, termios.TCSADRAIN, self._saved)
+
+    def keys(self) -> str:
+        if self.fd is None:
+            return ""
+        out = ""
+        while select.select([self.fd], [], [], 0)[0]:
+            ch = os.read(self.fd, 1)
+            if not ch:
+                break
+            out += ch.decode(errors="ignore")
+        return out
+
+
+class Player:
+    """Plays bags into a sink; ``lateness`` holds how late each message was published (seconds)."""
+
+    def __init__(
+        self,
+        bags: list[str | os.PathLike[str]],
+        options: PlayOptions,
+        sink: Sink,
+        keyboard: Keyboard | None = None,
+    ) -> None:
+        if options.rate <= 0:
+            raise BagError(f"rate must be positive, not {options.rate}")
+        self.paths = [Path(b) for b in bags]
+        self.options = options
+        self.sink = sink
+        self.lateness = array("d")
+        self.published = 0
+        self.paused = options.pause
+        self._step = False
+        self._status_at = 0.0
+        self._clock_at = 0.0
+        self._tty = sys.stdout.isatty() and not options.quiet
+        self._keyboard = keyboard or Keyboard()
+
+    def run(self) -> int:
+        """Play (looping if asked); returns the number of messages published."""
+        readers = [Reader(p) for p in self.paths]
+        try:
+            for reader in readers:
+                reader.open()
+            with self._keyboard:
+                self._play(readers)
+        finally:
+            for reader in readers:
+                reader.close()
+        return self.published
+
+    def _select(self, readers: list[Reader]) -> list[dict[int, Publish]]:
+        opts = self.options
+        wanted = set(opts.topics) if opts.topics else None
+        pubs: dict[tuple[str, str, str, bool], Publish] = {}
+        per_bag: list[dict[int, Publish]] = []
+        for reader in readers:
+            table: dict[int, Publish] = {}
+            for conn in reader.connections:
+                if wanted is not None and conn.topic not in wanted:
+                    continue
+                topic = opts.remap.get(conn.topic, conn.topic)
+                key = (topic, conn.type, conn.md5sum, conn.latching)
+                if key not in pubs:
+                    pubs[key] = self.sink.advertise(topic, conn, conn.latching)
+                table[conn.id] = pubs[key]
+            per_bag.append(table)
+        return per_bag
+
+    def _stream(
+        self, readers: list[Reader], tables: list[dict[int, Publish]], start: int, stop: int | None
+    ) -> Iterator[tuple[int, Publish, bytes]]:
+        def one(i: int) -> Iterator[tuple[int, Publish, bytes]]:
+            table = tables[i]
+            conns = [readers[i].connection(cid) for cid in table]
+            if not conns:
+                return
+            for conn, t, data in readers[i].messages(conns, start, stop):
+                yield t, table[conn.id], data
+
+        streams = [one(i) for i in range(len(readers))]
+        if len(streams) == 1:
+            return streams[0]
+        return heapq.merge(*streams, key=lambda item: item[0])
+
+    def _play(self, readers: list[Reader]) -> None:
+        opts = self.options
+        tables = self._select(readers)
+        nonempty = [r for r in readers if r.chunks]
+        if not nonempty:
+            return
+        bag_start = min(r.start_time for r in nonempty)
+        start = bag_start + round(opts.start * 1e9)
+        stop = None if opts.duration is None else start + round(opts.duration * 1e9)
+        if opts.delay > 0:
+            time.sleep(opts.delay)  # let subscribers connect to the new publishers
+        rate = opts.rate
+        lateness = self.lateness
+        while True:
+            wall0 = time.perf_counter()
+            for t, publish, data in self._stream(readers, tables, start, stop):
+                if not opts.immediate:
+                    wall0 = self._wait(wall0 + (t - start) / 1e9 / rate, t, start, wall0)
+                    due = wall0 + (t - start) / 1e9 / rate
+                    publish(data)
+                    lateness.append(time.perf_counter() - due)
+                else:
+                    publish(data)
+                    if opts.clock:
+                        self._tick_clock(t)
+                self.published += 1
+            if not opts.loop:
+                break
+        if self._tty:
+            sys.stdout.write("\n")
+            sys.stdout.flush()
+        if opts.keep_alive:
+            while True:
+                time.sleep(3600)
+
+    def _tick_clock(self, stamp: int) -> None:
+        now = time.perf_counter()
+        if now >= self._clock_at:
+            self.sink.clock(stamp)
+            self._clock_at = now + 1.0 / self.options.hz
+
+    def _status(self, bag_time: int, start: int, now: float) -> None:
+        if not self._tty or now < self._status_at:
+            return
+        self._status_at = now + 0.1
+        state = "PAUSED " if self.paused else "RUNNING"
+        sys.stdout.write(
+            f"\r [{state}]  Bag Time: {bag_time / 1e9:13.6f}   Duration: {(bag_time - start) / 1e9:.6f}"
+            "          \r"
+        )
+        sys.stdout.flush()
+
+    def _wait(self, due: float, stamp: int, start: int, wall0: float) -> float:
+        """Wait until ``due``, handling keys, /clock and the status line; returns the schedule's wall0.
+
+        A pause shifts the schedule by its length; a step publishes at once and continues the
+        schedule from there.
+        """
+        opts = self.options
+        rate = opts.rate
+        paused_at: float | None = None
+        keys_at = 0.0
+        while True:
+            now = time.perf_counter()
+            if self._keyboard.fd is not None and now >= keys_at:
+                keys_at = now + 0.01
+                for key in self._keyboard.keys():
+                    if key == " ":
+                        self.paused = not self.paused
+                    elif key == "s" and self.paused:
+                        self._step = True
+            if self.paused:
+                if paused_at is None:
+                    paused_at = now
+                bag_now = start + round((paused_at - wall0) * rate * 1e9)
+                if opts.clock:
+                    self._tick_clock(bag_now)
+                self._status(bag_now, start, now)
+                if self._step:
+                    self._step = False
+                    return now - (stamp - start) / 1e9 / rate
+                time.sleep(0.01)
+                continue
+            if paused_at is not None:
+                wall0 += now - paused_at
+                due += now - paused_at
+                paused_at = None
+            left = due - now
+            if left <= 0:
+                return wall0
+            if left <= SPIN:
+                while time.perf_counter() < due:
+                    pass
+                return wall0
+            bag_now = start + round((now - wall0) * rate * 1e9)
+            nap = left - SPIN
+            if opts.clock:
+                self._tick_clock(bag_now)
+                nap = min(nap, self._clock_at - now)
+            if self._tty:
+                self._status(bag_now, start, now)
+                nap = min(nap, self._status_at - now)
+            if self._keyboard.fd is not None:
+                nap = min(nap, 0.01)
+            time.sleep(max(0.0, min(nap, 0.05)))
+
+
+def _split_args(argv: list[str]) -> tuple[list[str], dict[str, str]]:
+    remap = {}
+    rest = []
+    for arg in argv:
+        if ":=" in arg and not arg.startswith("-"):
+            old, new = arg.split(":=", 1)
+            remap[old] = new
+        else:
+            rest.append(arg)
+    return rest, remap
+
+
+def main(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(
+        prog="hrc-bridge bag play",
+        description="Play back the contents of one or more bags onto the graph, in time order. "
+        "Arguments old:=new remap topics. On a terminal, space pauses/resumes and s steps.",
+    )
+    parser.add_argument("bags", nargs="+", metavar="BAGFILE")
+    parser.add_argument("-r", "--rate", type=float, default=1.0, help="multiply the publish rate by FACTOR")
+    parser.add_argument("-s", "--start", type=float, default=0.0, help="start SEC seconds into the bag")
+    parser.add_argument("-u", "--duration", type=float, help="play only SEC seconds from the start")
+    parser.add_argument("-l", "--loop", action="store_true", help="loop playback")
+    parser.add_argument(
+        "-i", "--immediate", action="store_true", help="play back all messages without waiting"
+    )
+    parser.add_argument(
+        "-d",
+        "--delay",
+        type=float,
+        default=0.2,
+        help="sleep SEC seconds after every advertise call (default 0.2)",
+    )
+    parser.add_argument("--clock", action="store_true", help="publish the clock time on /clock")
+    parser.add_argument("--hz", type=float, default=100.0, help="/clock publish frequency (default 100)")
+    parser.add_argument("--topics", nargs="+", metavar="TOPIC", help="topics to play (default: all)")
+    parser.add_argument("--pause", action="store_true", help="start in paused mode")
+    parser.add_argument("-q", "--quiet", action="store_true", help="suppress the status line")
+    parser.add_argument("-k", "--keep-alive", action="store_true", help="keep alive past the end of the bag")
+    rest, remap = _split_args(list(argv))
+    args = parser.parse_args(rest)
+    # like rosbag, --topics may come last and swallow bag names: give those back
+    if args.topics:
+        bags = [t for t in args.topics if t.endswith(".bag") or Path(t).is_file()]
+        args.topics = [t for t in args.topics if t not in bags] or None
+        args.bags += bags
+    if args.hz <= 0:
+        parser.error("--hz must be positive")
+    options = PlayOptions(
+        rate=args.rate,
+        start=args.start,
+        duration=args.duration,
+        loop=args.loop,
+        immediate=args.immediate,
+        delay=args.delay,
+        clock=args.clock,
+        hz=args.hz,
+        topics=args.topics,
+        remap=remap,
+        pause=args.pause,
+        quiet=args.quiet,
+        keep_alive=args.keep_alive,
+    )
+    for path in args.bags:  # fail early, with the file named, before touching the graph
+        with Reader(path):
+            pass
+    sink = GraphSink(clock=args.clock)
+    try:
+        n = Player(args.bags, options, sink).run()
+    finally:
+        sink.close()
+    if not args.quiet:
+        print(f"Done: {n} messages published.", file=sys.stderr)
+    return 0

@@ -1,0 +1,387 @@
+"""``bag record``: record topics of the graph (service calls included) into bags.
+
+As ``rosbag record``: topics by name, ``-a`` (every topic, new ones as they appear), ``-e REGEX``,
+``-x EXCLUDE``, ``-O NAME``/``-o PREFIX`` (date-stamped names otherwise), ``--duration``,
+``--split`` with ``--size``/``--duration``, ``--bz2``/``--lz4``, ``--chunksize``, ``-l`` limit
+per topic, ``-b`` buffer. The bag is written as ``NAME.bag.active`` and renamed on close; SIGINT
+and SIGTERM close it cleanly. Each connection's header is the publisher's as the C++ recorder
+stores it (``callerid, latching, md5sum, message_definition, topic, type``), with the definition
+the publisher sent, so the bag is complete even for types we do not ship.
+
+Service calls are recorded too: an hrc_bridge service server mirrors each call on
+``<service>/request`` and ``<service>/response`` (types ``<srv>Request``/``<srv>Response``) while
+someone subscribes, so ``-a`` (or naming those topics) records them as messages.
+
+Crash safety: the writer closes a chunk at least every ``flush_interval`` seconds (1 s) and hands
+it to the OS, so a recorder killed with SIGKILL leaves a ``.active`` from which ``bag reindex``
+recovers everything but the last second. Messages arrive on transport threads and are written by
+one writer thread through a queue bounded in bytes (``-b``, 256 MB); when it overflows, messages
+are dropped, counted and reported, never silently.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import signal
+import sys
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .records import BagError
+from .writer import Writer
+
+
+@dataclass
+class RecordOptions:
+    """What ``bag record`` takes (sizes in bytes, times in seconds)."""
+
+    topics: list[str] = field(default_factory=list)
+    all: bool = False
+    regex: bool = False
+    exclude: str | None = None
+    name: str | None = None  # -O
+    prefix: str | None = None  # -o
+    duration: float | None = None
+    split: bool = False
+    split_size: int | None = None
+    split_duration: float | None = None
+    compression: str = "none"
+    chunk_size: int = 768 * 1024
+    limit: int | None = None
+    buffer: int = 256 << 20
+    quiet: bool = False
+    flush_interval: float = 1.0
+
+
+def output_base(options: RecordOptions, now: float | None = None) -> str:
+    """The bag name without ``.bag``, as rosbag names it."""
+    if options.name:
+        return options.name.removesuffix(".bag")
+    stamp = time.strftime("%Y-%m-%d-%H-%M-%S", time.localtime(now))
+    if options.prefix:
+        prefix = options.prefix.removesuffix(".bag")
+        return prefix + stamp if prefix.endswith("/") else f"{prefix}_{stamp}"
+    return stamp
+
+
+class Recorder:
+    """Subscribes, queues and writes; ``run()`` blocks until stopped (``stop()``, a signal, limits)."""
+
+    def __init__(self, options: RecordOptions) -> None:
+        if not (options.topics or options.all):
+            raise BagError("no topics given (name topics, or use -a for all)")
+        self.options = options
+        self._patterns = [re.compile(t) for t in options.topics] if options.regex else []
+        self._exclude = re.compile(options.exclude) if options.exclude else None
+        self._queue: deque[tuple[int, Any, bytes]] = deque()
+        self._queued_bytes = 0
+        self._lock = threading.Lock()
+        self._wake = threading.Event()
+        self._stop = threading.Event()
+        self._subs: dict[str, Any] = {}
+        self._counts: dict[str, int] = {}
+        self._done_topics: set[str] = set()
+        self.dropped = 0
+        self.written = 0
+        self.files: list[Path] = []
+        self._writer: Writer | None = None
+        self._conns: dict[tuple, Any] = {}
+        self._split_index = 0
+        self._file_started = 0.0
+        self._base = output_base(options)
+        self._rospy: Any = None
+        self._watcher: Any = None
+        self._sim_clock: Any = None
+        self._names: list[str] = []
+        self.error: str | None = None
+
+    # which topics ---------------------------------------------------------------------------
+    def wants(self, topic: str) -> bool:
+        if self._exclude is not None and self._exclude.search(topic):
+            return False
+        if self.options.all:
+            return True
+        if self._patterns:
+            return any(p.fullmatch(topic) for p in self._patterns)
+        return topic in self._names
+
+    def _subscribe(self, topic: str) -> None:
+        from hrc_bridge.transport.topics import RawSubscriber
+
+        with self._lock:
+            if topic in self._subs or topic in self._done_topics:
+                return
+            self._subs[topic] = RawSubscriber(topic, self._on_message, queue_size=None)
+
+    def _on_graph(self, event: str, info: Any) -> None:
+        if event == "added" and self.wants(info.name):
+            self._subscribe(info.name)
+
+    # receiving (transport threads) ----------------------------------------------------------
+    def _on_message(self, data: bytes, info: Any) -> None:
+        stamp = self._stamp(info)
+        with self._lock:
+            if self._queued_bytes + len(data) > self.options.buffer:
+                self.dropped += 1
+                if self.dropped == 1 or self.dropped % 1000 == 0:
+                    print(
+                        f"hrc-bridge bag record: buffer full ({self.options.buffer >> 20} MB): "
+                        f"dropped {self.dropped} messages so far",
+                        file=sys.stderr,
+                    )
+                return
+            self._queue.append((stamp, info, data))
+            self._queued_bytes += len(data)
+        self._wake.set()
+
+    def _stamp(self, info: Any) -> int:
+        clock = self._sim_clock
+        if clock is not None:
+            return clock().to_nsec()
+        return round(info.receipt_time * 1e9) if info.receipt_time else time.time_ns()
+
+    # writing (writer thread) ------------------------------------------------------------------
+    def _open(self) -> None:
+        opts = self.options
+        base = f"{self._base}_{self._split_index}" if opts.split else self._base
+        final = Path(base + ".bag")
+        active = Path(str(final) + ".active")
+        if final.parent and not final.parent.exists():
+            raise BagError(f"{final.parent}: no such directory")
+        self._writer = Writer(
+            active, compression=opts.compression, chunk_threshold=opts.chunk_size, overwrite=True
+        )
+        self._writer.open()
+        self._conns = {}
+        self._file_started = time.monotonic()
+        self.files.append(final)
+        if not opts.quiet:
+            print(f"Recording to '{final}'.", file=sys.stderr, flush=True)
+
+    def _close(self) -> None:
+        writer, self._writer = self._writer, None
+        if writer is None:
+            return
+        writer.close()
+        writer.path.rename(self.files[-1])
+
+    def _write(self, stamp: int, info: Any, data: bytes) -> None:
+        opts = self.options
+        topic = info.topic
+        if topic in self._done_topics:
+            return
+        if (
+            opts.split
+            and self._writer is not None
+            and (
+                (opts.split_size and self._writer.bytes_written >= opts.split_size)
+                or (opts.split_duration and time.monotonic() - self._file_started >= opts.split_duration)
+            )
+        ):
+            self._close()
+            self._split_index += 1
+        if self._writer is None:
+            self._open()
+        assert self._writer is not None
+        key = (topic, info.type, info.md5sum, info.callerid, info.latched, info.definition)
+        conn = self._conns.get(key)
+        if conn is None:
+            conn = self._conns[key] = self._writer.add_connection(
+                topic,
+                info.type,
+                md5sum=info.md5sum,
+                definition=info.definition,
+                callerid=info.callerid,
+                latching=info.latched,
+            )
+        self._writer.write(conn, stamp, data)
+        self.written += 1
+        if opts.limit is not None:
+            n = self._counts[topic] = self._counts.get(topic, 0) + 1
+            if n >= opts.limit:
+                self._done_topics.add(topic)
+                with self._lock:
+                    sub = self._subs.pop(topic, None)
+                if sub is not None:
+                    sub.unregister()
+                if not opts.all and not opts.regex and self._done_topics >= set(self._names):
+                    self._stop.set()
+
+    def _drain(self) -> None:
+        while True:
+            with self._lock:
+                if not self._queue:
+                    return
+                stamp, info, data = self._queue.popleft()
+                self._queued_bytes -= len(data)
+            self._write(stamp, info, data)
+
+    def _writer_loop(self) -> None:
+        last_flush = time.monotonic()
+        try:
+            while not self._stop.is_set():
+                self._wake.wait(0.05)
+                self._wake.clear()
+                self._drain()
+                now = time.monotonic()
+                if self._writer is not None and now - last_flush >= self.options.flush_interval:
+                    self._writer.flush()
+                    last_flush = now
+        except Exception as exc:  # a full disk or similar: stop, keep what was written
+            self.error = f"{type(exc).__name__}: {exc}"
+            self._stop.set()
+
+    # lifecycle ---------------------------------------------------------------------------------
+    def start(self) -> None:
+        from hrc_bridge import rospy
+        from hrc_bridge.transport import clock, graph
+
+        self._rospy = rospy
+        rospy.init_node("record", anonymous=True, disable_signals=True)
+        sim = clock._clock()
+        self._sim_clock = clock.get_rostime if sim is not None else None
+        self._names = [rospy.resolve_name(t) for t in self.options.topics] if not self.options.regex else []
+        if self.options.split and not (self.options.split_size or self.options.split_duration):
+            raise BagError("--split needs --size or --duration")
+        if not self.options.all and not self.options.regex:
+            for topic in self._names:
+                if self.wants(topic):
+                    self._subscribe(topic)
+        self._open()  # the .active file exists from the start, as with rosbag record
+        if self.options.all or self.options.regex:
+            self._watcher = graph.watch(self._on_graph, "pub")
+        self._thread = threading.Thread(target=self._writer_loop, name="bag-record-writer", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._wake.set()
+
+    def run(self) -> int:
+        """Record until stopped; returns the number of messages written."""
+        self.start()
+        deadline = None if self.options.duration is None else time.monotonic() + self.options.duration
+        try:
+            while not self._stop.is_set():
+                left = None if deadline is None else deadline - time.monotonic()
+                if left is not None and left <= 0:
+                    break
+                self._stop.wait(0.1 if left is None else min(0.1, left))
+        finally:
+            self.finish()
+        return self.written
+
+    def finish(self) -> None:
+        """Unsubscribe, write what is queued, close (and rename) the bag."""
+        self._stop.set()
+        if self._watcher is not None:
+            self._watcher.close()
+        with self._lock:
+            subs, self._subs = list(self._subs.values()), {}
+        for sub in subs:
+            sub.unregister()
+        thread = getattr(self, "_thread", None)
+        if thread is not None:
+            thread.join(timeout=30)
+        try:
+            if self.error is None:
+                self._drain()
+        finally:
+            self._close()
+            if self._rospy is not None:
+                self._rospy.signal_shutdown("bag record done")
+
+
+def main(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(
+        prog="hrc-bridge bag record",
+        description="Record topics of the graph (and service calls, mirrored on <service>/request and "
+        "/response) into a bag. Stop with Ctrl-C (SIGINT) or SIGTERM: the bag is closed cleanly.",
+    )
+    parser.add_argument("topics", nargs="*", metavar="TOPIC")
+    parser.add_argument("-a", "--all", action="store_true", help="record all topics")
+    parser.add_argument("-e", "--regex", action="store_true", help="match topics using regular expressions")
+    parser.add_argument("-x", "--exclude", metavar="EXCLUDE_REGEX", help="exclude topics matching the regex")
+    parser.add_argument("-q", "--quiet", action="store_true", help="suppress console output")
+    name = parser.add_mutually_exclusive_group()
+    name.add_argument(
+        "-o", "--output-prefix", metavar="PREFIX", help="prepend PREFIX to the date-stamped name"
+    )
+    name.add_argument("-O", "--output-name", metavar="NAME", help="record to NAME.bag")
+    parser.add_argument("--split", action="store_true", help="split the bag at --size or --duration")
+    parser.add_argument("--size", type=int, metavar="MB", help="with --split: split at MB megabytes")
+    parser.add_argument(
+        "--duration",
+        metavar="SEC",
+        help="record for SEC seconds (suffix m/h for minutes/hours); with --split: split every SEC",
+    )
+    comp = parser.add_mutually_exclusive_group()
+    comp.add_argument("-j", "--bz2", action="store_true", help="use bz2 compression")
+    comp.add_argument("--lz4", action="store_true", help="use LZ4 compression")
+    parser.add_argument(
+        "--chunksize", type=int, default=768, metavar="KB", help="chunk size (default 768 KB)"
+    )
+    parser.add_argument(
+        "-l", "--limit", type=int, metavar="NUM", help="only record NUM messages on each topic"
+    )
+    parser.add_argument(
+        "-b",
+        "--buffsize",
+        type=int,
+        default=256,
+        metavar="MB",
+        help="input queue size (default 256 MB); messages beyond it are dropped and counted",
+    )
+    args = parser.parse_args(argv)
+    duration = _parse_duration(parser, args.duration) if args.duration else None
+    opts = RecordOptions(
+        topics=args.topics,
+        all=args.all,
+        regex=args.regex,
+        exclude=args.exclude,
+        name=args.output_name,
+        prefix=args.output_prefix,
+        split=args.split,
+        split_size=(args.size << 20) if args.size else None,
+        compression="bz2" if args.bz2 else "lz4" if args.lz4 else "none",
+        chunk_size=args.chunksize << 10,
+        limit=args.limit,
+        buffer=args.buffsize << 20,
+        quiet=args.quiet,
+    )
+    if args.split:
+        opts.split_duration = duration
+    else:
+        opts.duration = duration
+    if args.limit is not None and args.limit <= 0:
+        parser.error("--limit must be positive")
+    recorder = Recorder(opts)
+
+    def _signal(signum: int, frame: Any) -> None:
+        recorder.stop()
+
+    signal.signal(signal.SIGINT, _signal)
+    signal.signal(signal.SIGTERM, _signal)
+    n = recorder.run()
+    if recorder.error:
+        raise BagError(f"recording stopped: {recorder.error}")
+    if not args.quiet:
+        files = ", ".join(str(f) for f in recorder.files) or "no bag (nothing received)"
+        print(f"Recorded {n} messages to {files}; dropped {recorder.dropped}.", file=sys.stderr)
+    return 1 if recorder.dropped else 0
+
+
+def _parse_duration(parser: argparse.ArgumentParser, text: str) -> float:
+    scale = {"s": 1.0, "m": 60.0, "h": 3600.0}
+    try:
+        if text[-1] in scale:
+            return float(text[:-1]) * scale[text[-1]]
+        return float(text)
+    except (ValueError, IndexError):
+        parser.error(f"--duration: not a duration: {text!r}")
+        raise
