@@ -122,9 +122,13 @@ class Reply:
 
 @dataclass
 class Request:
+    """One DoAction request; ``recovery``/``faults`` override the robot's (read by the caller)."""
+
     action: str
     objects: list[int]
     reply: Reply = field(default_factory=Reply)
+    recovery: bool | None = None
+    faults: Faults | None = None
 
 
 StateListener = Callable[[str, str, str, str], None]  # (arm, state, action, object)
@@ -254,8 +258,8 @@ class ArmController:
             # G5 fix: keep the request's ids (the hold timeouts)
             self.object_ids = list(request.objects)
         # the worker thread (ArmCtrl::InternalThreadEntry)
-        recovery = self.robot.internal_recovery()
-        faults = self.robot.draw_faults()
+        recovery = self.robot.internal_recovery() if request.recovery is None else request.recovery
+        faults = self.robot.draw_faults(request.faults)
         self.perception.hidden = set(self.objects) if faults.not_found else set()
         self.arm.ik_fault = faults.ik
         self._slip = faults.slip
@@ -602,9 +606,9 @@ class Robot:
         except Exception:
             return True
 
-    def draw_faults(self) -> Faults:
-        """Which faults strike this action (one draw per fault kind)."""
-        f = self.faults
+    def draw_faults(self, faults: Faults | None = None) -> Faults:
+        """Which faults strike this action (one draw per fault kind with a non-zero probability)."""
+        f = faults or self.faults
         return Faults(
             not_found=self.rng.random() < f.not_found if f.not_found else False,
             slip=self.rng.random() < f.slip if f.slip else False,
@@ -619,7 +623,10 @@ class Robot:
 
     # thread-safe entry points -------------------------------------------------------------------
 
-    def request(self, side: str, action: str, objects: list[int]) -> Reply:
+    def request(
+        self, side: str, action: str, objects: list[int], *, recovery: bool | None = None,
+        faults: Faults | None = None,
+    ) -> Reply:
         """Submit a DoAction request from any thread; the listings are answered at once."""
         controller = self.controllers[side]
         if action == LIST_ACTIONS:
@@ -630,7 +637,7 @@ class Robot:
             reply = Reply()
             reply.set(True, controller.list_objects())
             return reply
-        req = Request(action, list(objects))
+        req = Request(action, list(objects), recovery=recovery, faults=faults)
         self._inbox.put(("request", side, req))
         return req.reply
 
