@@ -1,0 +1,152 @@
+"""``bag play``'s engine (schedule, windows, rate, loop, clock, pause/step, merge) on an in-process sink."""
+
+from __future__ import annotations
+
+import os
+import threading
+import time
+
+import pytest
+from bag_helpers import string_bytes, write_small_bag
+
+from hrc_bridge.bag import Writer
+from hrc_bridge.bag.play import Keyboard, Player, PlayOptions
+
+
+class Enough(Exception):
+    pass
+
+
+class CollectingSink:
+    """Collects (topic, wall time, bytes) of every publication; optionally stops after ``limit``."""
+
+    def __init__(self, limit: int | None = None) -> None:
+        self.got: list[tuple[str, float, bytes]] = []
+        self.clocks: list[tuple[float, int]] = []
+        self.advertised: dict[str, tuple[str, str, bool]] = {}
+        self.limit = limit
+
+    def advertise(self, topic, conn, latch):
+        self.advertised[topic] = (conn.type, conn.md5sum, latch)
+
+        def publish(data: bytes) -> None:
+            if self.limit is not None and len(self.got) >= self.limit:
+                raise Enough
+            self.got.append((topic, time.perf_counter(), data))
+
+        return publish
+
+    def clock(self, stamp_ns):
+        self.clocks.append((time.perf_counter(), stamp_ns))
+
+    def close(self):
+        pass
+
+
+def spaced_bag(path, n=20, step_ms=20, topic="/x", start_s=100):
+    with Writer(path) as w:
+        c = w.add_connection(topic, "std_msgs/String", callerid="/p", latching=topic == "/latched")
+        for i in range(n):
+            w.write(c, start_s * 10**9 + i * step_ms * 10**6, string_bytes(f"{topic}{i}"))
+    return path
+
+
+def test_bag_play_follows_the_schedule(tmp_path):
+    bag = spaced_bag(tmp_path / "a.bag", n=25, step_ms=20)
+    sink = CollectingSink()
+    assert Player([bag], PlayOptions(delay=0), sink).run() == 25
+    t0 = sink.got[0][1]
+    offsets = [t - t0 for _, t, _ in sink.got]
+    assert all(abs(off - i * 0.020) < 0.015 for i, off in enumerate(offsets)), offsets
+    assert [d for _, _, d in sink.got] == [string_bytes(f"/x{i}") for i in range(25)]
+    sink2 = CollectingSink()
+    Player([bag], PlayOptions(delay=0, rate=4.0), sink2).run()
+    span = sink2.got[-1][1] - sink2.got[0][1]
+    assert 0.09 < span < 0.2  # 0.48 s of bag at rate 4
+
+
+def test_bag_play_windows_topics_remap_latch(tmp_path):
+    bag = write_small_bag(tmp_path / "s.bag", "lz4", n=100)  # 10 ms apart, from t=50 s
+    sink = CollectingSink()
+    Player(
+        [bag],
+        PlayOptions(
+            immediate=True,
+            delay=0,
+            start=0.2,
+            duration=0.3,
+            topics=["/chatter", "/state"],
+            remap={"/chatter": "/talk"},
+        ),
+        sink,
+    ).run()
+    talk = [d for topic, _, d in sink.got if topic == "/talk"]
+    assert talk == [string_bytes(f"message {i}") for i in range(20, 50)]
+    assert {t for t, _, _ in sink.got} == {"/talk", "/state"}
+    assert sink.advertised["/state"] == (
+        "human_robot_collaboration_msgs/ArmState",
+        "970438bec580bc76d6e5b3ec112e3e7b",
+        True,
+    )
+    assert sink.advertised["/talk"][2] is False
+
+
+def test_bag_play_merges_bags_in_time_order_and_loops(tmp_path):
+    a = spaced_bag(tmp_path / "a.bag", n=5, step_ms=10, topic="/a", start_s=10)
+    b = spaced_bag(tmp_path / "b.bag", n=5, step_ms=10, topic="/b", start_s=10)
+    sink = CollectingSink()
+    Player([a, b], PlayOptions(immediate=True, delay=0), sink).run()
+    assert [d for _, _, d in sink.got] == [string_bytes(f"/{k}{i}") for i in range(5) for k in "ab"]
+    looped = CollectingSink(limit=25)
+    with pytest.raises(Enough):
+        Player([a], PlayOptions(immediate=True, delay=0, loop=True), looped).run()
+    assert [d for _, _, d in looped.got] == [string_bytes(f"/a{i}") for i in range(5)] * 5
+
+
+def test_bag_play_clock(tmp_path):
+    bag = spaced_bag(tmp_path / "c.bag", n=16, step_ms=20)
+    sink = CollectingSink()
+    Player([bag], PlayOptions(delay=0, clock=True, hz=100), sink).run()
+    stamps = [s for _, s in sink.clocks]
+    assert len(stamps) >= 15 and stamps == sorted(stamps)
+    assert 100 * 10**9 <= stamps[0] and stamps[-1] <= 100 * 10**9 + 300 * 10**6
+    # the clock tracks the bag's time: wall offset * rate ~ bag offset
+    (w0, s0), (w1, s1) = sink.clocks[0], sink.clocks[-1]
+    assert abs((w1 - w0) - (s1 - s0) / 1e9) < 0.03
+
+
+def test_bag_play_pause_and_step_keys(tmp_path):
+    bag = spaced_bag(tmp_path / "k.bag", n=6, step_ms=10)
+    r, w = os.pipe()
+    sink = CollectingSink()
+    player = Player([bag], PlayOptions(delay=0, pause=True), sink, keyboard=Keyboard(r))
+    thread = threading.Thread(target=player.run, daemon=True)
+    thread.start()
+    try:
+        time.sleep(0.3)
+        assert sink.got == []  # paused from the start
+        os.write(w, b"s")
+        time.sleep(0.3)
+        assert len(sink.got) == 1  # one step, still paused
+        os.write(w, b"s")
+        time.sleep(0.3)
+        assert len(sink.got) == 2
+        os.write(w, b" ")  # resume
+        thread.join(5)
+        assert not thread.is_alive() and len(sink.got) == 6
+        resumed = [t for _, t, _ in sink.got[2:]]
+        assert resumed[-1] - resumed[0] == pytest.approx(0.03, abs=0.02)  # schedule continues after the step
+    finally:
+        os.close(r)
+        os.close(w)
+
+
+def test_bag_play_empty_bag_and_bad_rate(tmp_path):
+    empty = tmp_path / "e.bag"
+    with Writer(empty):
+        pass
+    assert Player([empty], PlayOptions(delay=0), CollectingSink()).run() == 0
+    from hrc_bridge.bag import BagError
+
+    with pytest.raises(BagError, match="rate"):
+        Player([empty], PlayOptions(rate=0), CollectingSink())
