@@ -1,0 +1,315 @@
+"""The node: a name in the graph plus its endpoints, parameters, clock and ``/rosout`` logger.
+
+``Node`` is an ordinary object, so tools and tests may create several in one process (they share
+the process's Zenoh session). ``hrc_bridge.rospy.init_node`` creates the process's *default* node,
+the one ``rospy.Publisher(...)`` and friends use when not given ``node=``; code that creates
+endpoints before (or without) ``init_node`` gets an implicit anonymous node instead, so raw tools
+work without ceremony.
+
+Each node declares a liveliness token ``@hrc/lv/node/<name>/<pid>``, one token per endpoint, and a
+metadata queryable ``@hrc/meta/<name>`` answering the JSON list of its endpoints with their full
+message definitions (see ``keys`` and ``graph``).
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import os
+import sys
+import threading
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import zenoh
+
+from hrc_bridge.transport import keys, names
+from hrc_bridge.transport.exceptions import InvalidNameError, ROSException, ROSInitException
+from hrc_bridge.transport.graph import GraphCache
+from hrc_bridge.transport.params import ParamClient
+from hrc_bridge.transport.session import Beacons, bridge_ns, direct, get_session
+
+_UNSET = object()
+_uids = itertools.count(1)
+
+
+def anonymous_name(name: str) -> str:
+    """rospy's anonymous suffix: ``<name>_<pid>_<milliseconds>``."""
+    return f"{name}_{os.getpid()}_{int(time.time() * 1000)}"
+
+
+class Node:
+    """One ROS node on the graph.
+
+    ``argv`` is parsed like rospy's command line: remappings ``from:=to``, ``__name:=``, ``__ns:=``
+    and private parameters ``_param:=value`` (set on the parameter server when one is running,
+    otherwise kept locally so ``get_param('~param')`` still sees them).
+    """
+
+    def __init__(
+        self,
+        name: str,
+        *,
+        argv: Sequence[str] | None = None,
+        anonymous: bool = False,
+        namespace: str | None = None,
+        log_level: int | None = None,
+        disable_rosout: bool = False,
+        disable_rostime: bool = False,
+        session: zenoh.Session | None = None,
+    ) -> None:
+        argv = list(argv or [])
+        mappings = names.load_mappings(argv)
+        if "__name" in mappings:
+            name, anonymous = mappings["__name"], False
+        if not isinstance(name, str) or not name:
+            raise InvalidNameError("node name must not be empty")
+        if names.SEP in name.strip("/") or not names.is_legal_base_name(name.strip("/")):
+            raise InvalidNameError(f"node name [{name}] is not a valid ROS base name (no namespaces)")
+        name = name.strip("/")
+        if anonymous:
+            name = anonymous_name(name)
+        ns = mappings.get("__ns") or namespace or os.environ.get("ROS_NAMESPACE") or "/"
+        if not names.is_legal_name(ns) or names.is_private(ns):
+            raise InvalidNameError(f"namespace [{ns}] is not a valid ROS graph name")
+        ns = names.canonicalize_name("/" + ns.lstrip("/"))
+        self.name: str = names.ns_join(ns if ns.endswith("/") else ns + "/", name)
+        self.namespace: str = names.namespace(self.name)
+        self.remappings: dict[str, str] = names.resolve_mappings(mappings, self.name)
+        self.session: zenoh.Session = session or get_session()
+        self.bridge_ns: str = bridge_ns()
+        self.graph = GraphCache.of(self.session)
+        self.params = ParamClient(self.session)
+        self._local_params: dict[str, Any] = {}
+        self._lock = threading.RLock()
+        self._endpoints: dict[int, dict[str, Any]] = {}
+        self._tokens: dict[int, Any] = {}
+        self._beacons: dict[int, str] = {}
+        self._closables: list[Any] = []
+        self._shutdown = threading.Event()
+        self.shutdown_reason = ""
+        self._hooks: list[Callable[..., Any]] = []
+        self._meta = self.session.declare_queryable(keys.meta_key(self.name), direct(self._on_meta))
+        self._node_token = self.session.liveliness().declare_token(keys.node_token(self.name, os.getpid()))
+
+        for key, value in names.load_private_params(argv).items():
+            full = names.resolve_name("~" + key, self.name)
+            self._local_params[full] = value
+            try:
+                self.params.request("set", full, value=value)
+            except ROSException:  # no parameter server: the local copy serves get_param
+                pass
+
+        from hrc_bridge.transport.clock import Clock
+        from hrc_bridge.transport.rosout import Rosout
+
+        use_sim = False
+        if not disable_rostime:
+            use_sim = bool(self.get_param("/use_sim_time", False, quiet=True))
+        self.clock = Clock(self, use_sim_time=use_sim)
+        self.log = Rosout(self, level=log_level, publish=not disable_rosout)
+
+    # --- names ----------------------------------------------------------------------------------
+    def resolve_name(self, name: str) -> str:
+        """Resolve a graph name for this node (``~private``, relative, global), with remappings."""
+        return names.resolve_name(name, self.name, self.remappings)
+
+    # --- endpoints ------------------------------------------------------------------------------
+    def register(self, kind: str, name: str, type_name: str, md5sum: str, definition: str,
+                 latched: bool = False, beacon: str | None = None) -> int:
+        """Announce an endpoint (liveliness token, metadata, bridge beacon); returns its id."""
+        uid = next(_uids)
+        token_key = keys.endpoint_token(kind, name, self.name, type_name, md5sum, latched, str(uid))
+        with self._lock:
+            self._endpoints[uid] = {"kind": kind, "name": name, "type": type_name, "md5sum": md5sum,
+                                    "definition": definition, "latched": bool(latched)}
+            self._tokens[uid] = self.session.liveliness().declare_token(token_key)
+            if beacon:
+                self._beacons[uid] = keys.discovery_key(beacon, type_name, md5sum, name, self.bridge_ns)
+        if beacon:
+            Beacons.instance().add(self._beacons[uid])
+        return uid
+
+    def unregister(self, uid: int) -> None:
+        with self._lock:
+            self._endpoints.pop(uid, None)
+            token = self._tokens.pop(uid, None)
+            beacon = self._beacons.pop(uid, None)
+        if token is not None:
+            try:
+                token.undeclare()
+            except Exception:  # session already closed
+                pass
+        if beacon:
+            Beacons.instance().remove(beacon)
+
+    def endpoints(self, kind: str | None = None) -> list[dict[str, Any]]:
+        with self._lock:
+            return [dict(e) for e in self._endpoints.values() if kind is None or e["kind"] == kind]
+
+    def add_closable(self, obj: Any) -> None:
+        """Register an endpoint object whose ``close()`` runs at shutdown."""
+        with self._lock:
+            self._closables.append(obj)
+
+    def remove_closable(self, obj: Any) -> None:
+        with self._lock:
+            if obj in self._closables:
+                self._closables.remove(obj)
+
+    def _on_meta(self, query: zenoh.Query) -> None:
+        doc = {"node": self.name, "pid": os.getpid(), "endpoints": self.endpoints()}
+        query.reply(query.key_expr, json.dumps(doc).encode())
+
+    # --- parameters -----------------------------------------------------------------------------
+    def get_param(self, name: str, default: Any = _UNSET, *, quiet: bool = False) -> Any:
+        """``rospy.get_param``: ``KeyError`` when unset and no default; ``ROSException`` with no server
+        and no default (with a default and no server, the local ``_param:=`` copy or the default)."""
+        key = self.resolve_name(name)
+        try:
+            return self.params.request("get", key)
+        except KeyError:
+            if default is _UNSET:
+                raise
+            return default
+        except ROSException:
+            if key in self._local_params:
+                return self._local_params[key]
+            if default is _UNSET:
+                raise
+            return default
+
+    def set_param(self, name: str, value: Any) -> None:
+        key = self.resolve_name(name)
+        self.params.request("set", key, value=value)
+        self._local_params.pop(key, None)
+
+    def has_param(self, name: str) -> bool:
+        key = self.resolve_name(name)
+        try:
+            return bool(self.params.request("has", key))
+        except ROSException:
+            if key in self._local_params:
+                return True
+            raise
+
+    def delete_param(self, name: str) -> None:
+        self.params.request("delete", self.resolve_name(name))
+
+    def search_param(self, name: str) -> str | None:
+        names.check_name(name, "parameter name")
+        if names.is_global(name):
+            return name if self.has_param(name) else None
+        return self.params.request("search", name.lstrip("~") if names.is_private(name) else name,
+                                   ns=self.name if names.is_private(name) else self.namespace)
+
+    def get_param_names(self) -> list[str]:
+        return list(self.params.request("names", "/"))
+
+    # --- life cycle -----------------------------------------------------------------------------
+    def is_shutdown(self) -> bool:
+        return self._shutdown.is_set()
+
+    def on_shutdown(self, hook: Callable[..., Any]) -> None:
+        """Call ``hook()`` (or ``hook(reason)`` if it takes one) when the node shuts down."""
+        with self._lock:
+            if self._shutdown.is_set():
+                run_now = True
+            else:
+                self._hooks.append(hook)
+                run_now = False
+        if run_now:
+            _call_hook(hook, self.shutdown_reason)
+
+    def wait_shutdown(self, timeout: float | None) -> bool:
+        return self._shutdown.wait(timeout)
+
+    def shutdown(self, reason: str = "") -> None:
+        """Shut down: run the hooks, close every endpoint, withdraw the node from the graph."""
+        with self._lock:
+            if self._shutdown.is_set():
+                return
+            self.shutdown_reason = reason
+            self._shutdown.set()
+            hooks, self._hooks = self._hooks, []
+        for hook in hooks:
+            _call_hook(hook, reason)
+        with self._lock:
+            closables, self._closables = list(self._closables), []
+        for obj in reversed(closables):
+            try:
+                obj.close()
+            except Exception:  # best effort at shutdown
+                pass
+        for uid in list(self._tokens):
+            self.unregister(uid)
+        for obj in (self._meta, self._node_token):
+            try:
+                obj.undeclare()
+            except Exception:  # session already closed
+                pass
+
+    def __enter__(self) -> Node:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.shutdown("context exit")
+
+    def __repr__(self) -> str:
+        return f"<Node {self.name}>"
+
+
+def _call_hook(hook: Callable[..., Any], reason: str) -> None:
+    try:
+        try:
+            hook(reason)
+        except TypeError:
+            hook()
+    except Exception as exc:  # a failing hook must not stop the others
+        print(f"[ERROR] on_shutdown hook {hook!r} failed: {exc}", file=sys.stderr)
+
+
+_default: Node | None = None
+_implicit: Node | None = None
+_default_lock = threading.Lock()
+
+
+def set_default_node(node: Node | None) -> None:
+    global _default
+    with _default_lock:
+        _default = node
+
+
+def default_node() -> Node | None:
+    """The node of ``init_node`` (``None`` before it)."""
+    return _default
+
+
+def get_node(node: Node | None = None) -> Node:
+    """``node``, else the default node, else the process's implicit anonymous node."""
+    global _implicit
+    if node is not None:
+        return node
+    if _default is not None and not _default.is_shutdown():
+        return _default
+    with _default_lock:
+        if _implicit is None or _implicit.is_shutdown() or _implicit.session.is_closed():
+            _implicit = Node("hrc_bridge", anonymous=True, disable_rosout=True)
+        return _implicit
+
+
+def require_default_node() -> Node:
+    if _default is None:
+        raise ROSInitException("client code must call rospy.init_node() first")
+    return _default
+
+
+def reset() -> None:
+    """Shut down the default and implicit nodes (tests, re-initialisation)."""
+    global _default, _implicit
+    with _default_lock:
+        nodes, _default, _implicit = [_default, _implicit], None, None
+    for n in nodes:
+        if n is not None:
+            n.shutdown("reset")

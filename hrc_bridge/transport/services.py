@@ -1,0 +1,246 @@
+"""Services: ``Service``, ``ServiceProxy``, ``wait_for_service`` (rospy API) over Zenoh queryables.
+
+Wire (zenoh-bridge-ros1 C.4): the server is a queryable on ``<hex(srv type)>/<srv md5>/<ns>/<name>``;
+a call is a ``get`` with the raw request body as payload, answered with the raw response body.
+A handler exception is answered with ``reply_err`` carrying rospy's error text, which the client
+raises as ``ServiceException`` (the bridge sends ROS 1 errors as a plain reply, which fails to
+deserialize and is reported the same way).
+
+Failure modes are bounded: a call to a service nobody serves returns no reply at once ->
+``ServiceException("service [/x] unavailable")``; a server that dies during the call closes its
+link and the call ends with ``ServiceException`` immediately; a server that hangs is cut off by the
+call's timeout. Unlike rospy, **every call has a timeout**: ``ServiceProxy(..., timeout=s)``,
+default ``HRC_BRIDGE_SERVICE_TIMEOUT`` seconds from the environment, else 300 s (long robot actions
+fit; nothing blocks forever).
+
+Calls are handled by a few worker threads per service (rospy: one thread per connection), so a
+slow call does not block a concurrent one. Each call's request and response are also published on
+``<name>/request`` and ``<name>/response`` (types ``<srv>Request``/``<srv>Response``) while someone
+subscribes to them, so ``bag record -a`` records the service traffic.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import threading
+import traceback
+from collections.abc import Callable
+from typing import Any
+
+import zenoh
+
+from hrc_bridge import msg as _msg
+from hrc_bridge.transport import graph, keys
+from hrc_bridge.transport.exceptions import ROSException, ROSInterruptException, ServiceException
+from hrc_bridge.transport.node import Node, get_node
+from hrc_bridge.transport.topics import Publisher, build_message
+
+ENV_TIMEOUT = "HRC_BRIDGE_SERVICE_TIMEOUT"
+WORKERS = 4
+
+
+def default_timeout() -> float:
+    """Seconds a service call may take: ``HRC_BRIDGE_SERVICE_TIMEOUT`` or 300."""
+    raw = os.environ.get(ENV_TIMEOUT, "").strip()
+    try:
+        return float(raw) if raw else 300.0
+    except ValueError:
+        return 300.0
+
+
+def convert_return_to_response(response: Any, response_class: type) -> Any:
+    """rospy's handler-return conventions: instance, ``None`` (error), tuple/list, dict, single value."""
+    if isinstance(response, response_class):
+        return response
+    if response is None:
+        raise ServiceException("service handler returned None")
+    if isinstance(response, dict):
+        return response_class(**response)
+    if isinstance(response, (list, tuple)):
+        return response_class(*response)
+    if len(response_class.__slots__) == 1:
+        return response_class(response)
+    raise ServiceException(f"handler returned wrong type: expected [{response_class._type}], "
+                           f"got [{type(response).__name__}]")
+
+
+def _service_types(service_class: Any) -> tuple[str, str, type, type]:
+    try:
+        return (service_class._type, service_class._md5sum, service_class._request_class,
+                service_class._response_class)
+    except AttributeError:
+        raise ServiceException(f"{service_class!r} is not a ROS service class") from None
+
+
+class Service:
+    """``rospy.Service(name, service_class, handler)``: serve until ``shutdown()`` or node shutdown."""
+
+    def __init__(self, name: str, service_class: Any, handler: Callable[[Any], Any], buff_size: int = 65536,
+                 error_handler: Callable[..., Any] | None = None, *, node: Node | None = None) -> None:
+        self._node = get_node(node)
+        self.resolved_name = self.name = self._node.resolve_name(name)
+        self.service_class = service_class
+        self.type, self.md5sum, self.request_class, self.response_class = _service_types(service_class)
+        self.handler = handler
+        self.error_handler = error_handler or self._default_error_handler
+        self._closed = False
+        sess = self._node.session
+        self.key = keys.data_key(self.type, self.md5sum, self.name, self._node.bridge_ns)
+        self._mirror_req = Publisher(self.name + "/request", self.request_class, node=self._node)
+        self._mirror_resp = Publisher(self.name + "/response", self.response_class, node=self._node)
+        self._queryable = sess.declare_queryable(self.key, zenoh.handlers.FifoChannel(256))
+        definition = f"{self.request_class._full_text}\n---\n{self.response_class._full_text}"
+        self._uid = self._node.register("srv", self.name, self.type, self.md5sum, definition, beacon="srv")
+        self._node.add_closable(self)
+        self._threads = [threading.Thread(target=self._run, name=f"hrc-srv{self.name}", daemon=True)
+                         for _ in range(WORKERS)]
+        for t in self._threads:
+            t.start()
+
+    def _default_error_handler(self, exc: BaseException, exc_type: Any, exc_value: Any, tb: Any) -> None:
+        self._node.log.err(f"Error processing request: {exc}\n"
+                           f"{''.join(traceback.format_exception(exc_type, exc_value, tb))}", stacklevel=0)
+
+    def _run(self) -> None:
+        recv = self._queryable.recv
+        while True:
+            try:
+                query = recv()
+            except Exception:  # undeclared / session closed
+                return
+            try:
+                self._serve(query)
+            finally:
+                query.drop()
+
+    def _serve(self, query: zenoh.Query) -> None:
+        payload = query.payload
+        data = payload.to_bytes() if payload is not None else b""
+        try:
+            request = _msg.deserialize(self.request_class, data)
+        except Exception as exc:  # a malformed request is the caller's error, answered as such
+            query.reply_err(
+                f"error processing request: cannot deserialize [{self.request_class._type}]: {exc}")
+            return
+        try:
+            response = convert_return_to_response(self.handler(request), self.response_class)
+            body = _msg.serialize(response)
+        except ServiceException as exc:
+            query.reply_err(f"service cannot process request: {exc}")
+            return
+        except Exception as exc:  # rospy: report through error_handler, answer with the error
+            self.error_handler(exc, *sys.exc_info())
+            query.reply_err(f"error processing request: {exc}")
+            return
+        query.reply(query.key_expr, body)
+        self._mirror(request, response)
+
+    def _mirror(self, request: Any, response: Any) -> None:
+        try:
+            if self._mirror_req.has_subscribers():
+                self._mirror_req.publish(request)
+            if self._mirror_resp.has_subscribers():
+                self._mirror_resp.publish(response)
+        except ROSException:  # mirroring is best effort: never fail the call for it
+            pass
+
+    def spin(self) -> None:
+        """Block until shutdown (rospy's ``Service.spin``)."""
+        while not self._closed and not self._node.is_shutdown():
+            self._node.wait_shutdown(0.5)
+
+    def shutdown(self, reason: str = "") -> None:
+        if self._closed:
+            return
+        self._closed = True
+        self._node.unregister(self._uid)
+        self._node.remove_closable(self)
+        try:
+            self._queryable.undeclare()
+        except Exception:  # session already closed
+            pass
+        self._mirror_req.unregister()
+        self._mirror_resp.unregister()
+
+    close = shutdown
+
+    def __repr__(self) -> str:
+        return f"<Service {self.name} [{self.type}]>"
+
+
+class ServiceProxy:
+    """``rospy.ServiceProxy(name, service_class, persistent=False)``; call with a request or its fields.
+
+    ``timeout`` (seconds) bounds every call; see the module docstring.
+    """
+
+    def __init__(self, name: str, service_class: Any, persistent: bool = False, headers: dict | None = None,
+                 *, timeout: float | None = None, node: Node | None = None) -> None:
+        self._node = get_node(node)
+        self.resolved_name = self.name = self._node.resolve_name(name)
+        self.service_class = service_class
+        self.type, self.md5sum, self.request_class, self.response_class = _service_types(service_class)
+        self.persistent = persistent
+        self.timeout = float(timeout) if timeout is not None else default_timeout()
+        self.key = keys.data_key(self.type, self.md5sum, self.name, "*")
+        self._querier = self._node.session.declare_querier(self.key, timeout=self.timeout)
+        self._closed = False
+
+    def __call__(self, *args: Any, **kwds: Any) -> Any:
+        return self.call(*args, **kwds)
+
+    def call(self, *args: Any, **kwds: Any) -> Any:
+        """Call the service; ``ServiceException`` when it is missing, fails, dies or times out."""
+        if self._closed:
+            raise ServiceException(f"service [{self.name}] proxy is closed")
+        try:
+            request = build_message(self.request_class, args, kwds)
+            data = _msg.serialize(request)
+        except (TypeError, ValueError, AttributeError) as exc:
+            raise ServiceException(f"service [{self.name}]: bad request: {exc}") from None
+        for reply in self._querier.get(payload=data):
+            ok = reply.ok
+            if ok is None:
+                err = reply.err.payload.to_bytes().decode(errors="replace") if reply.err else ""
+                if err == "Timeout":
+                    raise ServiceException(f"service [{self.name}] did not respond within {self.timeout:g} s")
+                raise ServiceException(f"service [{self.name}] responded with an error: {err}")
+            body = ok.payload.to_bytes()
+            try:
+                return _msg.deserialize(self.response_class, body)
+            except Exception:  # a bridged ROS 1 error arrives as a plain text reply
+                text = body.decode(errors="replace")
+                raise ServiceException(f"service [{self.name}] responded with an error: {text}") from None
+        if self._node.graph.find("srv", self.name):
+            raise ServiceException(
+                f"service [{self.name}] returned no response (server died or dropped the call)")
+        raise ServiceException(f"service [{self.name}] unavailable")
+
+    def wait_for_service(self, timeout: float | None = None) -> None:
+        wait_for_service(self.name, timeout, node=self._node)
+
+    def close(self) -> None:
+        if not self._closed:
+            self._closed = True
+            try:
+                self._querier.undeclare()
+            except Exception:  # session already closed
+                pass
+
+    def __repr__(self) -> str:
+        return f"<ServiceProxy {self.name} [{self.type}]>"
+
+
+def wait_for_service(service: str, timeout: float | None = None, *, node: Node | None = None) -> None:
+    """``rospy.wait_for_service``: block until ``service`` is served (``ROSException`` on timeout)."""
+    node = get_node(node)
+    name = node.resolve_name(service)
+    if graph.tokens("srv", name, session=node.session, timeout=0.5):
+        return
+    ok = node.graph.wait_for(lambda: bool(node.graph.find("srv", name)), timeout, node.is_shutdown)
+    if ok:
+        return
+    if node.is_shutdown():
+        raise ROSInterruptException("rospy shutdown")
+    raise ROSException(f"timeout exceeded while waiting for service {name}")

@@ -1,0 +1,229 @@
+"""The process's Zenoh session: loopback-only configuration and the rendezvous mesh.
+
+Configuration, by environment (read when the session opens):
+
+``HRC_BRIDGE_ZENOH_PORT``
+    Rendezvous port on 127.0.0.1 (default 7447). Processes with the same port form one graph.
+``HRC_BRIDGE_ZENOH_CONFIG``
+    Path of a Zenoh JSON5 config file that replaces ours entirely (routers, other hosts, TLS...).
+    Only ``timestamping`` is forced on, because latched topics need it.
+``HRC_BRIDGE_NS``
+    The ``bridge_ns`` chunk of data keys (default ``*``, zenoh-bridge-ros1's default).
+
+The default topology needs no router and no ``core`` (ecosystem.md B.4): every process is a Zenoh
+peer that listens on ``tcp/127.0.0.1:0``, with multicast scouting off and gossip on. Exactly one
+process holds the rendezvous port: a process first tries to *listen* on it; if that fails (someone
+holds it) it *connects* to it instead and gossip then links it directly to every other peer. The
+connect endpoint is retried by Zenoh whenever its link drops, so when the holder exits the others
+stay meshed, the next process to start takes the port over, and everybody reconnects to it.
+``hrc-bridge core --router`` holds the port as a Zenoh router instead (for multi-host set-ups).
+"""
+
+from __future__ import annotations
+
+import atexit
+import json
+import os
+import threading
+import time
+from typing import Any
+
+import zenoh
+
+from hrc_bridge.transport.exceptions import TransportException
+
+DEFAULT_PORT = 7447
+ENV_PORT = "HRC_BRIDGE_ZENOH_PORT"
+ENV_CONFIG = "HRC_BRIDGE_ZENOH_CONFIG"
+ENV_NS = "HRC_BRIDGE_NS"
+
+_RETRY = {"period_init_ms": 100, "period_max_ms": 1000, "period_increase_factor": 1.5}
+
+
+def zenoh_port() -> int:
+    """The rendezvous port from ``HRC_BRIDGE_ZENOH_PORT`` (default 7447)."""
+    raw = os.environ.get(ENV_PORT, "").strip()
+    if not raw:
+        return DEFAULT_PORT
+    try:
+        port = int(raw)
+    except ValueError:
+        raise TransportException(f"{ENV_PORT}={raw!r} is not a port number") from None
+    if not 0 < port < 65536:
+        raise TransportException(f"{ENV_PORT}={port} is not a port number")
+    return port
+
+
+def bridge_ns() -> str:
+    """The ``bridge_ns`` key chunk from ``HRC_BRIDGE_NS`` (default ``*``)."""
+    ns = os.environ.get(ENV_NS, "").strip() or "*"
+    if "/" in ns or any(c in ns for c in "#?$"):
+        raise TransportException(f"{ENV_NS}={ns!r} must be a single key chunk")
+    return ns
+
+
+def peer_config(
+    listen: list[str], connect: list[str], *, mode: str = "peer", connect_timeout_ms: int = -1
+) -> dict[str, Any]:
+    """Our Zenoh config as a dict: explicit endpoints, multicast off, gossip and timestamps on."""
+    return {
+        "mode": mode,
+        "listen": {"endpoints": listen},
+        "connect": {
+            "endpoints": connect,
+            "timeout_ms": connect_timeout_ms,
+            "exit_on_failure": connect_timeout_ms >= 0,
+            "retry": _RETRY,
+        },
+        "scouting": {"multicast": {"enabled": False}, "gossip": {"enabled": True}},
+        "timestamping": {"enabled": True},
+    }
+
+
+def _open(cfg: dict[str, Any]) -> zenoh.Session:
+    return zenoh.open(zenoh.Config.from_json5(json.dumps(cfg)))
+
+
+def open_session() -> zenoh.Session:
+    """Open a new session with the environment's configuration (see the module docstring)."""
+    path = os.environ.get(ENV_CONFIG, "").strip()
+    if path:
+        try:
+            cfg = zenoh.Config.from_file(path)
+            cfg.insert_json5("timestamping", json.dumps({"enabled": True}))
+            return zenoh.open(cfg)
+        except Exception as exc:
+            raise TransportException(f"{ENV_CONFIG}={path}: cannot open zenoh session: {exc}") from None
+    port = zenoh_port()
+    rendezvous = f"tcp/127.0.0.1:{port}"
+    last: Exception | None = None
+    for _ in range(5):
+        try:
+            return _open(peer_config([rendezvous], []))
+        except Exception as exc:  # the port is held: join its holder
+            last = exc
+        try:
+            return _open(peer_config(["tcp/127.0.0.1:0"], [rendezvous], connect_timeout_ms=1000))
+        except Exception as exc:  # the holder vanished in between: try to take the port over
+            last = exc
+        time.sleep(0.05)
+    try:  # keep retrying in the background rather than failing the node
+        return _open(peer_config(["tcp/127.0.0.1:0"], [rendezvous]))
+    except Exception as exc:
+        raise TransportException(f"cannot open zenoh session on {rendezvous}: {last or exc}") from None
+
+
+def direct(callback: Any) -> zenoh.handlers.Callback:
+    """A Zenoh callback run on the Zenoh thread itself.
+
+    zenoh-python's default (``indirect``) runs Python callbacks on a *non-daemon* thread per
+    declaration, which keeps the interpreter from exiting; ours are short and never block.
+    """
+    return zenoh.handlers.Callback(callback, indirect=False)
+
+
+_lock = threading.Lock()
+_session: zenoh.Session | None = None
+
+
+def get_session() -> zenoh.Session:
+    """The process-wide session (opened on first use, closed at exit), shared by every Node."""
+    global _session
+    with _lock:
+        if _session is None or _session.is_closed():
+            _session = open_session()
+        return _session
+
+
+def close_session() -> None:
+    """Close the process-wide session (the next ``get_session`` opens a new one)."""
+    global _session
+    with _lock:
+        sess, _session = _session, None
+    if sess is not None:
+        Beacons.instance().clear()
+        try:
+            sess.close()
+        except Exception:  # closing twice or during interpreter shutdown
+            pass
+
+
+atexit.register(close_session)
+
+
+class Beacons:
+    """zenoh-bridge-ros1 discovery: an empty put on every announced key once a second.
+
+    One daemon thread per process; the bridge's QoS (BestEffort, Drop, Background).
+    """
+
+    PERIOD = 1.0
+    _instance: Beacons | None = None
+
+    def __init__(self) -> None:
+        self._keys: dict[str, int] = {}
+        self._pubs: dict[str, Any] = {}
+        self._lock = threading.Lock()
+        self._thread: threading.Thread | None = None
+
+    @classmethod
+    def instance(cls) -> Beacons:
+        if cls._instance is None:
+            cls._instance = cls()
+        return cls._instance
+
+    def add(self, key: str) -> None:
+        with self._lock:
+            self._keys[key] = self._keys.get(key, 0) + 1
+            if self._thread is None:
+                self._thread = threading.Thread(target=self._run, name="hrc-beacons", daemon=True)
+                self._thread.start()
+        self._beacon(key)
+
+    def remove(self, key: str) -> None:
+        with self._lock:
+            n = self._keys.get(key, 0) - 1
+            if n > 0:
+                self._keys[key] = n
+                return
+            self._keys.pop(key, None)
+            pub = self._pubs.pop(key, None)
+        if pub is not None:
+            try:
+                pub.undeclare()
+            except Exception:  # session already closed
+                pass
+
+    def clear(self) -> None:
+        with self._lock:
+            self._keys.clear()
+            self._pubs.clear()
+
+    def _beacon(self, key: str) -> None:
+        try:
+            pub = self._pubs.get(key)
+            if pub is None:
+                pub = get_session().declare_publisher(
+                    key,
+                    congestion_control=zenoh.CongestionControl.DROP,
+                    priority=zenoh.Priority.BACKGROUND,
+                    reliability=zenoh.Reliability.BEST_EFFORT,
+                )
+                with self._lock:
+                    if key not in self._keys:
+                        pub.undeclare()
+                        return
+                    self._pubs[key] = pub
+            pub.put(b"")
+        except Exception:  # session closing: beacons are best effort by nature
+            pass
+
+    def _run(self) -> None:
+        while True:
+            time.sleep(self.PERIOD)
+            with self._lock:
+                keys = list(self._keys)
+            if _session is None:
+                continue
+            for key in keys:
+                self._beacon(key)

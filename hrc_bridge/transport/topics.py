@@ -1,0 +1,436 @@
+"""Topics: ``Publisher``, ``Subscriber`` (rospy API) and ``RawSubscriber`` (bytes, for tools).
+
+Wire (see ``keys``): a publication is a Zenoh publisher on
+``<hex(type)>/<md5>/<bridge_ns>/<topic>`` whose payload is the ROS 1 body, with the publishing
+node's name as attachment (the callerid). Reliable, ``CongestionControl.BLOCK``: no silent loss.
+A latched publisher is a ``zenoh.ext`` advanced publisher with a cache of 1 and publisher
+detection; every subscriber is an advanced subscriber with ``detect_late_publishers``, so a late
+joiner gets the last message of each latched publisher, like ROS 1.
+
+A subscriber subscribes to its own type and md5 only (``*`` in the ``bridge_ns`` chunk), so a
+publisher with a different md5 never reaches it; it watches the graph and logs one warning naming
+both md5s when such a publisher appears (what ROS 1 logs when it drops the connection). An
+``AnyMsg`` subscriber (type ``*``) subscribes to ``*/*/*/<topic>`` and accepts any type.
+
+Zenoh delivers samples on its own threads; here they land in a per-subscriber Zenoh channel with
+ROS ``queue_size`` semantics (``RingChannel``: the oldest message is dropped; an unbounded rospy
+queue is a large FIFO with back-pressure) which one Python thread per subscriber drains,
+deserializes and hands to the callback (rospy also runs one thread per subscription).
+Publisher ``queue_size`` is accepted for compatibility; Zenoh's own batching queue takes its role.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import zenoh
+import zenoh.ext as zx
+
+from hrc_bridge import msg as _msg
+from hrc_bridge.transport import keys
+from hrc_bridge.transport.exceptions import ROSException, ROSInterruptException, ROSSerializationException
+from hrc_bridge.transport.node import Node, get_node
+
+UNBOUNDED_QUEUE = 1 << 16
+
+
+@dataclass(frozen=True)
+class ConnectionInfo:
+    """Where a received message came from (what a ROS 1 connection header tells)."""
+
+    topic: str
+    type: str
+    md5sum: str
+    definition: str
+    latched: bool
+    callerid: str
+    receipt_time: float = 0.0
+
+    def header(self) -> dict[str, str]:
+        """As a rospy ``_connection_header`` dict."""
+        return {"callerid": self.callerid, "latching": "1" if self.latched else "0", "md5sum": self.md5sum,
+                "message_definition": self.definition, "topic": self.topic, "type": self.type}
+
+
+def type_info(data_class: Any) -> tuple[str, str, str]:
+    """``(type, md5, definition)`` of a message class (or AnyMsg-like class/instance)."""
+    try:
+        return data_class._type, data_class._md5sum, data_class._full_text
+    except AttributeError:
+        raise ROSException(
+            f"{data_class!r} is not a ROS message class (no _type/_md5sum/_full_text)") from None
+
+
+def _is_any(data_class: Any) -> bool:
+    return getattr(data_class, "_type", None) == "*"
+
+
+def build_message(data_class: type, args: tuple, kwds: dict) -> Any:
+    """genpy's ``args_kwds_to_message``: one message instance, or constructor arguments."""
+    if len(args) == 1 and not kwds and isinstance(args[0], _msg.Message):
+        return args[0]
+    if args and isinstance(args[0], _msg.Message) and not isinstance(args[0], data_class):
+        raise TypeError(f"expected [{data_class._type}] but got [{args[0]._type}]")
+    return data_class(*args, **kwds)
+
+
+class Publisher:
+    """``rospy.Publisher(name, data_class, latch=False, queue_size=None)``.
+
+    ``data_class`` may be an ``AnyMsg`` subclass with a concrete ``_type``/``_md5sum``/``_full_text``
+    (``hrc_bridge.msg.any_msg_class``): then ``publish`` takes ``AnyMsg`` instances (or ``bytes``)
+    and sends their bytes unchanged (bag play, bridges).
+    """
+
+    def __init__(self, name: str, data_class: type, subscriber_listener: Any = None,
+                 tcp_nodelay: bool = False, latch: bool = False, headers: dict | None = None,
+                 queue_size: int | None = None, *,
+                 node: Node | None = None) -> None:
+        self._node = get_node(node)
+        self.resolved_name = self.name = self._node.resolve_name(name)
+        self.data_class = data_class
+        self.type, self.md5sum, self.definition = type_info(data_class)
+        if self.type == "*":
+            raise ROSException(
+                f"Publisher [{self.name}]: AnyMsg needs a concrete type (use hrc_bridge.msg.any_msg_class)")
+        self.latch = bool(latch)
+        self.queue_size = queue_size
+        self._raw = issubclass(data_class, _msg.AnyMsg) if isinstance(data_class, type) else False
+        self._has_header = bool(getattr(data_class, "_has_header", False)) and not self._raw
+        self._seq = 0
+        self._closed = False
+        sess = self._node.session
+        self.key = keys.data_key(self.type, self.md5sum, self.name, self._node.bridge_ns)
+        if self.latch:
+            self._pub = zx.declare_advanced_publisher(
+                sess, self.key, cache=zx.CacheConfig(1), publisher_detection=True,
+                congestion_control=zenoh.CongestionControl.BLOCK)
+        else:
+            self._pub = sess.declare_publisher(
+                self.key, congestion_control=zenoh.CongestionControl.BLOCK,
+                reliability=zenoh.Reliability.RELIABLE)
+        self._put = self._pub.put
+        self._attachment = self._node.name.encode()
+        self._serialize = _msg.serialize
+        self._uid = self._node.register("pub", self.name, self.type, self.md5sum, self.definition,
+                                        self.latch, beacon="pub")
+        self._node.add_closable(self)
+
+    def publish(self, *args: Any, **kwds: Any) -> None:
+        """Publish a message instance, or build one from constructor ``args``/``kwds``."""
+        if self._closed:
+            raise ROSException(f"publish() to an unregistered() handle of [{self.name}]")
+        if self._raw:
+            data = self._raw_bytes(args, kwds)
+        else:
+            if len(args) == 1 and not kwds and args[0].__class__ is self.data_class:
+                message = args[0]
+            else:
+                try:
+                    message = build_message(self.data_class, args, kwds)
+                except (TypeError, ValueError) as exc:
+                    raise ROSSerializationException(f"publish() to [{self.name}]: {exc}") from None
+                if message._type != self.type or message._md5sum != self.md5sum:
+                    raise ROSSerializationException(
+                        f"publish() to [{self.name}]: expected [{self.type}] but got [{message._type}]")
+            if self._has_header:
+                self._seq += 1
+                message.header.seq = self._seq
+            try:
+                data = self._serialize(message)
+            except (TypeError, ValueError, AttributeError, _msg.SerializationError) as exc:
+                raise ROSSerializationException(f"publish() to [{self.name}]: {exc}") from None
+        self._put(data, attachment=self._attachment)
+
+    def _raw_bytes(self, args: tuple, kwds: dict) -> bytes:
+        if len(args) != 1 or kwds:
+            raise ROSSerializationException(f"publish() to raw topic [{self.name}] takes one message")
+        message = args[0]
+        if isinstance(message, (bytes, bytearray, memoryview)):
+            return bytes(message)
+        md5 = getattr(message, "_md5sum", None)
+        if md5 not in (self.md5sum, "*"):
+            raise ROSSerializationException(
+                f"publish() to [{self.name}]: expected [{self.type}/{self.md5sum}] "
+                f"but got [{getattr(message, '_type', type(message).__name__)}/{md5}]")
+        try:
+            return self._serialize(message)
+        except Exception as exc:  # anything unserializable is the caller's error, named
+            raise ROSSerializationException(f"publish() to [{self.name}]: {exc}") from None
+
+    def publish_bytes(self, data: bytes) -> None:
+        """Send an already-serialized body as is (fast path for bag play)."""
+        self._put(data, attachment=self._attachment)
+
+    def get_num_connections(self) -> int:
+        """Subscribers (of this md5, or AnyMsg) on the graph."""
+        return sum(1 for t in self._node.graph.find("sub", self.name) if t.md5sum in (self.md5sum, "any"))
+
+    def has_subscribers(self) -> bool:
+        """Cheap check for any matching Zenoh subscriber (service mirroring uses it)."""
+        try:
+            return bool(self._pub.matching_status.matching)
+        except Exception:  # advanced publishers may not expose it
+            return self.get_num_connections() > 0
+
+    def unregister(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        self._node.unregister(self._uid)
+        self._node.remove_closable(self)
+        try:
+            self._pub.undeclare()
+        except Exception:  # session already closed
+            pass
+
+    close = unregister
+
+    def __repr__(self) -> str:
+        return f"<Publisher {self.name} [{self.type}]>"
+
+
+class _Receiver:
+    """A Zenoh advanced subscription drained by one daemon thread (shared by the subscriber kinds)."""
+
+    def __init__(self, node: Node, name: str, type_name: str, md5sum: str, queue_size: int | None,
+                 handle: Callable[[zenoh.Sample], None]) -> None:
+        self._node = node
+        self.handle = handle
+        self.name = name
+        self._any = type_name == "*"
+        handler = (zenoh.handlers.RingChannel(int(queue_size)) if queue_size and queue_size > 0
+                   else zenoh.handlers.FifoChannel(UNBOUNDED_QUEUE))
+        self.key = keys.data_key("*" if self._any else type_name, md5sum, name, "*")
+        self._sub = zx.declare_advanced_subscriber(
+            node.session, self.key, handler, history=zx.HistoryConfig(detect_late_publishers=True))
+        self._conns: dict[tuple[str, bytes], ConnectionInfo] = {}
+        self._closed = False
+
+    def start(self) -> None:
+        self._thread = threading.Thread(target=self._run, name=f"hrc-sub{self.name}", daemon=True)
+        self._thread.start()
+
+    def connection(self, sample: zenoh.Sample, definition: str | None) -> ConnectionInfo:
+        """Connection info of a sample (cached per publisher key and callerid)."""
+        att = sample.attachment
+        callerid = att.to_bytes() if att is not None else b""
+        ck = (str(sample.key_expr), callerid)
+        info = self._conns.get(ck)
+        if info is None:
+            dk = keys.parse_data_key(ck[0])
+            type_name, md5 = (dk.type, dk.md5sum) if dk else ("*", "*")
+            caller = callerid.decode(errors="replace")
+            latched = any(t.latched for t in self._node.graph.find("pub", self.name) if t.node == caller)
+            if definition is None:
+                definition = self._lookup_definition(caller, md5)
+            info = ConnectionInfo(self.name, type_name, md5, definition, latched, caller)
+            self._conns[ck] = info
+        return info
+
+    def _lookup_definition(self, caller: str, md5: str) -> str:
+        from hrc_bridge.transport import graph
+
+        if caller:
+            for ep in graph.metadata(caller, session=self._node.session).get("endpoints", []):
+                if ep["kind"] == "pub" and ep["name"] == self.name and ep["md5sum"] == md5:
+                    return ep.get("definition", "")
+        return ""
+
+    def _run(self) -> None:
+        recv = self._sub.recv
+        handle = self.handle
+        while True:
+            try:
+                sample = recv()
+            except Exception:  # undeclared or session closed: the subscription is over
+                return
+            if self._closed:
+                return
+            try:
+                handle(sample)
+            except Exception:  # the subscriber's own error reporting failed: keep receiving
+                traceback.print_exc()
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            self._sub.undeclare()
+        except Exception:  # session already closed
+            pass
+
+
+class Subscriber:
+    """``rospy.Subscriber(name, data_class, callback=None, callback_args=None, queue_size=None)``.
+
+    The callback runs on this subscriber's thread as ``callback(msg)`` or
+    ``callback(msg, callback_args)``; ``msg._connection_header`` is set as in rospy. With
+    ``AnyMsg`` the callback gets ``AnyMsg`` instances carrying the publisher's type, md5 and
+    definition.
+    """
+
+    def __init__(self, name: str, data_class: type, callback: Callable[..., Any] | None = None,
+                 callback_args: Any = None, queue_size: int | None = None, buff_size: int = 65536,
+                 tcp_nodelay: bool = False, *, node: Node | None = None) -> None:
+        self._node = get_node(node)
+        self.resolved_name = self.name = self._node.resolve_name(name)
+        self.data_class = data_class
+        self.type, self.md5sum, self.definition = type_info(data_class)
+        self._any = _is_any(data_class)
+        self.callback = callback
+        self.callback_args = callback_args
+        self.queue_size = queue_size
+        self._warned = False
+        self._closed = False
+        self._deserialize = _msg.deserialize
+        self._bad: set[tuple[str, bytes]] = set()
+        self._receiver = _Receiver(self._node, self.name, self.type, self.md5sum, queue_size, self._handle)
+        token_md5 = "any" if self._any else self.md5sum
+        self._uid = self._node.register("sub", self.name, self.type, token_md5, self.definition,
+                                        beacon=None if self._any else "sub")
+        if not self._any:
+            self._node.graph.listeners.append(self._on_graph)
+            for tok in self._node.graph.find("pub", self.name):
+                self._on_graph(True, tok)
+        self._node.add_closable(self)
+        self._receiver.start()
+
+    def _on_graph(self, added: bool, tok: Any) -> None:
+        if (added and not self._warned and tok.kind == "pub" and tok.name == self.name
+                and tok.md5sum != self.md5sum):
+            self._warned = True
+            self._node.log.warn(
+                f"Could not process inbound connection from [{tok.node}] on topic [{self.name}]: "
+                f"md5sums do not match: [{tok.md5sum}] ({tok.type}) vs. [{self.md5sum}] ({self.type}); "
+                "dropping connection", stacklevel=0)
+
+    def _handle(self, sample: zenoh.Sample) -> None:
+        data = sample.payload.to_bytes()
+        rx = self._receiver
+        if self._any:
+            info = rx.connection(sample, None)
+            message = _msg.AnyMsg(data, info.type, info.md5sum, info.definition)
+        else:
+            try:
+                message = self._deserialize(self.data_class, data)
+            except Exception as exc:  # garbage on the wire: report once per publisher, keep going
+                info = rx.connection(sample, self.definition)
+                ck = (info.callerid, info.md5sum)
+                if ck not in self._bad:
+                    self._bad.add(ck)
+                    self._node.log.err(f"cannot deserialize [{self.type}] from [{info.callerid}] on "
+                                       f"[{self.name}]: {exc}", stacklevel=0)
+                return
+            info = rx.connection(sample, self.definition)
+        try:
+            message._connection_header = info.header()
+        except AttributeError:
+            pass
+        cb = self.callback
+        if cb is None:
+            return
+        try:
+            if self.callback_args is None:
+                cb(message)
+            else:
+                cb(message, self.callback_args)
+        except Exception as exc:  # rospy logs a bad callback and keeps the subscription
+            self._node.log.err(f"bad callback: {cb!r}\n{traceback.format_exc()}", stacklevel=0)
+            del exc
+
+    def get_num_connections(self) -> int:
+        """Publishers on the graph this subscriber can receive from."""
+        return sum(1 for t in self._node.graph.find("pub", self.name) if self._any or t.md5sum == self.md5sum)
+
+    def unregister(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        self._receiver.close()
+        self._node.unregister(self._uid)
+        self._node.remove_closable(self)
+        if self._on_graph in self._node.graph.listeners:
+            self._node.graph.listeners.remove(self._on_graph)
+
+    close = unregister
+
+    def __repr__(self) -> str:
+        return f"<Subscriber {self.name} [{self.type}]>"
+
+
+class RawSubscriber:
+    """Bytes of every message on ``topic``, of any type: ``callback(data: bytes, info: ConnectionInfo)``.
+
+    For the recorder and bridges: ``info`` carries the publisher's type, md5, full definition,
+    latching and callerid, and ``receipt_time`` (wall clock, seconds).
+    """
+
+    def __init__(self, topic: str, callback: Callable[[bytes, ConnectionInfo], Any],
+                 queue_size: int | None = None, *, node: Node | None = None) -> None:
+        self._node = get_node(node)
+        self.name = self._node.resolve_name(topic)
+        self.callback = callback
+        self._closed = False
+        self._receiver = _Receiver(self._node, self.name, "*", "*", queue_size, self._handle)
+        self._uid = self._node.register("sub", self.name, "*", "any", "")
+        self._node.add_closable(self)
+        self._receiver.start()
+
+    def _handle(self, sample: zenoh.Sample) -> None:
+        now = time.time()
+        data = sample.payload.to_bytes()
+        info = self._receiver.connection(sample, None)
+        try:
+            self.callback(data, ConnectionInfo(info.topic, info.type, info.md5sum, info.definition,
+                                               info.latched, info.callerid, now))
+        except Exception:  # report and keep the subscription, like a rospy callback
+            print(f"[ERROR] raw subscriber callback on [{self.name}] failed:\n{traceback.format_exc()}",
+                  file=sys.stderr)
+
+    def unregister(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        self._receiver.close()
+        self._node.unregister(self._uid)
+        self._node.remove_closable(self)
+
+    close = unregister
+
+
+def wait_for_message(topic: str, topic_type: type, timeout: float | None = None, *,
+                     node: Node | None = None) -> Any:
+    """``rospy.wait_for_message``: the next message on ``topic`` (a latched one counts).
+
+    ``ROSException`` on timeout, ``ROSInterruptException`` when the node shuts down.
+    """
+    node = get_node(node)
+    box: list[Any] = []
+    got = threading.Event()
+
+    def cb(m: Any) -> None:
+        if not box:
+            box.append(m)
+            got.set()
+
+    sub = Subscriber(topic, topic_type, cb, queue_size=1, node=node)
+    try:
+        deadline = None if timeout is None else time.monotonic() + float(timeout)
+        while not got.is_set():
+            if node.is_shutdown():
+                raise ROSInterruptException("rospy shutdown")
+            left = 0.1 if deadline is None else min(0.1, deadline - time.monotonic())
+            if left <= 0:
+                raise ROSException(f"timeout exceeded while waiting for message on topic {sub.name}")
+            got.wait(left)
+        return box[0]
+    finally:
+        sub.unregister()
