@@ -1,0 +1,181 @@
+"""Vision benchmark: milliseconds per 640x400 frame for each detector, and accuracy by distance.
+
+    python bench/vision.py            # full tables (about a minute)
+    python bench/vision.py --quick    # fewer views
+
+Timing: each detector on pybullet-rendered frames of the Baxter hand camera, against a baseline
+measured in the same run on the same frames (ArUco: plain ``cv2.aruco`` detection, no refinement,
+no pose; HSV: the original's minAreaRect corners). Goal of issue 5: under 5 ms per frame each.
+
+Accuracy: pose errors against the pybullet ground truth over tilts 0-60 deg and in-plane rotations,
+for each distance; ArUco also with 2x supersampled (anti-aliased) renders; HSV with our side-line
+corners and with the original's minAreaRect corners.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import math
+import statistics
+import sys
+import time
+
+import cv2
+import numpy as np
+
+from hrc_bridge.vision.aruco import ArucoDetector, dictionary
+from hrc_bridge.vision.camera import baxter_hand_camera
+from hrc_bridge.vision.hsv import HSVDetector
+from hrc_bridge.vision.sim import Scene, camera_pose, pose_error
+
+
+def _time_ms(fn, frames: list[np.ndarray], repeat: int) -> float:
+    for f in frames[:2]:
+        fn(f)
+    best = math.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for f in frames:
+            fn(f)
+        best = min(best, (time.perf_counter() - t0) / len(frames))
+    return best * 1000.0
+
+
+def bench_timing(repeat: int) -> None:
+    print(f"== time per 640x400 frame (best of {repeat} runs; 2 cores shared, noisy) ==")
+    with Scene() as scene:
+        places = ((-0.1, -0.06), (0.1, -0.06), (-0.1, 0.06), (0.1, 0.06), (0, 0))
+        for marker_id, (x, y) in zip((150, 151, 152, 153, 200), places, strict=True):
+            scene.add_marker(marker_id, [x, y, 0.0], yaw_deg=15 * marker_id % 90)
+        views = [
+            camera_pose([0, 0, 0], d, t, 30, r) for d, t, r in ((0.3, 0, 10), (0.35, 20, 40), (0.4, 30, 70))
+        ]
+        marker_frames = [scene.render(T) for T in views]
+    with Scene(camera=baxter_hand_camera("right")) as scene:
+        for name, xy in (
+            ("screwdriver", (0.0, 0.0)),
+            ("screws_box", (0.14, 0.02)),
+            ("brackets_box", (-0.14, 0.03)),
+        ):
+            scene.add_object(name, xy, yaw_deg=20)
+        object_frames = [np.ascontiguousarray(scene.render(T)[:, :, ::-1]) for T in views]
+        empty_scene_frames = [np.full_like(object_frames[0], (128, 168, 199))]
+
+    cam = baxter_hand_camera("left")
+    ours = ArucoDetector(cam)
+    plain = cv2.aruco.ArucoDetector(dictionary(), cv2.aruco.DetectorParameters())
+    gray_baseline = _time_ms(
+        lambda f: plain.detectMarkers(cv2.cvtColor(f, cv2.COLOR_RGB2GRAY)), marker_frames, repeat
+    )
+    t_aruco = _time_ms(ours.detect, marker_frames, repeat)
+    n = len(ours.detect(marker_frames[0]))
+    print(f"aruco  ours (detect + line refinement + IPPE/LM pose), {n} markers: {t_aruco:6.2f} ms")
+    print(
+        f"aruco  baseline cv2.aruco detectMarkers, no refinement:   {gray_baseline:6.2f} ms"
+        f"  ratio {t_aruco / gray_baseline:.2f}"
+    )
+    hsv_ours = HSVDetector(baxter_hand_camera("right"), area_threshold=250)
+    hsv_rect = HSVDetector(baxter_hand_camera("right"), area_threshold=250, corner_method="rect")
+    t_hsv = _time_ms(hsv_ours.detect, object_frames, repeat)
+    t_rect = _time_ms(hsv_rect.detect, object_frames, repeat)
+    t_empty = _time_ms(hsv_ours.detect, empty_scene_frames * 3, repeat)
+    print(f"hsv    ours (side-line corners), 3 objects:              {t_hsv:6.2f} ms")
+    print(
+        f"hsv    baseline original minAreaRect corners:            {t_rect:6.2f} ms"
+        f"  ratio {t_hsv / t_rect:.2f}"
+    )
+    print(f"hsv    ours on a frame with no object:                   {t_empty:6.2f} ms")
+    goal = "met" if max(t_aruco, t_hsv) < 5.0 else "NOT met"
+    print(f"goal < 5 ms per frame per detector: {goal}\n")
+
+
+def _summary(values: list[float]) -> str:
+    return f"{statistics.mean(values):6.2f} {max(values):6.2f}" if values else "     -      -"
+
+
+def bench_aruco_accuracy(distances, tilts, rolls) -> None:
+    print(f"== ArUco pose error vs ground truth (5 cm marker; tilts {list(tilts)}, rolls {list(rolls)}) ==")
+    print("distance | render | found |  pos mm mean  max | angle deg mean  max")
+    with Scene() as scene:
+        truth_w = scene.add_marker(200, [0, 0, 0])
+        det = ArucoDetector(scene.camera)
+        for d in distances:
+            for ss in (1, 2):
+                pos, ang, found, total = [], [], 0, 0
+                for tilt, roll in itertools.product(tilts, rolls):
+                    T = camera_pose(truth_w[:3, 3], d, tilt, 30, roll)
+                    total += 1
+                    res = det.detect(scene.render(T, ss))
+                    if res:
+                        found += 1
+                        e = pose_error(res[0].T_camera_marker, np.linalg.inv(T) @ truth_w)
+                        pos.append(e[0])
+                        ang.append(e[1])
+                label = "aliased" if ss == 1 else "2x SSAA"
+                print(
+                    f"  {d:4.2f} m | {label} | {found:2d}/{total:2d} |      {_summary(pos)} |"
+                    f"         {_summary(ang)}"
+                )
+    print()
+
+
+def bench_hsv_accuracy(distances, tilts, rolls) -> None:
+    print(f"== HSV pose error vs ground truth (top face centre; tilts {list(tilts)}, rolls {list(rolls)}) ==")
+    print("object       distance | corners | found |  pos mm mean  max | normal deg mean  max")
+    with Scene(camera=baxter_hand_camera("right")) as scene:
+        objects = {
+            n: scene.add_object(n, xy, yaw)
+            for n, xy, yaw in (
+                ("screwdriver", (0, 0), 20),
+                ("screws_box", (0.45, 0), 10),
+                ("brackets_box", (-0.45, 0), -30),
+            )
+        }
+        dets = {
+            m: HSVDetector(scene.camera, area_threshold=250, corner_method=m) for m in ("polygon", "rect")
+        }
+        for name, top in objects.items():
+            for d in distances:
+                frames = []
+                for tilt, roll in itertools.product(tilts, rolls):
+                    T = camera_pose(top[:3, 3], d, tilt, 30, roll)
+                    frames.append((np.ascontiguousarray(scene.render(T)[:, :, ::-1]), np.linalg.inv(T) @ top))
+                for method, det in dets.items():
+                    pos, normal, found = [], [], 0
+                    for bgr, truth in frames:
+                        res = [o for o in det.detect(bgr) if o.name == name]
+                        if res:
+                            found += 1
+                            Tc = res[0].T_camera_object
+                            pos.append(float(np.linalg.norm(Tc[:3, 3] - truth[:3, 3])) * 1000)
+                            normal.append(
+                                math.degrees(math.acos(min(1.0, abs(float(Tc[:3, 2] @ truth[:3, 2])))))
+                            )
+                    label = "lines" if method == "polygon" else "minrect"
+                    print(
+                        f"{name:12s}  {d:4.2f} m | {label:7s} | {found:2d}/{len(frames):2d} |"
+                        f"      {_summary(pos)} |          {_summary(normal)}"
+                    )
+    print()
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true", help="fewer views and timing runs")
+    parser.add_argument("--only", choices=["timing", "aruco", "hsv"], help="run one part only")
+    args = parser.parse_args(argv)
+    distances = (0.15, 0.25, 0.35, 0.45, 0.6)
+    tilts = (0, 30) if args.quick else (0, 20, 40, 60)
+    rolls = (0, 30) if args.quick else (0, 15, 30, 45, 70)
+    if args.only in (None, "timing"):
+        bench_timing(3 if args.quick else 10)
+    if args.only in (None, "aruco"):
+        bench_aruco_accuracy(distances, tilts, rolls)
+    if args.only in (None, "hsv"):
+        bench_hsv_accuracy(distances, tilts[:3], rolls[:3])
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
