@@ -22,6 +22,8 @@ Fixes of the original's bugs (each also named where it is implemented):
   once. ``list_actions``/``list_objects`` are answered immediately and change nothing.
 - **G5 hold timeouts**: ``hold_leg``/``hold_top`` honour the request's ids as the two cuff timeouts
   when two or more are given (supportive.py sends ``[60, 180]``), else 30 s / 180 s.
+- **G13 stale detections**: each action starts with an empty list of visible ids, so a part that is
+  no longer in the pool gives "No object detected" instead of a blind pick at its old position.
 - Motion loops time out (``arm.MOTION_TIMEOUT``) instead of hanging forever.
 - The electric gripper's ``close()`` is followed by a wait (at most 0.5 s) for the fingers to stop
   before the arm lifts: the real gripper closed faster than the arm started rising; in simulation
@@ -264,7 +266,9 @@ class ArmController:
         self.arm.ik_fault = faults.ik
         self._slip = faults.slip
         self._no_ir = faults.no_ir
-        self.pick_position = self.pick_position
+        # G13 fix: detections are those of this action; the original kept the visible ids of earlier
+        # actions (an empty detector message does not clear them) and picked blindly at stale poses
+        self.perception.reset()
         self.set_state(WORKING)
         fn = self.actions.get(request.action)
         if fn is None:
@@ -357,12 +361,15 @@ class ArmController:
         return True
 
     def _offsets(self) -> tuple[float, float]:
+        """Grasp offsets of the modular right arm. The boxes' are the original's (a finger each side
+        of a wall); the screwdriver's (+1 cm get, -1 cm cleanup) are calibrated to 0 for our gripper:
+        its open fingers leave 4.2 cm around the 3 cm handle, so a 1 cm offset lands a finger on it."""
         name = self._object_name()
-        if self.side == "left":
+        if self.side == "left" or name == "screwdriver":
             return 0.0, 0.0
         if self.action == "cleanup":
-            return (0.0, -0.010) if name == "screwdriver" else (0.020, -0.058)
-        return (0.010, 0.0) if name == "screwdriver" else (0.06, 0.0)
+            return 0.020, -0.058
+        return 0.06, 0.0
 
     def _orientation(self):
         if self.action == "cleanup":
