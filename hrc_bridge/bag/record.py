@@ -178,6 +178,7 @@ class Recorder:
         if (
             opts.split
             and self._writer is not None
+            and self._writer.message_count
             and (
                 (opts.split_size and self._writer.bytes_written >= opts.split_size)
                 or (opts.split_duration and time.monotonic() - self._file_started >= opts.split_duration)
@@ -199,6 +200,8 @@ class Recorder:
                 callerid=info.callerid,
                 latching=info.latched,
             )
+        if not self._writer.message_count:
+            self._file_started = time.monotonic()  # a split file's duration counts from its first message
         self._writer.write(conn, stamp, data)
         self.written += 1
         if opts.limit is not None:

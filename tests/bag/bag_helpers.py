@@ -29,3 +29,69 @@ def write_small_bag(path: Path, compression: str = "none", n: int = 60, chunk_th
             if i % 20 == 0:
                 w.write(state, t + 2, serialize(arm(state="START", action="home", object="")))
     return path
+
+
+class Processes:
+    """Processes of one test on one private graph (a free rendezvous port); all killed at teardown."""
+
+    def __init__(self, port: int, cwd: Path) -> None:
+        import os
+
+        self.env = dict(os.environ, HRC_BRIDGE_ZENOH_PORT=str(port), PYTHONUNBUFFERED="1")
+        self.cwd = cwd
+        self.procs: list = []
+
+    def spawn(self, *argv: str):
+        import subprocess
+
+        proc = subprocess.Popen(
+            list(argv),
+            env=self.env,
+            cwd=self.cwd,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            start_new_session=True,
+        )
+        self.procs.append(proc)
+        return proc
+
+    def bag(self, *args: str):
+        import sys
+
+        return self.spawn(sys.executable, "-m", "hrc_bridge", "bag", *args)
+
+    def close(self) -> None:
+        import os
+        import signal
+
+        for proc in self.procs:
+            if proc.poll() is None:
+                try:
+                    os.killpg(proc.pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+            proc.wait(timeout=10)
+            for stream in (proc.stdout, proc.stderr):
+                if stream:
+                    stream.close()
+
+
+def wait_for_line(proc, needle: str, timeout: float = 30.0) -> str:
+    """Read ``proc``'s stderr until a line containing ``needle`` (fails on timeout or exit)."""
+    import selectors
+    import time
+
+    sel = selectors.DefaultSelector()
+    sel.register(proc.stderr, selectors.EVENT_READ)
+    deadline = time.monotonic() + timeout
+    seen = []
+    while time.monotonic() < deadline:
+        if sel.select(timeout=0.1):
+            line = proc.stderr.readline()
+            if not line:
+                break
+            seen.append(line)
+            if needle in line:
+                return line
+    raise AssertionError(f"no {needle!r} from {proc.args}: {''.join(seen)[-2000:]}")

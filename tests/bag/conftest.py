@@ -65,3 +65,15 @@ def reference_bags(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     result = oracle.run_py(_REFERENCE.replace("sys.argv[1]", repr(str(out))), timeout=120)
     assert result.returncode == 0, result.stderr.decode()[-2000:]
     return {p.stem.removeprefix("ref_"): p for p in sorted(out.glob("ref_*.bag"))}
+
+
+@pytest.fixture
+def graph(tmp_path):
+    """Processes on a private hrc_bridge graph (its own Zenoh port), killed at teardown."""
+    pytest.importorskip("hrc_bridge.transport.topics")
+    import oracle as _oracle
+    from bag_helpers import Processes
+
+    procs = Processes(_oracle.free_port(), tmp_path)
+    yield procs
+    procs.close()

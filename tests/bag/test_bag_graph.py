@@ -1,0 +1,202 @@
+"""``bag play`` and ``bag record`` over the real transport: separate processes on a private graph."""
+
+from __future__ import annotations
+
+import signal
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from bag_helpers import string_bytes, wait_for_line
+
+from hrc_bridge.bag import Reader, Writer
+from hrc_bridge.msg import get_message_class, register_definition, serialize
+
+OUTER = "int32 a\nstring name\nfoo_pkg/Inner inner\n" + "=" * 80 + "\nMSG: foo_pkg/Inner\nfloat64 x\n"
+
+
+def source_bag(path: Path, n: int = 60) -> Path:
+    """Four topics, one message every 5 ms in turn; a latched one; a type we do not ship."""
+    outer = register_definition("foo_pkg/Outer", OUTER)
+    arm = get_message_class("human_robot_collaboration_msgs/ArmState")
+    with Writer(path, compression="lz4", chunk_threshold=2000) as w:
+        chat = w.add_connection("/chatter", "std_msgs/String", callerid="/talker")
+        num = w.add_connection("/num", "std_msgs/Int32", callerid="/counter")
+        state = w.add_connection(
+            "/state", "human_robot_collaboration_msgs/ArmState", callerid="/ap", latching=True
+        )
+        foo = w.add_connection("/foo", "foo_pkg/Outer", md5sum=outer._md5sum, definition=OUTER, callerid="/f")
+        t = 10**9 * 1000
+        for i in range(n):
+            kind = i % 4
+            if kind == 0:
+                w.write(chat, t, string_bytes(f"hello {i}"))
+            elif kind == 1:
+                w.write(num, t, i.to_bytes(4, "little"))
+            elif kind == 2:
+                w.write(state, t, serialize(arm(state="WORKING", action="get", object=str(i))))
+            else:
+                m = outer()
+                m.a, m.name, m.inner.x = i, f"n{i}", i / 4
+                w.write(foo, t, serialize(m))
+            t += 5_000_000
+    return path
+
+
+def messages(path: Path):
+    with Reader(path) as r:
+        return [(c.topic, c.type, c.md5sum, t, d) for c, t, d in r.messages()], r.topics
+
+
+def stop(proc, sig=signal.SIGINT, timeout=20.0) -> int:
+    proc.send_signal(sig)
+    return proc.wait(timeout=timeout)
+
+
+def test_bag_record_of_play_gives_the_same_messages(graph, tmp_path):
+    src = source_bag(tmp_path / "src.bag")
+    rec = graph.bag("record", "-O", "out", "/chatter", "/num", "/state", "/foo")
+    wait_for_line(rec, "Recording to")
+    play = graph.bag("play", "-q", "-d", "1.0", str(src))
+    assert play.wait(timeout=60) == 0, play.stderr.read()
+    time.sleep(0.5)
+    assert stop(rec) == 0
+    sent, sent_topics = messages(src)
+    got, got_topics = messages(tmp_path / "out.bag")
+    assert not (tmp_path / "out.bag.active").exists()
+
+    def key(m):
+        return m[:3] + m[4:]  # topic, type, md5, bytes
+
+    for topic in sent_topics:  # each topic: the same messages in the same order
+        assert [key(m) for m in got if m[0] == topic] == [key(m) for m in sent if m[0] == topic]
+    assert sorted(map(key, got)) == sorted(map(key, sent))
+    # times at rate 1: within 5 ms of the bag's schedule (matched per message, not per position)
+    when = {m[4]: m[3] for m in got}
+    offsets = [abs((when[m[4]] - when[sent[0][4]]) - (m[3] - sent[0][3])) / 1e6 for m in sent]
+    assert sum(o <= 5.0 for o in offsets) / len(offsets) >= 0.9, offsets
+    if max(offsets) <= 5.0:  # no stall of the (shared, loaded) machine: then the order is global too
+        assert list(map(key, got)) == list(map(key, sent))
+    for topic, info in got_topics.items():
+        conn, original = info.connections[0], sent_topics[topic].connections[0]
+        assert conn.definition == original.definition  # the publisher's definition, also for foo_pkg
+        assert conn.latching == original.latching
+        assert list(conn.header) == ["callerid", "latching", "md5sum", "message_definition", "topic", "type"]
+
+
+def test_bag_record_sigkill_leaves_a_recoverable_active_bag(graph, tmp_path):
+    src = source_bag(tmp_path / "src.bag", n=120)
+    rec = graph.bag("record", "-O", "killed", "-a")
+    wait_for_line(rec, "Recording to")
+    play = graph.bag("play", "-q", "-d", "1.5", str(src))
+    assert play.wait(timeout=60) == 0
+    time.sleep(1.6)  # longer than the recorder's chunk flush interval
+    rec.kill()
+    rec.wait(timeout=10)
+    active = tmp_path / "killed.bag.active"
+    assert active.exists() and not (tmp_path / "killed.bag").exists()
+    fix = graph.bag("reindex", str(active))
+    assert fix.wait(timeout=60) == 0, fix.stderr.read()
+    got, _ = messages(tmp_path / "killed.bag")
+    sent, _ = messages(src)
+    mine = [m for m in got if m[0] in ("/chatter", "/num", "/state", "/foo")]
+    assert [m[4] for m in mine] == [m[4] for m in sent]
+
+
+def test_bag_record_selection_split_and_limit(graph, tmp_path):
+    src = source_bag(tmp_path / "src.bag", n=200)  # 1 s of messages
+    recs = {
+        "regex": graph.bag("record", "-O", "regex", "-e", "/(chatter|num)"),
+        "exclude": graph.bag("record", "-O", "exclude", "-a", "-x", "/foo|/rosout.*|.*/request|.*/response"),
+        "limit": graph.bag("record", "-O", "limit", "-l", "7", "/chatter", "/num"),
+        "split": graph.bag("record", "-O", "split", "--split", "--duration", "0.4", "--lz4", "/chatter"),
+    }
+    for proc in recs.values():
+        wait_for_line(proc, "Recording to")
+    play = graph.bag("play", "-q", "-d", "1.5", str(src))
+    assert play.wait(timeout=60) == 0
+    time.sleep(0.5)
+    assert recs["limit"].wait(timeout=20) == 0  # stops by itself once every topic has its 7
+    for name in ("regex", "exclude", "split"):
+        assert stop(recs[name]) == 0, name
+    assert set(messages(tmp_path / "regex.bag")[1]) == {"/chatter", "/num"}
+    assert set(messages(tmp_path / "exclude.bag")[1]) == {"/chatter", "/num", "/state"}
+    limit_topics = messages(tmp_path / "limit.bag")[1]
+    assert {t: i.count for t, i in limit_topics.items()} == {"/chatter": 7, "/num": 7}
+    parts = sorted(tmp_path.glob("split_*.bag"))
+    assert len(parts) >= 2
+    chatter = [m[4] for p in parts for m in messages(p)[0]]
+    assert chatter == [string_bytes(f"hello {i}") for i in range(0, 200, 4)]
+    with Reader(parts[0]) as r:
+        assert {c.compression for c in r.chunks} == {"lz4"}
+
+
+SERVICE = r"""
+import sys
+from hrc_bridge import rospy
+from hrc_bridge.msgs.human_robot_collaboration_msgs.srv import DoAction, DoActionResponse
+rospy.init_node("server")
+rospy.Service("/action_provider/service_left", DoAction,
+              lambda req: DoActionResponse(success=True, response="done " + req.action))
+print("ready", flush=True)
+rospy.spin()
+"""
+
+CLIENT = r"""
+from hrc_bridge import rospy
+from hrc_bridge.msgs.human_robot_collaboration_msgs.srv import DoAction
+rospy.init_node("client", anonymous=True)
+rospy.wait_for_service("/action_provider/service_left", timeout=20)
+call = rospy.ServiceProxy("/action_provider/service_left", DoAction)
+for action in ("get", "pass", "home"):
+    assert call(action=action, objects=[1]).success
+    rospy.sleep(0.2)
+"""
+
+
+def test_bag_record_all_records_service_calls(graph, tmp_path):
+    server = graph.spawn(sys.executable, "-c", SERVICE)
+    assert server.stdout.readline().strip() == "ready"
+    rec = graph.bag("record", "-O", "calls", "-a")
+    wait_for_line(rec, "Recording to")
+    time.sleep(1.5)  # the recorder discovers the mirror topics and subscribes
+    client = graph.spawn(sys.executable, "-c", CLIENT)
+    assert client.wait(timeout=60) == 0, client.stderr.read()
+    time.sleep(0.5)
+    assert stop(rec) == 0
+    from hrc_bridge.bag import Bag
+
+    with Bag(tmp_path / "calls.bag") as bag:
+        req = [m for _, m, _ in bag.read_messages(topics="/action_provider/service_left/request")]
+        resp = [m for _, m, _ in bag.read_messages(topics="/action_provider/service_left/response")]
+    assert [r.action for r in req] == ["get", "pass", "home"]
+    assert [r.response for r in resp] == ["done get", "done pass", "done home"]
+    assert req[0]._type == "human_robot_collaboration_msgs/DoActionRequest"
+
+
+def test_bag_play_and_record_errors(graph, tmp_path):
+    (tmp_path / "junk.bag").write_bytes(b"not a bag")
+    play = graph.bag("play", str(tmp_path / "junk.bag"))
+    assert play.wait(timeout=30) == 1
+    err = play.stderr.read().strip().splitlines()
+    assert len(err) == 1 and "not a bag file" in err[0]
+    rec = graph.bag("record")
+    assert rec.wait(timeout=30) == 1 and "no topics" in rec.stderr.read()
+    rec = graph.bag("record", "--split", "/x")
+    assert rec.wait(timeout=30) == 1 and "--split needs" in rec.stderr.read()
+
+
+@pytest.mark.parametrize("flag", ["--clock"])
+def test_bag_play_publishes_clock(graph, tmp_path, flag):
+    src = source_bag(tmp_path / "src.bag", n=100)
+    rec = graph.bag("record", "-O", "clock", "/clock")
+    wait_for_line(rec, "Recording to")
+    play = graph.bag("play", "-q", "-d", "1.0", flag, "--hz", "50", str(src))
+    assert play.wait(timeout=60) == 0
+    time.sleep(0.3)
+    assert stop(rec) == 0
+    got, topics = messages(tmp_path / "clock.bag")
+    assert topics["/clock"].type == "rosgraph_msgs/Clock" and len(got) >= 10
+    stamps = [int.from_bytes(d[:4], "little") * 10**9 + int.from_bytes(d[4:8], "little") for *_, d in got]
+    assert stamps == sorted(stamps) and 1000 * 10**9 <= stamps[0] and stamps[-1] <= 1001 * 10**9
