@@ -160,41 +160,37 @@ def refine_corners_lines(gray: np.ndarray, corners: np.ndarray, cells: int = MAR
     img = gray[y0:y1, x0:x1].astype(np.float32)
     origin = np.array([x0, y0], dtype=np.float64)
     offsets = np.arange(-half, half + 1e-9, 0.25)
+    # sample points along all four sides at once (one remap, one vectorised crossing search)
+    ends = np.roll(c, -1, axis=0)
+    lengths = np.linalg.norm(ends - c, axis=1)
+    if lengths.min() < 4:
+        return c
+    dirs = (ends - c) / lengths[:, None]
+    outs = np.stack([dirs[:, 1], -dirs[:, 0]], axis=1)  # TL, TR, BR, BL run clockwise (y down)
+    ts = [np.arange(1.5 * half, length - 1.5 * half, 1.0) for length in lengths]
+    if min(len(t) for t in ts) < 4:
+        return c
+    side = np.concatenate([np.full(len(t), k) for k, t in enumerate(ts)])
+    base = np.concatenate([c[k] + t[:, None] * dirs[k] for k, t in enumerate(ts)])
+    normal = outs[side]
+    grid = (base[:, None, :] + offsets[None, :, None] * normal[:, None, :] - origin).astype(np.float32)
+    prof = cv2.remap(img, grid[..., 0], grid[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    lo, hi = prof.min(axis=1), prof.max(axis=1)
+    p = prof - ((lo + hi) / 2.0)[:, None]
+    # dark (inside) to bright (outside) crossings; per sample, the one nearest the guess
+    cross = (p[:, :-1] < 0) & (p[:, 1:] >= 0)
+    dist = np.where(cross, np.abs(offsets[:-1])[None, :], np.inf)
+    j = np.argmin(dist, axis=1)
+    rows = np.arange(len(base))
+    ok = np.isfinite(dist[rows, j]) & (hi - lo >= 20)
+    j, rows = j[ok], rows[ok]
+    p0, p1 = p[rows, j], p[rows, j + 1]
+    off = offsets[j] + p0 / (p0 - p1) * (offsets[j + 1] - offsets[j])
+    points = base[rows] + off[:, None] * normal[rows]
+    point_side = side[rows]
     lines = []
     for k in range(4):
-        a, b = c[k], c[(k + 1) % 4]
-        length = float(np.linalg.norm(b - a))
-        if length < 4:
-            return c
-        d = (b - a) / length
-        outward = np.array([d[1], -d[0]])  # TL, TR, BR, BL run clockwise on screen (y down)
-        ts = np.arange(1.5 * half, length - 1.5 * half, 1.0)
-        if len(ts) < 4:
-            return c
-        base = a + ts[:, None] * d
-        grid = base[:, None, :] + offsets[None, :, None] * outward - origin  # (n, m, 2) in the crop
-        prof = cv2.remap(
-            img,
-            grid[..., 0].astype(np.float32),
-            grid[..., 1].astype(np.float32),
-            cv2.INTER_LINEAR,
-            borderMode=cv2.BORDER_REPLICATE,
-        )
-        lo, hi = prof.min(axis=1), prof.max(axis=1)
-        p = prof - ((lo + hi) / 2.0)[:, None]
-        # dark (inside) to bright (outside) crossings; per sample, the one nearest the guess
-        cross = (p[:, :-1] < 0) & (p[:, 1:] >= 0)
-        dist = np.where(cross, np.abs(offsets[:-1])[None, :], np.inf)
-        j = np.argmin(dist, axis=1)
-        rows = np.arange(len(ts))
-        ok = np.isfinite(dist[rows, j]) & (hi - lo >= 20)
-        if ok.sum() < 4:
-            return c
-        j, rows = j[ok], rows[ok]
-        p0, p1 = p[rows, j], p[rows, j + 1]
-        off = offsets[j] + p0 / (p0 - p1) * (offsets[j + 1] - offsets[j])
-        points = base[rows] + off[:, None] * outward
-        line = _fit_line(points)
+        line = _fit_line(points[point_side == k])
         if line is None:
             return c
         lines.append(line)
