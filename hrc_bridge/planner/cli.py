@@ -1,0 +1,116 @@
+"""``hrc-bridge evaluate multitask|preference|live``: the paper's offline evaluation.
+
+* ``multitask`` - the three task structures (sequence, uniform, alternative) with POMCP and the
+  scripted repeat / random-hold policies: a results table, ``multitask.json`` and a box plot
+  ``multitask.png`` (the paper's first figure).
+* ``preference`` - the single assemble-leg task at 21 values of p_H with POMCP, always-hold and
+  never-hold: ``preference.json`` and ``preference.png`` (mean and spread against p_H).
+* ``live`` - one episode of the live task in condition A (the human wants holds) and B (does not):
+  the paper's history table (action, observation, p_H estimate) for each, and ``live.json``.
+
+``--faithful`` runs the original's model and POMCP semantics and settings; the default is the
+improved planner. Episodes are seeded (``--seed``, ``--episode-seed``) and spread over processes
+(``--jobs``); a progress bar is shown on stderr when it is a terminal.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+from hrc_bridge.planner import evaluation as ev
+from hrc_bridge.planner.htm import HTMError
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="hrc-bridge evaluate", description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("experiment", choices=["multitask", "preference", "live"])
+    p.add_argument("--episodes", type=int, default=None,
+                   help="episodes per cell (default 100; live: 1 per condition)")
+    p.add_argument("--iterations", type=int, default=None, help="POMCP simulations per decision")
+    p.add_argument("--particles", type=int, default=None, help="particles per belief")
+    p.add_argument("--exploration", type=float, default=None, help="UCB exploration constant c")
+    p.add_argument("--horizon", type=int, default=None, help="search horizon (transitions)")
+    p.add_argument("--warmup", type=int, default=None, help="simulations at the root before the episodes")
+    p.add_argument("--faithful", action="store_true", help="the original model and POMCP semantics")
+    p.add_argument("--seed", type=int, default=1, help="planner seed (default 1, as the spec)")
+    p.add_argument("--episode-seed", type=int, default=ev.EPISODE_SEED,
+                   help=f"world seed of episode 0 (episode i uses this + i; default {ev.EPISODE_SEED})")
+    p.add_argument("--jobs", type=int, default=0, help="worker processes (default: one per CPU)")
+    p.add_argument("--tasks", default=None, help="multitask: comma-separated subset of tasks")
+    p.add_argument("--policies", default=None, help="comma-separated subset of policies")
+    p.add_argument("--p-values", default=None, help="preference: comma-separated p_H values")
+    p.add_argument("--out", type=Path, default=Path("evaluation"), help="output folder (JSON, PNG)")
+    p.add_argument("--no-plot", action="store_true", help="skip the PNG plot")
+    return p
+
+
+def _csv(text: str | None, allowed: list[str] | None, what: str) -> list[str] | None:
+    if text is None:
+        return None
+    items = [t.strip() for t in text.split(",") if t.strip()]
+    if allowed is not None:
+        bad = [t for t in items if t not in allowed]
+        if bad:
+            raise ValueError(f"unknown {what}: {', '.join(bad)} (choose from {', '.join(allowed)})")
+    return items
+
+
+def main(argv: list[str]) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return _run(args)
+    except (ValueError, HTMError, OSError) as exc:
+        print(f"hrc-bridge evaluate: error: {exc}", file=sys.stderr)
+        return 1
+
+
+def _run(args: argparse.Namespace) -> int:
+    for name in ("episodes", "iterations", "particles", "horizon"):
+        v = getattr(args, name)
+        if v is not None and v < 1:
+            raise ValueError(f"--{name} must be at least 1")
+    overrides: dict[str, Any] = dict(iterations=args.iterations, n_particles=args.particles,
+                                     exploration=args.exploration, horizon=args.horizon,
+                                     warmup=args.warmup, seed=args.seed)
+    config = ev.planner_config(args.faithful, **overrides)
+    args.out.mkdir(parents=True, exist_ok=True)
+    mode = "faithful" if args.faithful else "default"
+    if args.experiment == "multitask":
+        tasks = _csv(args.tasks, ev.MULTITASK_TASKS, "task") or ev.MULTITASK_TASKS
+        pols = _csv(args.policies, ev.MULTITASK_POLICIES, "policy") or ev.MULTITASK_POLICIES
+        jobs = ev.multitask_jobs(args.faithful, config, tasks, pols)
+    elif args.experiment == "preference":
+        pols = _csv(args.policies, ev.PREFERENCE_POLICIES, "policy") or ev.PREFERENCE_POLICIES
+        pv = ([float(x) for x in _csv(args.p_values, None, "p_H") or []] or ev.P_PREFERENCE)
+        if any(not 0 <= p <= 1 for p in pv):
+            raise ValueError("--p-values must be probabilities in [0, 1]")
+        jobs = ev.preference_jobs(args.faithful, config, pv, pols)
+    else:
+        jobs = ev.live_jobs(args.faithful, ev.PlannerConfig.live(
+            faithful=args.faithful, **{k: v for k, v in overrides.items() if v is not None}))
+    episodes = args.episodes or (1 if args.experiment == "live" else 100)
+    cells = []
+    bar = ev.progress_bar(episodes * len(jobs), f"{args.experiment} ({mode})")
+    with bar:
+        for job in jobs:
+            bar.set_postfix_str(job.label)
+            cells.append(ev.run_job(job, episodes, args.jobs, args.episode_seed, bar.update))
+    doc = {"experiment": args.experiment, "mode": mode, "episodes": episodes,
+           "planner": config.to_dict(), "cells": cells}
+    path = args.out / f"{args.experiment}{'-faithful' if args.faithful else ''}.json"
+    ev.write_json(path, doc)
+    if args.experiment == "live":
+        for cell in cells:
+            for ep in cell["episodes_detail"]:
+                print(ev.history_table(ep, f"Condition {cell['label']} (episode {ep['episode']})"))
+    print(ev.results_table(cells))
+    if not args.no_plot and args.experiment != "live":
+        png = path.with_suffix(".png")
+        (ev.plot_multitask if args.experiment == "multitask" else ev.plot_preference)(cells, png)
+        print(f"plot: {png}")
+    print(f"results: {path}")
+    return 0
