@@ -148,9 +148,211 @@ def bench_read(folder: Path) -> None:
                 f"rosbags {count / rb:>10,.0f} msg/s   ratio {rb / ours:5.2f}x (goal >= 0.8)"
             )
             if deb:
-                line += (f"   Debian rosbag {count / deb[kind]:>9,.0f} msg/s"
-                         f"   ratio {deb[kind] / ours:5.2f}x (goal >= 2)")
+                line += (
+                    f"   Debian rosbag {count / deb[kind]:>9,.0f} msg/s"
+                    f"   ratio {deb[kind] / ours:5.2f}x (goal >= 2)"
+                )
             print(line, flush=True)
+
+
+def _graph_env() -> dict[str, str]:
+    import socket
+
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+    os.environ["HRC_BRIDGE_ZENOH_PORT"] = str(port)
+    return dict(os.environ, PYTHONUNBUFFERED="1")
+
+
+_COUNTER = r"""
+import sys, time
+from hrc_bridge import rospy
+from hrc_bridge.transport.topics import RawSubscriber
+rospy.init_node("counter", anonymous=True)
+n = [0]
+last = [time.time()]
+def cb(data, info):
+    n[0] += 1
+    last[0] = time.time()
+RawSubscriber(sys.argv[1], cb)
+print("ready", flush=True)
+expect = int(sys.argv[2])
+deadline = time.time() + 120
+while n[0] < expect and time.time() < deadline and (n[0] == 0 or time.time() - last[0] < 5):
+    time.sleep(0.01)
+print(n[0], flush=True)
+"""
+
+
+def _small_bag(path: Path, n: int, hz: float) -> Path:
+    from hrc_bridge.bag import Writer
+
+    with Writer(path, overwrite=True) as w:
+        c = w.add_connection("/small", "std_msgs/Int32", callerid="/bench")
+        step = round(1e9 / hz)
+        for i in range(n):
+            w.write(c, 10**9 * 100 + i * step, i.to_bytes(4, "little"))
+    return path
+
+
+def _cpp_play_seconds(path: Path) -> float | None:
+    """C++ ``rosbag play --immediate`` of the same bag (with its own master), start-up included."""
+    try:
+        sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+        import oracle
+    except ImportError:
+        return None
+    if not oracle.ROS1:
+        return None
+    port = oracle.free_port()
+    with tempfile.TemporaryDirectory() as tmp:
+        env = oracle.ros_env(Path(tmp), port)
+        master = subprocess.Popen(
+            ["/usr/bin/rosmaster", "--core", "-p", str(port)],
+            env=env,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            start_new_session=True,
+        )
+        try:
+            time.sleep(1.5)
+            t0 = time.perf_counter()
+            subprocess.run(
+                ["/usr/lib/rosbag/play", "-q", "--immediate", "-d", "0", str(path)],
+                env=env,
+                capture_output=True,
+                timeout=300,
+            )
+            return time.perf_counter() - t0
+        finally:
+            os.killpg(master.pid, 15)
+            master.wait(timeout=10)
+
+
+def bench_play(folder: Path) -> None:
+    from hrc_bridge.bag.play import GraphSink, Player, PlayOptions
+
+    env = _graph_env()
+    n = 100_000
+    bag = _small_bag(folder / "play.bag", n, 1000.0)
+    counter = subprocess.Popen(
+        [sys.executable, "-c", _COUNTER, "/small", str(n)],
+        env=env,
+        stdout=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    try:
+        assert counter.stdout is not None
+        counter.stdout.readline()
+        sink = GraphSink()
+        time.sleep(1.0)  # discovery
+        t0 = time.perf_counter()
+        sent = Player([bag], PlayOptions(immediate=True, delay=0), sink).run()
+        took = time.perf_counter() - t0
+        received = int(counter.stdout.readline() or 0)
+    finally:
+        counter.kill()
+        counter.wait(timeout=10)
+    line = (
+        f"play --immediate  {sent:,} small msgs in {took:.2f} s = {sent / took:,.0f} msg/s (goal 50,000: "
+        f"{sent / took / 50_000:.2f}x); subscriber received {received:,}"
+    )
+    cpp = _cpp_play_seconds(bag)
+    if cpp:
+        line += f"; C++ rosbag play --immediate {cpp:.2f} s incl. start-up: ratio {cpp / took:.2f}x"
+    print(line, flush=True)
+    # timing at rate 1: 3 s of 1 kHz
+    timed = _small_bag(folder / "timed.bag", 3000, 1000.0)
+    player = Player([timed], PlayOptions(delay=0), sink)
+    player.run()
+    late = sorted(player.lateness)
+    p50, p99, worst = late[len(late) // 2], late[int(len(late) * 0.99)], late[-1]
+    print(
+        f"play rate 1       3,000 msgs at 1 kHz: lateness p50 {p50 * 1e3:.3f} ms, p99 {p99 * 1e3:.3f} ms "
+        f"(goal < 2 ms), max {worst * 1e3:.3f} ms",
+        flush=True,
+    )
+    sink.close()
+
+
+def bench_record(folder: Path) -> None:
+    """Record 10 s of 1 kHz Int32 plus two 30 Hz 640x400 rgb8 streams (played from a bag at rate 1)."""
+    import numpy as np
+
+    from hrc_bridge.bag import Reader, Writer
+    from hrc_bridge.msg import get_message_class, serialize
+
+    env = _graph_env()
+    src = folder / "rec_src.bag"
+    image = get_message_class("sensor_msgs/Image")
+    pixels = (np.arange(640 * 400 * 3) % 251).astype(np.uint8).tobytes()
+    seconds = 10
+    with Writer(src, overwrite=True) as w:
+        small = w.add_connection("/small", "std_msgs/Int32", callerid="/bench")
+        cams = [
+            w.add_connection(f"/cameras/{s}_hand_camera/image", "sensor_msgs/Image", callerid="/cam")
+            for s in ("left", "right")
+        ]
+        events = [(i * 1_000_000, 0, i) for i in range(seconds * 1000)]
+        events += [
+            (round(k * 1e9 / 30) + j * 7_000_000, 1 + j, k) for j in (0, 1) for k in range(seconds * 30)
+        ]
+        for t, which, k in sorted(events):
+            if which == 0:
+                w.write(small, 10**9 * 100 + t, k.to_bytes(4, "little"))
+            else:
+                img = image(height=400, width=640, encoding="rgb8", step=1920, data=pixels)
+                img.header.seq = k
+                w.write(cams[which - 1], 10**9 * 100 + t, serialize(img))
+    with Reader(src) as r:
+        total = r.message_count
+    out = folder / "recorded"
+    rec = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "hrc_bridge",
+            "bag",
+            "record",
+            "-O",
+            str(out),
+            "/small",
+            "/cameras/left_hand_camera/image",
+            "/cameras/right_hand_camera/image",
+        ],
+        env=env,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    try:
+        assert rec.stderr is not None
+        while "Recording to" not in rec.stderr.readline():
+            pass
+        play = subprocess.run(
+            [sys.executable, "-m", "hrc_bridge", "bag", "play", "-q", "-d", "1", str(src)],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+        time.sleep(1.0)
+        rec.send_signal(2)
+        report = rec.communicate(timeout=60)[1].strip().splitlines()
+    finally:
+        if rec.poll() is None:
+            rec.kill()
+    with Reader(Path(str(out) + ".bag")) as r:
+        got = r.message_count
+        per_topic = {t: i.count for t, i in r.topics.items()}
+    print(
+        f"record            {seconds} s of 1 kHz small + 2 x 30 Hz 640x400 rgb8 ({total:,} msgs, "
+        f"{2 * 30 * seconds * 768 / 1024:.0f} MB of images): recorded {got:,} = {got / total:.1%} "
+        f"{per_topic}; play exit {play.returncode}; recorder: {report[-1] if report else '?'}",
+        flush=True,
+    )
 
 
 def main() -> int:
@@ -162,12 +364,8 @@ def main() -> int:
         if args.only in (None, "read"):
             bench_read(folder)
         if args.only in (None, "play"):
-            from hrc_bridge.bag.benchmarks import bench_play
-
             bench_play(folder)
         if args.only in (None, "record"):
-            from hrc_bridge.bag.benchmarks import bench_record
-
             bench_record(folder)
     return 0
 

@@ -137,8 +137,9 @@ def run(sources: list[Path], cases: int, seed: int, folder: Path, max_seconds: f
             failures.append(f"{src.name} {desc}: took {took:.1f} s")
     elapsed = time.perf_counter() - start
     print(
-        f"fuzz: {cases} cases over {len(sources)} bags in {elapsed:.1f} s: {counts['ok']} read, "
-        f"{counts['error']} clean errors, {len(failures)} failures; slowest case {slowest * 1000:.0f} ms"
+        f"fuzz (seed {seed}): {cases} cases over {len(sources)} bags in {elapsed:.1f} s: "
+        f"{counts['ok']} read, {counts['error']} clean errors, {len(failures)} failures; "
+        f"slowest case {slowest * 1000:.0f} ms"
     )
     for failure in failures[:10]:
         print("FAIL", failure)
