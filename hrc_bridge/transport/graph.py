@@ -150,6 +150,8 @@ def node_info(name: str, *, session: zenoh.Session | None = None,
         else:
             ti = TopicInfo(ep["name"], ep["type"], ep["md5sum"], ep["definition"], ep["latched"], name)
             (info.publications if ep["kind"] == "pub" else info.subscriptions).append(ti)
+    for group in (info.publications, info.subscriptions, info.services):
+        group.sort(key=lambda e: e.name)
     return info
 
 

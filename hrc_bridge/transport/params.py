@@ -144,7 +144,8 @@ class ParamServer:
 
     def __init__(self, session: zenoh.Session, tree: ParamTree | None = None) -> None:
         self.tree = tree or ParamTree()
-        self._queryable = session.declare_queryable(keys.param_key("*"), direct(self._on_query), complete=True)
+        self._queryable = session.declare_queryable(keys.param_key("*"), direct(self._on_query),
+                                                     complete=True)
 
     def _on_query(self, query: zenoh.Query) -> None:
         op = str(query.key_expr).rsplit("/", 1)[-1]

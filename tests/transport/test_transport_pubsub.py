@@ -5,11 +5,11 @@ from __future__ import annotations
 import time
 
 import pytest
+from hrc_bridge.msgs.geometry_msgs.msg import PointStamped
+from hrc_bridge.msgs.std_msgs.msg import Header, Int32, String
 
 from hrc_bridge import rospy
 from hrc_bridge.msg import any_msg_class, md5sum
-from hrc_bridge.msgs.geometry_msgs.msg import PointStamped
-from hrc_bridge.msgs.std_msgs.msg import Header, Int32, String
 from hrc_bridge.transport import graph
 from hrc_bridge.transport.topics import RawSubscriber
 
