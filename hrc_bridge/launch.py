@@ -81,6 +81,7 @@ class NodeType:
 
     command: tuple[str, ...] = ()  # ``hrc-bridge`` subcommand and fixed leading args; () = skipped
     note: str = ""  # why a node is skipped, or what stands in for it
+    ros_args: bool = True  # append remaps and __name:= (False: a tool whose parser takes no ROS args)
 
     @property
     def skipped(self) -> bool:
@@ -102,8 +103,8 @@ NODE_TYPES: dict[tuple[str, str], NodeType] = {
     ("ros_speech2text", "s2t.py"): NodeType(
         note="speech transcripts come from the builder (simulated human)"
     ),
-    ("rosbag", "record"): NodeType(("bag", "record")),
-    ("rosbag", "play"): NodeType(("bag", "play")),
+    ("rosbag", "record"): NodeType(("bag", "record"), ros_args=False),
+    ("rosbag", "play"): NodeType(("bag", "play"), ros_args=False),
     ("image_view", "image_view"): NodeType(note="no GUI viewer; use 'hrc-bridge topic echo' or a bag"),
     ("rosbridge_server", "rosbridge_websocket"): NodeType(note="no websocket bridge in hrc_bridge"),
     ("rosapi", "rosapi_node"): NodeType(note="no websocket bridge in hrc_bridge"),
@@ -129,7 +130,9 @@ HRC_BRIDGE_NODES = frozenset(
 def node_type(pkg: str, type_: str) -> NodeType | None:
     """The :class:`NodeType` for ``pkg``/``type``, or None if unknown."""
     if pkg == "hrc_bridge":
-        return NodeType((type_,)) if type_ in HRC_BRIDGE_NODES else None
+        if type_ not in HRC_BRIDGE_NODES:
+            return None
+        return NodeType((type_,), ros_args=type_ not in ("bag", "topic", "service", "param", "exec"))
     return NODE_TYPES.get((pkg, type_))
 
 
@@ -740,10 +743,11 @@ class _Loader:
             raise ctx.error(f"args: {exc}", el.line) from None
         prefix = shlex.split(self.attr(el, "launch-prefix", ctx, "") or "")
         argv = [*prefix, self.python, "-m", "hrc_bridge", *kind.command, *args]
-        argv += [f"{src}:={dst}" for src, dst in node_scope.remaps]
-        argv.append(f"__name:={name}")
-        if node_scope.ns != "/":
-            argv.append(f"__ns:={node_scope.ns.rstrip('/')}")
+        if kind.ros_args:
+            argv += [f"{src}:={dst}" for src, dst in node_scope.remaps]
+            argv.append(f"__name:={name}")
+            if node_scope.ns != "/":
+                argv.append(f"__ns:={node_scope.ns.rstrip('/')}")
         env = dict(node_scope.env)
         if node_scope.ns != "/":
             env["ROS_NAMESPACE"] = node_scope.ns.rstrip("/")

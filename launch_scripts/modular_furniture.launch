@@ -6,9 +6,13 @@
 
     <!-- SIMULATION (hrc_bridge only) -->
     <arg name="seed"                default="0"/>      <!-- random seed of the simulated world -->
-    <arg name="realtime"            default="0"/>      <!-- real-time factor; 0 = as fast as possible -->
-    <arg name="faults"              default=""/>       <!-- e.g. "no_object=0.1,slip=0.05" -->
+    <arg name="realtime"            default="20"/>     <!-- sim s per wall s; 0 = as fast as possible -->
+    <arg name="fault_not_found"     default="0"/>      <!-- per-action fault probabilities -->
+    <arg name="fault_slip"          default="0"/>
+    <arg name="fault_ik"            default="0"/>
     <arg name="provider_respawn"    default="true"/>   <!-- restart the robot process if it dies -->
+    <!-- the robot process owns the clock: every node runs on sim time -->
+    <param name="/use_sim_time" value="true"/>
 
     <!-- ARUCO -->
     <include file="$(find hrc_bridge)/launch_scripts/baxter_aruco.launch">
@@ -71,7 +75,8 @@
 
     <node pkg="human_robot_collaboration" type="modular_action_provider" name="modular_action_provider"
           output="screen" respawn="$(arg provider_respawn)" respawn_delay="0.5"
-          args="--seed $(arg seed) --realtime $(arg realtime) --faults '$(arg faults)'">
+          args="--seed $(arg seed) --real-time-factor $(arg realtime) --fault-not-found $(arg fault_not_found)
+                --fault-slip $(arg fault_slip) --fault-ik $(arg fault_ik)">
         <remap from="/markers/left"  to="/baxter_aruco_left/markers"/>
         <remap from="/markers/right" to="/hsv_detector/objects"/>
     </node>

@@ -5,8 +5,10 @@
          when it finishes (task done) the launch stops, and the recorder closes the bag on SIGINT. -->
     <arg name="condition"   default="A"/>         <!-- A: the builder wants holds; B: she does not -->
     <arg name="seed"        default="0"/>         <!-- seeds the world, the builder and the planner -->
-    <arg name="realtime"    default="0"/>         <!-- real-time factor; 0 = as fast as possible -->
-    <arg name="faults"      default=""/>          <!-- robot faults on demand, see modular_furniture -->
+    <arg name="realtime"    default="20"/>        <!-- sim s per wall s; 0 = as fast as possible -->
+    <arg name="fault_not_found" default="0"/>     <!-- robot faults on demand, see modular_furniture -->
+    <arg name="fault_slip"  default="0"/>
+    <arg name="fault_ik"    default="0"/>
     <arg name="faithful"    default="false"/>     <!-- the original planner's semantics and settings -->
     <arg name="record"      default="true"/>      <!-- write the session bag -->
     <arg name="bag"         default="$(optenv HRC_BRIDGE_SESSIONS sessions)/session_$(arg condition)"/>
@@ -15,22 +17,25 @@
     <arg name="max_steps"   default="80"/>        <!-- safety cap on planner decisions -->
     <arg name="provider_respawn" default="true"/>
 
+    <!-- what the recorder leaves out: camera and debug images (hundreds of MB per session) -->
+    <arg name="record_exclude" default="/cameras/.*/image|/hsv_detector/image_result.*|/baxter_aruco_left/(result|debug)|/robot/xdisplay"/>
+
     <!-- RECORDER first, so it sees every topic of the session -->
     <node pkg="rosbag" type="record" name="record_session" output="screen" if="$(arg record)"
-          args="-a -O $(arg bag)"/>
+          args="-a -x '$(arg record_exclude)' --lz4 -O $(arg bag)"/>
 
     <include file="$(find hrc_bridge)/launch_scripts/modular_furniture.launch">
         <arg name="seed" value="$(arg seed)"/>
         <arg name="realtime" value="$(arg realtime)"/>
-        <arg name="faults" value="$(arg faults)"/>
+        <arg name="fault_not_found" value="$(arg fault_not_found)"/>
+        <arg name="fault_slip" value="$(arg fault_slip)"/>
+        <arg name="fault_ik" value="$(arg fault_ik)"/>
         <arg name="provider_respawn" value="$(arg provider_respawn)"/>
     </include>
 
     <!-- The participant: follows the task, takes what the robot passes, answers questions -->
     <node pkg="hrc_bridge" type="builder" name="builder" output="screen"
-          args="--condition $(arg condition) --seed $(arg seed)">
-        <remap from="/speech_to_text/text" to="/svox_tts/speech_output"/>
-    </node>
+          args="--condition $(arg condition) --seed $(arg seed)"/>
 
     <!-- The planner -->
     <node pkg="human_robot_collaboration" type="supportive.py" name="supportive_controller" output="screen"

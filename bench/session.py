@@ -1,0 +1,40 @@
+"""Speed of a full supportive session: simulated time over wall time (goal: at least 10x).
+
+Runs ``launch_scripts/supportive.launch`` (robot, detectors, builder, planner, recorder) for one
+condition, exactly as ``hrc-bridge demo`` does, and prints the completion time in sim time, the wall
+time, and their ratio; the baseline is real time (ratio 1). ``--realtime`` is the robot process's
+real-time factor (0: as fast as the machine allows).
+
+    python bench/session.py [--condition A|B] [--seed N] [--realtime F]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+from pathlib import Path
+
+from hrc_bridge.demo import run_condition
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--condition", choices=("A", "B"), default="A")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--realtime", type=float, default=0.0)
+    parser.add_argument("--timeout", type=float, default=1800.0)
+    opts = parser.parse_args()
+    with tempfile.TemporaryDirectory(prefix="hrc_bench_session_") as tmp:
+        r = run_condition(opts.condition, opts.seed, Path(tmp), opts.realtime, opts.timeout, show=False)
+    print(f"session {opts.condition} (seed {opts.seed}, real-time factor setting {opts.realtime:g}): "
+          f"{r.exit_reason}")
+    print(f"  decisions {len(r.decisions)}, robot actions {r.robot_actions}")
+    print(f"  sim time  {r.completion_time:8.1f} s")
+    print(f"  wall time {r.wall_time:8.1f} s (including start-up and shutdown of every process)")
+    print(f"  sim/wall  {r.sim_speed:8.1f}x   (baseline: real time = 1.0x; goal >= 10x)")
+    return 0 if r.exit_code == 0 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
