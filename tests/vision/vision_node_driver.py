@@ -141,7 +141,14 @@ def hsv(subscribe_images: bool) -> dict:
         img = scene.render(T)
     bgr = np.ascontiguousarray(img[:, :, ::-1])
     ok = _until(lambda: any(len(m.markers) >= 1 for m in got), lambda: rig.send(T, bgr, "bgr8"))
-    time.sleep(0.3)
+    # then a few more loop ticks (and the result images, when subscribed)
+    n = len(got)
+    _until(
+        lambda: len(got) >= n + 10 and (not subscribe_images or (thres and result)),
+        lambda: None,
+        timeout=10.0,
+        period=0.05,
+    )
     out: dict = {"found": ok, "truth": {n: t[:3, 3].tolist() for n, t in truth.items()}}
     if got:
         out["header_frame"] = got[-1].header.frame_id
