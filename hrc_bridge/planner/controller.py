@@ -747,6 +747,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="NAME=VALUE",
         help="override a planner parameter (JSON value); repeatable",
     )
+    parser.add_argument(
+        "--from-bag",
+        metavar="BAG",
+        help="use the planner configuration and seed recorded in a session bag "
+        "(with replay-peer: re-run a recorded session live)",
+    )
     parser.add_argument("--max-steps", type=int, default=200, help="abort after this many decisions")
     parser.add_argument("--call-timeout", type=float, default=900.0, help="wall seconds per DoAction call")
     parser.add_argument(
@@ -770,7 +776,17 @@ def main(argv: list[str] | None = None) -> int:
         print(text, flush=True)
 
     try:
-        planner = Planner.create(opts.faithful, opts.seed, dict(opts.overrides))
+        if opts.from_bag:
+            from hrc_bridge.bag.regress import SessionError, load_session
+
+            try:
+                record = load_session(opts.from_bag).config["planner"]
+            except SessionError as exc:
+                print(f"hrc-bridge supportive-controller: {exc}", file=sys.stderr)
+                return 2
+            planner = Planner.from_record(record, dict(opts.overrides))
+        else:
+            planner = Planner.create(opts.faithful, opts.seed, dict(opts.overrides))
     except (ValueError, TypeError, KeyError) as exc:
         print(f"hrc-bridge supportive-controller: bad planner configuration: {exc}", file=sys.stderr)
         return 2
