@@ -7,7 +7,7 @@
     <arg name="speed"       default="10"/>          <!-- sim seconds per wall second -->
     <arg name="log_path"    default="$(optenv HRC_BRIDGE_SESSIONS sessions)"/>
     <arg name="user"        default="replay"/>
-    <arg name="planner_args" default=""/>           <!-- e.g. "--set cost_hold=10" -->
+    <arg name="planner_args" default=""/>           <!-- planner overrides, e.g. set cost_hold=10 -->
 
     <param name="/use_sim_time" value="true"/>
     <!-- the robot's object databases, as modular_furniture.launch sets them -->
