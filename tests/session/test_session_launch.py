@@ -294,14 +294,14 @@ def test_required_node_stops_the_launch_and_output_is_prefixed(tmp_path):
 
 def test_respawn_restarts_a_dying_node(tmp_path):
     counter = tmp_path / "count"
-    code = f"p = {str(counter)!r}; import os; open(p, 'a').write('x'); n = len(open(p).read()); raise SystemExit(n)"
+    code = f"p = {str(counter)!r}; open(p, 'a').write('x'); raise SystemExit(len(open(p).read()))"
     config = LaunchConfig(
         nodes=[
             _spec("/flaky", code, respawn=True, respawn_delay=0.1),
             _spec(
                 "/main",
-                f"import os, time\nwhile len(open({str(counter)!r}).read() if os.path.exists({str(counter)!r}) "
-                "else '') < 3: time.sleep(0.05)",
+                f"import os, time\np = {str(counter)!r}\n"
+                "while len(open(p).read() if os.path.exists(p) else '') < 3: time.sleep(0.05)",
                 required=True,
             ),
         ]
