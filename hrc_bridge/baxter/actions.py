@@ -686,15 +686,37 @@ class Robot:
                     if spot is not None:
                         self.world.human_carry(name, spot)
 
+    def _quiescent(self) -> bool:
+        """True when nothing can move: arms at their goals and still, fingers settled, no human
+        hand busy, every object at rest. Then a physics step would change nothing."""
+        if self.world.hands:
+            return False
+        for side in ("left", "right"):
+            arm, gripper = self.arms[side], self.grippers[side]
+            if gripper.moving() or (gripper.sucking and gripper.held is None and gripper._attempt_left > 0):
+                return False
+            q = arm.joints()
+            v = self.world.robot.velocities(arm.joint_names)
+            if any(abs(a - b) > 2e-3 for a, b in zip(q, arm.goal, strict=True)) or any(abs(x) > 2e-3 for x in v):
+                return False
+        return all(self.world.at_rest(name) for name in self.world.objects)
+
     def step(self) -> None:
-        """One control period: inputs, the arm controllers, motors, grippers, physics."""
+        """One control period: inputs, the arm controllers, motors, grippers, physics.
+
+        While nothing can move (``_quiescent``) the physics step is skipped and only the clock
+        advances: waiting for the human costs almost no CPU.
+        """
         self._drain()
         for controller in self.controllers.values():
             controller.tick()
         for side in ("left", "right"):
             self.arms[side].tick()
             self.grippers[side].tick()
-        self.world.step()
+        if self._quiescent():
+            self.world.advance()
+        else:
+            self.world.step()
 
     def run_until(self, condition: Callable[[], bool], timeout: float) -> bool:
         """Step until ``condition()`` or ``timeout`` simulated seconds; returns the condition."""

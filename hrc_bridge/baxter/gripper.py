@@ -213,6 +213,7 @@ class Gripper:
         self.held = None
         self.gripping = 0
         self._attempt_left = 0.0  # the vacuum stays on (sucking) but no longer seals a new object
+        self.closing = False  # closed fingers that lost their object do not grip it again
         return name
 
     def in_contact(self) -> bool:

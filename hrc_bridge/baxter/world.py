@@ -290,7 +290,17 @@ class World:
         self.steps += 1
         self.time = self.steps * DT
 
+    def advance(self) -> None:
+        """Advance the clock by one period without a physics step (nothing moves)."""
+        self.steps += 1
+        self.time = self.steps * DT
+
     # objects ------------------------------------------------------------------------------------
+
+    def at_rest(self, name: str, tol: float = 2e-3) -> bool:
+        """True when an object's linear and angular speeds are below ``tol``."""
+        lin, ang = p.getBaseVelocity(self.objects[name], physicsClientId=self.client)
+        return max(map(abs, (*lin, *ang))) < tol
 
     def object_pose(self, name: str) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
         """World position and orientation of an object's centre."""
