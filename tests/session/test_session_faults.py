@@ -116,7 +116,7 @@ def test_robot_dies_and_respawns_then_planner_dies(tmp_path):
         out.wait_for(lambda s: "respawning /modular_action_provider" in s, 30, i)
         j, failed = out.wait_for(lambda s: (m := STEP.search(s)) and m.group(3) == "fail" and m, 120, i)
         # ... and after the respawn the session goes on: a later robot action succeeds
-        k, m = out.wait_for(
+        _, m = out.wait_for(
             lambda s: (m := STEP.search(s)) and m.group(4) and m.group(3) != "fail" and m, 240, j + 1
         )
         assert int(m.group(1)) > int(failed.group(1))
