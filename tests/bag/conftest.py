@@ -67,13 +67,37 @@ def reference_bags(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     return {p.stem.removeprefix("ref_"): p for p in sorted(out.glob("ref_*.bag"))}
 
 
+try:  # the transport room's isolated-graph fixture (absent: the graph tests skip)
+    from hrc_bridge.testing.graph import RosGraph
+except ImportError:  # pragma: no cover
+    RosGraph = None
+
+
+class BagGraph:
+    """A private graph (``hrc_bridge.testing.graph.RosGraph``, no core) plus ``bag(...)`` shorthand."""
+
+    def __init__(self, graph, cwd: Path) -> None:
+        self.graph = graph
+        self.cwd = cwd
+
+    def bag(self, *args: str):
+        return self.graph.spawn(
+            [sys.executable, "-m", "hrc_bridge", "bag", *args],
+            cwd=self.cwd,
+            name=f"bag_{args[0]}_{len(self.graph.processes)}",
+        )
+
+    def python(self, code: str):
+        return self.graph.python(code, name=f"py_{len(self.graph.processes)}")
+
+
 @pytest.fixture
 def graph(tmp_path):
-    """Processes on a private hrc_bridge graph (its own Zenoh port), killed at teardown."""
-    pytest.importorskip("hrc_bridge.transport.topics")
-    import oracle as _oracle
-    from bag_helpers import Processes
-
-    procs = Processes(_oracle.free_port(), tmp_path)
-    yield procs
-    procs.close()
+    """``bag`` processes on a private hrc_bridge graph (its own Zenoh port), killed at teardown."""
+    if RosGraph is None:
+        pytest.skip("hrc_bridge.testing.graph (transport) not available")
+    ros_graph = RosGraph(tmp_path, core=False)
+    try:
+        yield BagGraph(ros_graph, tmp_path)
+    finally:
+        ros_graph.close()

@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import signal
-import sys
 import time
 from pathlib import Path
 
 import pytest
-from bag_helpers import string_bytes, wait_for_line
+from bag_helpers import string_bytes
 
 from hrc_bridge.bag import Reader, Writer
 from hrc_bridge.msg import get_message_class, register_definition, serialize
@@ -49,35 +48,44 @@ def messages(path: Path):
         return [(c.topic, c.type, c.md5sum, t, d) for c, t, d in r.messages()], r.topics
 
 
+def _key(m):
+    return m[:3] + m[4:]  # topic, type, md5, bytes
+
+
+def assert_same_messages(got, sent) -> None:
+    """Same messages, each topic in the same order (across topics, receipt threads may interleave)."""
+    for topic in {m[0] for m in sent}:
+        assert [_key(m) for m in got if m[0] == topic] == [_key(m) for m in sent if m[0] == topic], topic
+    assert sorted(map(_key, got)) == sorted(map(_key, sent))
+
+
 def stop(proc, sig=signal.SIGINT, timeout=20.0) -> int:
-    proc.send_signal(sig)
+    proc.popen.send_signal(sig)
     return proc.wait(timeout=timeout)
 
 
 def test_bag_record_of_play_gives_the_same_messages(graph, tmp_path):
     src = source_bag(tmp_path / "src.bag")
     rec = graph.bag("record", "-O", "out", "/chatter", "/num", "/state", "/foo")
-    wait_for_line(rec, "Recording to")
+    rec.wait_output("Recording to", timeout=30, stream="stderr")
     play = graph.bag("play", "-q", "-d", "1.0", str(src))
-    assert play.wait(timeout=60) == 0, play.stderr.read()
+    assert play.wait(timeout=60) == 0, play.stderr()
     time.sleep(0.5)
     assert stop(rec) == 0
     sent, sent_topics = messages(src)
     got, got_topics = messages(tmp_path / "out.bag")
     assert not (tmp_path / "out.bag.active").exists()
 
-    def key(m):
-        return m[:3] + m[4:]  # topic, type, md5, bytes
-
-    for topic in sent_topics:  # each topic: the same messages in the same order
-        assert [key(m) for m in got if m[0] == topic] == [key(m) for m in sent if m[0] == topic]
-    assert sorted(map(key, got)) == sorted(map(key, sent))
-    # times at rate 1: within 5 ms of the bag's schedule (matched per message, not per position)
+    assert_same_messages(got, sent)
+    # times at rate 1: within 5 ms of the bag's schedule, up to the constant transport delay (the
+    # median), matched per message, not per position
     when = {m[4]: m[3] for m in got}
-    offsets = [abs((when[m[4]] - when[sent[0][4]]) - (m[3] - sent[0][3])) / 1e6 for m in sent]
+    delays = sorted((when[m[4]] - m[3]) / 1e6 for m in sent)
+    median = delays[len(delays) // 2]
+    offsets = [abs((when[m[4]] - m[3]) / 1e6 - median) for m in sent]
     assert sum(o <= 5.0 for o in offsets) / len(offsets) >= 0.9, offsets
     if max(offsets) <= 5.0:  # no stall of the (shared, loaded) machine: then the order is global too
-        assert list(map(key, got)) == list(map(key, sent))
+        assert list(map(_key, got)) == list(map(_key, sent))
     for topic, info in got_topics.items():
         conn, original = info.connections[0], sent_topics[topic].connections[0]
         assert conn.definition == original.definition  # the publisher's definition, also for foo_pkg
@@ -88,20 +96,19 @@ def test_bag_record_of_play_gives_the_same_messages(graph, tmp_path):
 def test_bag_record_sigkill_leaves_a_recoverable_active_bag(graph, tmp_path):
     src = source_bag(tmp_path / "src.bag", n=120)
     rec = graph.bag("record", "-O", "killed", "-a")
-    wait_for_line(rec, "Recording to")
+    rec.wait_output("Recording to", timeout=30, stream="stderr")
     play = graph.bag("play", "-q", "-d", "1.5", str(src))
     assert play.wait(timeout=60) == 0
     time.sleep(1.6)  # longer than the recorder's chunk flush interval
-    rec.kill()
-    rec.wait(timeout=10)
+    rec.kill()  # SIGKILL
     active = tmp_path / "killed.bag.active"
     assert active.exists() and not (tmp_path / "killed.bag").exists()
     fix = graph.bag("reindex", str(active))
-    assert fix.wait(timeout=60) == 0, fix.stderr.read()
+    assert fix.wait(timeout=60) == 0, fix.stderr()
     got, _ = messages(tmp_path / "killed.bag")
     sent, _ = messages(src)
     mine = [m for m in got if m[0] in ("/chatter", "/num", "/state", "/foo")]
-    assert [m[4] for m in mine] == [m[4] for m in sent]
+    assert_same_messages(mine, sent)  # nothing lost: the recorder flushed its chunks before the kill
 
 
 def test_bag_record_selection_split_and_limit(graph, tmp_path):
@@ -113,7 +120,7 @@ def test_bag_record_selection_split_and_limit(graph, tmp_path):
         "split": graph.bag("record", "-O", "split", "--split", "--duration", "0.4", "--lz4", "/chatter"),
     }
     for proc in recs.values():
-        wait_for_line(proc, "Recording to")
+        proc.wait_output("Recording to", timeout=30, stream="stderr")
     play = graph.bag("play", "-q", "-d", "1.5", str(src))
     assert play.wait(timeout=60) == 0
     time.sleep(0.5)
@@ -156,13 +163,13 @@ for action in ("get", "pass", "home"):
 
 
 def test_bag_record_all_records_service_calls(graph, tmp_path):
-    server = graph.spawn(sys.executable, "-c", SERVICE)
-    assert server.stdout.readline().strip() == "ready"
+    server = graph.python(SERVICE)
+    server.wait_output("ready", timeout=30)
     rec = graph.bag("record", "-O", "calls", "-a")
-    wait_for_line(rec, "Recording to")
+    rec.wait_output("Recording to", timeout=30, stream="stderr")
     time.sleep(1.5)  # the recorder discovers the mirror topics and subscribes
-    client = graph.spawn(sys.executable, "-c", CLIENT)
-    assert client.wait(timeout=60) == 0, client.stderr.read()
+    client = graph.python(CLIENT)
+    assert client.wait(timeout=60) == 0, client.stderr()
     time.sleep(0.5)
     assert stop(rec) == 0
     from hrc_bridge.bag import Bag
@@ -179,19 +186,19 @@ def test_bag_play_and_record_errors(graph, tmp_path):
     (tmp_path / "junk.bag").write_bytes(b"not a bag")
     play = graph.bag("play", str(tmp_path / "junk.bag"))
     assert play.wait(timeout=30) == 1
-    err = play.stderr.read().strip().splitlines()
+    err = play.stderr().strip().splitlines()
     assert len(err) == 1 and "not a bag file" in err[0]
     rec = graph.bag("record")
-    assert rec.wait(timeout=30) == 1 and "no topics" in rec.stderr.read()
+    assert rec.wait(timeout=30) == 1 and "no topics" in rec.stderr()
     rec = graph.bag("record", "--split", "/x")
-    assert rec.wait(timeout=30) == 1 and "--split needs" in rec.stderr.read()
+    assert rec.wait(timeout=30) == 1 and "--split needs" in rec.stderr()
 
 
 @pytest.mark.parametrize("flag", ["--clock"])
 def test_bag_play_publishes_clock(graph, tmp_path, flag):
     src = source_bag(tmp_path / "src.bag", n=100)
     rec = graph.bag("record", "-O", "clock", "/clock")
-    wait_for_line(rec, "Recording to")
+    rec.wait_output("Recording to", timeout=30, stream="stderr")
     play = graph.bag("play", "-q", "-d", "1.0", flag, "--hz", "50", str(src))
     assert play.wait(timeout=60) == 0
     time.sleep(0.3)
