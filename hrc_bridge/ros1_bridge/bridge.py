@@ -1,0 +1,337 @@
+"""The bridge: one process, real ``rospy`` on the ROS 1 side, hrc_bridge's transport on the other.
+
+``Bridge.step()`` polls the ROS master (``getSystemState``, ``getTopicTypes``, ``getPid``) and the
+hrc_bridge graph (liveliness watchers, so changes there wake the loop at once) and reconciles the
+mirrors (``topics``, ``services``) with what it sees:
+
+- a topic with a ROS publisher other than the bridge -> ``RosToZenoh``;
+- a topic with an hrc_bridge publisher other than the bridge -> ``ZenohToRos``;
+- a ROS service not served by the bridge -> ``RosToZenohService`` (type and md5 by a TCPROS probe);
+- an hrc_bridge service not served by the bridge, and not served on ROS already (a ROS master
+  allows one provider per name) -> ``ZenohToRosService``.
+
+Both sides ignore the bridge's own endpoints (its ROS caller id and its hrc_bridge node name,
+which are the same name), so nothing bridged one way comes back.
+
+Failures it survives: the master going away (the mirrors stay, nothing is created or removed
+until it is back) and restarting (a new pid, or back after being unreachable: the bridge
+re-registers every publisher, subscriber and service of its rospy node, which rospy itself never
+does); a ROS or hrc_bridge node dying (its endpoints vanish from the master or the liveliness
+graph and their mirrors are closed; a replacement is mirrored anew).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import sys
+import threading
+import time
+from collections import Counter
+from dataclasses import dataclass
+from typing import Any
+
+from hrc_bridge.ros1_bridge.master import Master, MasterError, SystemState
+from hrc_bridge.ros1_bridge.rosenv import import_rospy
+from hrc_bridge.ros1_bridge.services import RosToZenohService, ZenohToRosService
+from hrc_bridge.ros1_bridge.tcpros import ServiceCallError, TcprosClient
+from hrc_bridge.ros1_bridge.topics import RosToZenoh, ZenohToRos
+
+# rospy/roscpp give every node these; they make no sense on the other side
+DEFAULT_SERVICE_DENY = r".*/(get_loggers|set_logger_level)"
+
+
+@dataclass
+class BridgeConfig:
+    """Options of ``hrc-bridge ros1-bridge`` (regexes match whole names, ``re.fullmatch``)."""
+
+    name: str = "hrc_ros1_bridge"
+    master_uri: str | None = None  # default: ROS_MASTER_URI
+    bridge_ns: str | None = None  # default: HRC_BRIDGE_NS or '*'
+    interval: float = 0.25
+    allow: str = ".*"
+    deny: str = ""
+    allow_services: str = ".*"
+    deny_services: str = DEFAULT_SERVICE_DENY
+    to_zenoh: bool = True
+    to_ros: bool = True
+    service_timeout: float = 300.0
+    master_timeout: float | None = None  # None: wait for the master as long as it takes
+    queue_size: int | None = None  # rospy publisher queue; None publishes synchronously
+    quiet: bool = False
+
+
+def _matcher(allow: str, deny: str) -> Any:
+    try:
+        allow_re = re.compile(allow or ".*")
+        deny_re = re.compile(deny) if deny else None
+    except re.error as exc:
+        raise ValueError(f"bad regular expression: {exc}") from None
+    return lambda name: bool(allow_re.fullmatch(name)) and not (deny_re and deny_re.fullmatch(name))
+
+
+class Bridge:
+    """A running bridge; ``start()``, then ``run(stop)`` or ``step()`` repeatedly, then ``close()``."""
+
+    def __init__(self, config: BridgeConfig) -> None:
+        self.config = config
+        self.topic_ok = _matcher(config.allow, config.deny)
+        self.service_ok = _matcher(config.allow_services, config.deny_services)
+        self.master_uri = config.master_uri or os.environ.get("ROS_MASTER_URI", "")
+        if not self.master_uri:
+            raise ValueError("no ROS master: set ROS_MASTER_URI or pass --master")
+        self.service_timeout = config.service_timeout
+        self.queue_size = config.queue_size
+        self.rospy: Any = None
+        self.node: Any = None
+        self.ros_name = "/" + config.name.strip("/")
+        self.master = Master(self.master_uri, self.ros_name, timeout=2.0)
+        self.tcpros: TcprosClient | None = None
+        self.topics_r2z: dict[str, RosToZenoh] = {}
+        self.topics_z2r: dict[str, ZenohToRos] = {}
+        self.services_r2z: dict[str, RosToZenohService] = {}
+        self.services_z2r: dict[str, ZenohToRosService] = {}
+        self._hrc: dict[str, Counter] = {"pub": Counter(), "srv": Counter()}
+        self._definitions: dict[tuple, str] = {}
+        self._hrc_lock = threading.Lock()
+        self._wake = threading.Event()
+        self._watchers: list[Any] = []
+        self._master_pid = 0
+        self._master_down = False
+        self._probe_retry: dict[tuple[str, str], float] = {}
+        self.restarts = 0
+
+    # --- life cycle ----------------------------------------------------------------------------
+    def log(self, text: str) -> None:
+        if not self.config.quiet:
+            print(f"[ros1-bridge] {text}", flush=True)
+
+    def wait_for_master(self, stop: threading.Event | None = None) -> None:
+        """Block until the master answers (``MasterError`` after ``master_timeout``)."""
+        limit = self.config.master_timeout
+        deadline = None if limit is None else time.monotonic() + limit
+        said = False
+        while True:
+            try:
+                self._master_pid = self.master.pid()
+                return
+            except MasterError:
+                if deadline is not None and time.monotonic() > deadline:
+                    raise MasterError(f"no ROS master at {self.master_uri} "
+                                      f"after {self.config.master_timeout:g} s") from None
+                if not said:
+                    self.log(f"waiting for the ROS master at {self.master_uri}")
+                    said = True
+            if stop is not None and stop.wait(0.5):
+                raise MasterError("stopped while waiting for the ROS master")
+            if stop is None:
+                time.sleep(0.5)
+
+    def start(self, stop: threading.Event | None = None) -> None:
+        """Import rospy, join the ROS master and the hrc_bridge graph, start watching both."""
+        self.rospy = import_rospy()
+        import rosgraph.network
+
+        from hrc_bridge.transport import graph
+        from hrc_bridge.transport.node import Node
+        from hrc_bridge.transport.session import ENV_NS
+
+        os.environ["ROS_MASTER_URI"] = self.master_uri
+        if self.config.bridge_ns is not None:
+            os.environ[ENV_NS] = self.config.bridge_ns
+        self.wait_for_master(stop)
+        self.tcpros = TcprosClient(rosgraph.network, self.ros_name)
+        self.rospy.init_node(self.config.name.strip("/"), argv=[], disable_signals=True,
+                             disable_rostime=True, disable_rosout=True)
+        self.ros_name = self.rospy.get_caller_id()
+        self.node = Node(self.ros_name.lstrip("/"), disable_rosout=True, disable_rostime=True)
+        if self.config.to_ros:
+            self._watchers = [graph.watch(self._on_hrc, "pub", session=self.node.session),
+                              graph.watch(self._on_hrc, "srv", session=self.node.session)]
+        self.log(f"bridging ROS master {self.master_uri} <-> hrc_bridge as {self.ros_name} "
+                 f"(bridge namespace {self.node.bridge_ns})")
+
+    def close(self) -> None:
+        """Close every mirror, leave both graphs (rospy unregisters from the master if it can)."""
+        for watcher in self._watchers:
+            watcher.close()
+        for table in (self.topics_z2r, self.topics_r2z, self.services_z2r, self.services_r2z):
+            for mirror in table.values():
+                mirror.close()
+            table.clear()
+        if self.rospy is not None:
+            try:
+                self.rospy.signal_shutdown("ros1-bridge exit")
+            except Exception:  # rospy never initialised
+                pass
+        if self.node is not None:
+            self.node.shutdown("ros1-bridge exit")
+
+    def run(self, stop: threading.Event) -> None:
+        """Poll and reconcile every ``interval`` seconds (sooner on hrc_bridge graph changes)."""
+        while not stop.is_set():
+            self.step()
+            self._wake.wait(self.config.interval)
+            self._wake.clear()
+
+    # --- hrc_bridge graph ----------------------------------------------------------------------
+    def _on_hrc(self, event: str, info: Any) -> None:
+        kind = "srv" if not hasattr(info, "latched") else "pub"
+        if info.node == self.node.name:
+            return
+        key = (info.name, info.node, info.type, info.md5sum, getattr(info, "latched", False))
+        with self._hrc_lock:
+            counter = self._hrc[kind]
+            if event == "added":
+                counter[key] += 1
+                if kind == "pub" and info.definition:
+                    self._definitions[(info.name, info.md5sum)] = info.definition
+            elif counter[key] > 1:
+                counter[key] -= 1
+            else:
+                counter.pop(key, None)
+        self._wake.set()
+
+    def _hrc_snapshot(self, kind: str) -> list[tuple]:
+        with self._hrc_lock:
+            return sorted(self._hrc[kind])
+
+    # --- reconciliation ------------------------------------------------------------------------
+    def step(self) -> SystemState | None:
+        """One poll and reconciliation; ``None`` while the master is unreachable."""
+        try:
+            state = self.master.poll()
+        except MasterError as exc:
+            if not self._master_down:
+                self._master_down = True
+                self.log(f"ROS master lost ({exc}); mirrors kept, waiting for it")
+            return None
+        if self._master_down or (self._master_pid and state.pid != self._master_pid):
+            self.restarts += 1
+            self.log(f"ROS master is back (pid {state.pid}): re-registering the bridge")
+            self._reregister()
+            try:
+                state = self.master.poll()
+            except MasterError:
+                return None
+        self._master_down = False
+        self._master_pid = state.pid
+        if self.config.to_zenoh:
+            self._reconcile_ros_topics(state)
+            self._reconcile_ros_services(state)
+        if self.config.to_ros:
+            self._reconcile_hrc_topics(state)
+            self._reconcile_hrc_services(state)
+        return state
+
+    def _reregister(self) -> None:
+        from rospy.impl.registration import (
+            Registration,
+            RegManager,
+            get_registration_listeners,
+            get_service_manager,
+            get_topic_manager,
+        )
+
+        managers = [rl for rl in get_registration_listeners().listeners if isinstance(rl, RegManager)]
+        if not managers:
+            return
+        reg = managers[0]
+        tm, sm = get_topic_manager(), get_service_manager()
+        for name, type_name in tm.get_publications():
+            reg.reg_added(name, type_name, Registration.PUB)
+        for name, type_name in tm.get_subscriptions():
+            reg.reg_added(name, type_name, Registration.SUB)
+        for name, uri in sm.get_services():
+            reg.reg_added(name, uri, Registration.SRV)
+
+    def _others(self, nodes: list[str]) -> list[str]:
+        return [n for n in nodes if n != self.ros_name]
+
+    def _reconcile_ros_topics(self, state: SystemState) -> None:
+        want = {name for name, nodes in state.publishers.items()
+                if self._others(nodes) and name in state.types and self.topic_ok(name)}
+        for name in sorted(set(self.topics_r2z) - want):
+            self.log(f"ROS -> zenoh: {name} gone")
+            self.topics_r2z.pop(name).close()
+        for name in sorted(want):
+            mirror = self.topics_r2z.get(name)
+            if mirror is not None and mirror.ros_type != state.types[name]:
+                mirror.close()
+                mirror = None
+            if mirror is None:
+                self.topics_r2z[name] = RosToZenoh(self, name, state.types[name])
+        for mirror in self.topics_r2z.values():
+            mirror.poll()
+
+    def _reconcile_ros_services(self, state: SystemState) -> None:
+        want = {name for name, nodes in state.services.items()
+                if self._others(nodes) and self.service_ok(name)}
+        for name in sorted(set(self.services_r2z) - want):
+            self.log(f"ROS -> zenoh: service {name} gone")
+            self.services_r2z.pop(name).close()
+        for name in sorted(want):
+            try:
+                uri = self.master.lookup_service(name)
+            except MasterError:
+                continue
+            mirror = self.services_r2z.get(name)
+            if mirror is not None and mirror.uri == uri:
+                continue
+            if time.monotonic() < self._probe_retry.get((name, uri), 0.0):
+                continue
+            try:
+                header = self.tcpros.probe(uri, name)
+            except ServiceCallError:
+                self._probe_retry[(name, uri)] = time.monotonic() + 2.0
+                continue
+            if mirror is not None:
+                mirror.close()
+                del self.services_r2z[name]
+            type_name, md5 = header.get("type", ""), header.get("md5sum", "")
+            if type_name and md5:
+                self.services_r2z[name] = RosToZenohService(self, name, uri, type_name, md5)
+
+    def _reconcile_hrc_topics(self, state: SystemState) -> None:
+        desired: dict[str, tuple[str, str, bool]] = {}
+        for name, _node, type_name, md5, latched in self._hrc_snapshot("pub"):
+            if not self.topic_ok(name) or type_name == "*":
+                continue
+            prev = desired.get(name)
+            if prev is None:
+                desired[name] = (type_name, md5, latched)
+            elif prev[1] == md5 and latched:
+                desired[name] = (type_name, md5, True)
+        for name in sorted(self.topics_z2r):
+            mirror = self.topics_z2r[name]
+            want = desired.get(name)
+            if want is None or want != (mirror.type, mirror.md5sum, mirror.latched):
+                self.log(f"zenoh -> ROS: {name} gone")
+                self.topics_z2r.pop(name).close()
+        for name, (type_name, md5, latched) in sorted(desired.items()):
+            if name in self.topics_z2r:
+                continue
+            with self._hrc_lock:
+                definition = self._definitions.get((name, md5), "")
+            try:
+                self.topics_z2r[name] = ZenohToRos(self, name, type_name, md5, definition, latched)
+            except Exception as exc:  # rospy refuses (e.g. a name the bridge's node uses itself)
+                self.log(f"zenoh -> ROS: cannot mirror {name}: {exc}")
+
+    def _reconcile_hrc_services(self, state: SystemState) -> None:
+        desired: dict[str, tuple[str, str]] = {}
+        for name, _node, type_name, md5, _ in self._hrc_snapshot("srv"):
+            if not self.service_ok(name) or self._others(state.services.get(name, [])):
+                continue
+            desired.setdefault(name, (type_name, md5))
+        for name in sorted(self.services_z2r):
+            mirror = self.services_z2r[name]
+            if desired.get(name) != (mirror.type, mirror.md5sum):
+                self.log(f"zenoh -> ROS: service {name} gone")
+                self.services_z2r.pop(name).close()
+        for name, (type_name, md5) in sorted(desired.items()):
+            if name not in self.services_z2r:
+                try:
+                    self.services_z2r[name] = ZenohToRosService(self, name, type_name, md5)
+                except Exception as exc:  # rospy refuses the name
+                    print(f"[ros1-bridge] zenoh -> ROS: cannot serve {name}: {exc}", file=sys.stderr)

@@ -1,0 +1,141 @@
+"""Service mirrors: a ROS 1 service as a zenoh queryable, an hrc_bridge service as a rospy service.
+
+Raw bodies cross unchanged (zenoh-bridge-ros1 C.4: the queryable's payload is the request body,
+the reply the response body). Errors keep their meaning on each side:
+
+- ROS -> zenoh: the ROS server's error text is sent as ``reply_err``, which hrc_bridge clients
+  raise as ``ServiceException`` (zenoh-bridge-ros1 sends it as a plain reply, which our clients also
+  understand). Each query is served on its own thread, so long robot actions (``DoAction`` takes
+  seconds) never block one another; each call is bounded by the bridge's service timeout.
+- zenoh -> ROS: a ``rospy.Service`` with a raw service class forwards the request with a zenoh
+  ``get``; an ``reply_err`` becomes a ``rospy.ServiceException``, so ``rosservice call`` prints it.
+"""
+
+from __future__ import annotations
+
+import threading
+from typing import Any
+
+import zenoh
+
+from hrc_bridge import msg as _msg
+from hrc_bridge.ros1_bridge.tcpros import ServiceCallError
+from hrc_bridge.ros1_bridge.topics import known_definition
+from hrc_bridge.transport import keys
+
+# rospy prefixes handler errors with this; hrc_bridge servers already did
+_ROSPY_PREFIX = "service cannot process request: "
+
+
+def raw_service_class(rospy: Any, type_name: str, md5sum: str) -> type:
+    """A rospy service class whose request/response are ``AnyMsg`` subclasses (raw bodies)."""
+    known = bool(service_definition(type_name, md5sum))
+
+    def half(suffix: str) -> type:
+        full = type_name + suffix
+        text = known_definition(full, _msg.md5sum(full)) if known else ""
+        return type("Raw_" + full.replace("/", "_"), (rospy.AnyMsg,),
+                    {"__slots__": (), "_type": full, "_md5sum": md5sum, "_full_text": text})
+
+    return type("RawService_" + type_name.replace("/", "_"), (),
+                {"_type": type_name, "_md5sum": md5sum, "_request_class": half("Request"),
+                 "_response_class": half("Response")})
+
+
+def service_definition(type_name: str, md5sum: str) -> str:
+    """Request and response definitions joined by ``---`` when we know this service (by md5)."""
+    try:
+        if _msg.md5sum(type_name) != md5sum:
+            return ""
+        return f"{_msg.full_text(type_name + 'Request')}\n---\n{_msg.full_text(type_name + 'Response')}"
+    except Exception:  # not a bundled service: tools show no definition
+        return ""
+
+
+class RosToZenohService:
+    """A ROS service (``uri``) served on zenoh as a queryable with liveliness and a bridge beacon."""
+
+    def __init__(self, ctx: Any, name: str, uri: str, type_name: str, md5sum: str) -> None:
+        self.ctx = ctx
+        self.name = name
+        self.uri = uri
+        self.type = type_name
+        self.md5sum = md5sum
+        self.calls = 0
+        self._closed = False
+        node = ctx.node
+        self.key = keys.data_key(type_name, md5sum, name, node.bridge_ns)
+        self._queryable = node.session.declare_queryable(self.key, self._on_query)
+        self._uid = node.register("srv", name, type_name, md5sum, service_definition(type_name, md5sum),
+                                  beacon="srv")
+        ctx.log(f"ROS -> zenoh: service {name} [{type_name}]")
+
+    def _on_query(self, query: zenoh.Query) -> None:
+        threading.Thread(target=self._serve, args=(query,), name=f"ros1-bridge-call{self.name}",
+                         daemon=True).start()
+
+    def _serve(self, query: zenoh.Query) -> None:
+        try:
+            payload = query.payload
+            request = payload.to_bytes() if payload is not None else b""
+            try:
+                body = self.ctx.tcpros.call(self.uri, self.name, self.md5sum, request,
+                                            self.ctx.service_timeout)
+            except ServiceCallError as exc:
+                query.reply_err(str(exc))
+                return
+            query.reply(query.key_expr, body)
+            self.calls += 1
+        except Exception as exc:  # zenoh refused the reply (query expired, session closing)
+            if not self._closed:
+                print(f"[ros1-bridge] service {self.name}: {exc}")
+        finally:
+            query.drop()
+
+    def close(self) -> None:
+        self._closed = True
+        self.ctx.node.unregister(self._uid)
+        try:
+            self._queryable.undeclare()
+        except Exception:  # session already closed
+            pass
+
+
+class ZenohToRosService:
+    """An hrc_bridge service offered on ROS: a ``rospy.Service`` forwarding raw requests to zenoh."""
+
+    def __init__(self, ctx: Any, name: str, type_name: str, md5sum: str) -> None:
+        self.ctx = ctx
+        self.name = name
+        self.type = type_name
+        self.md5sum = md5sum
+        self.calls = 0
+        self._cls = raw_service_class(ctx.rospy, type_name, md5sum)
+        self._querier = ctx.node.session.declare_querier(
+            keys.data_key(type_name, md5sum, name, "*"), timeout=ctx.service_timeout)
+        self._srv = ctx.rospy.Service(name, self._cls, self._handle)
+        ctx.log(f"zenoh -> ROS: service {name} [{type_name}]")
+
+    def _handle(self, request: Any) -> Any:
+        rospy = self.ctx.rospy
+        for reply in self._querier.get(payload=request._buff or b""):
+            if reply.ok is not None:
+                response = self._cls._response_class()
+                response._buff = reply.ok.payload.to_bytes()
+                self.calls += 1
+                return response
+            text = reply.err.payload.to_bytes().decode(errors="replace") if reply.err else ""
+            if text == "Timeout":
+                text = f"no response from hrc_bridge within {self.ctx.service_timeout:g} s"
+            raise rospy.ServiceException(text.removeprefix(_ROSPY_PREFIX))
+        raise rospy.ServiceException(f"service [{self.name}] unavailable on hrc_bridge")
+
+    def close(self) -> None:
+        try:
+            self._srv.shutdown("bridge mirror closed")
+        except Exception:  # rospy already shut down / master gone
+            pass
+        try:
+            self._querier.undeclare()
+        except Exception:  # session already closed
+            pass
