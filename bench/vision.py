@@ -127,7 +127,7 @@ def bench_aruco_accuracy(distances, tilts, rolls) -> None:
 
 def bench_hsv_accuracy(distances, tilts, rolls) -> None:
     print(f"== HSV pose error vs ground truth (top face centre; tilts {list(tilts)}, rolls {list(rolls)}) ==")
-    print("object       distance | corners | found |  pos mm mean  max | normal deg mean  max")
+    print("object              distance | corners | found |  pos mm mean  max | normal deg mean  max")
     with Scene(camera=baxter_hand_camera("right")) as scene:
         objects = {
             n: scene.add_object(n, xy, yaw)
@@ -137,6 +137,8 @@ def bench_hsv_accuracy(distances, tilts, rolls) -> None:
                 ("brackets_box", (-0.45, 0), -30),
             )
         }
+        # an open box (5 mm walls): erode x2 wipes its rims at oblique views (see hsv.py)
+        objects["screws_box (open)"] = scene.add_object("screws_box", (0.0, 0.6), 10, open_top=True)
         dets = {
             m: HSVDetector(scene.camera, area_threshold=250, corner_method=m) for m in ("polygon", "rect")
         }
@@ -149,7 +151,7 @@ def bench_hsv_accuracy(distances, tilts, rolls) -> None:
                 for method, det in dets.items():
                     pos, normal, found = [], [], 0
                     for bgr, truth in frames:
-                        res = [o for o in det.detect(bgr) if o.name == name]
+                        res = [o for o in det.detect(bgr) if o.name == name.split(" ")[0]]
                         if res:
                             found += 1
                             Tc = res[0].T_camera_object
@@ -159,7 +161,7 @@ def bench_hsv_accuracy(distances, tilts, rolls) -> None:
                             )
                     label = "lines" if method == "polygon" else "minrect"
                     print(
-                        f"{name:12s}  {d:4.2f} m | {label:7s} | {found:2d}/{len(frames):2d} |"
+                        f"{name:19s}  {d:4.2f} m | {label:7s} | {found:2d}/{len(frames):2d} |"
                         f"      {_summary(pos)} |          {_summary(normal)}"
                     )
     print()

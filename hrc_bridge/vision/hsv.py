@@ -45,6 +45,12 @@ green box H 60 S 163 V 58 (sides 9 < 20). The blue and green ranges overlap (H 8
 so the render colours sit outside the overlap. Measured: with the sides inside the range the
 position error at a 20-40 deg view tilt was 10-80 mm; without, under 10 mm (bench/vision.py).
 ``create_object_body`` makes the box bodies.
+
+Open boxes: render them closed. The 5 mm rims of an open box are 3-6 px wide at 25-35 cm, and the
+original's erode x2 wipes them at oblique views; the lit floor inside, 5-7 cm lower and partly
+hidden by the walls, is then taken for the top face (10-60 mm errors at 20-40 deg of tilt; exact
+from straight above; bench/vision.py "screws_box (open)"). A lid of the box colour in the render
+scene (the camera's view only) keeps the original's size-based pose valid.
 """
 
 from __future__ import annotations
@@ -352,24 +358,30 @@ class HSVDetector:
             mask = self.segment(hsv, spec)
             # CHAIN_APPROX_NONE instead of the original's SIMPLE: the same contours, areas and
             # rectangle, plus every boundary pixel for the side-line fits
-            contours, _ = cv2.findContours(mask, cv2.RETR_TREE, cv2.CHAIN_APPROX_NONE)
-            kept = [c for c in contours if int(cv2.contourArea(c)) > self.area_threshold]
+            contours, hierarchy = cv2.findContours(mask, cv2.RETR_TREE, cv2.CHAIN_APPROX_NONE)
+            keep = [i for i, c in enumerate(contours) if int(cv2.contourArea(c)) > self.area_threshold]
+            kept = [contours[i] for i in keep]
+            # outer boundaries (no parent) only for the side-line fits: the rim of a hole (an open
+            # box's dark inner wall) would pull the lines inwards
+            outer = [contours[i] for i in keep if hierarchy[0][i][3] < 0] or kept
             if not kept:
                 continue
             cv2.drawContours(union, kept, -1, 255, cv2.FILLED)
-            det = self._estimate(spec, kept)
+            det = self._estimate(spec, kept, outer)
             if det is not None:
                 found.append(det)
         self.last_mask = union
         return found
 
-    def _estimate(self, spec: ObjectSpec, contours: list[np.ndarray]) -> ObjectDetection | None:
+    def _estimate(
+        self, spec: ObjectSpec, contours: list[np.ndarray], outer: list[np.ndarray]
+    ) -> ObjectDetection | None:
         points = np.vstack([c.reshape(-1, 2) for c in contours])
         rect = cv2.minAreaRect(points.astype(np.float32))
         corners = None
         method = "rect"
         if self.corner_method == "polygon":
-            corners = refine_quad(points, cv2.boxPoints(rect))
+            corners = refine_quad(np.vstack([c.reshape(-1, 2) for c in outer]), cv2.boxPoints(rect))
             if corners is not None:
                 method = "polygon"
         if corners is None:

@@ -138,13 +138,36 @@ class Scene:
         self.truth[f"marker_{marker_id}"] = T
         return T
 
-    def add_object(self, name: str, position_xy: Sequence[float], yaw_deg: float = 0.0) -> np.ndarray:
-        """A default HSV object on the table; returns the T_world_top of its top face centre."""
+    def add_object(
+        self, name: str, position_xy: Sequence[float], yaw_deg: float = 0.0, open_top: bool = False
+    ) -> np.ndarray:
+        """A default HSV object on the table; returns the T_world_top of its top face centre.
+
+        ``open_top`` builds an open box instead (a floor and four 5 mm walls, as the robot's
+        screws and brackets boxes): from above, its outline is the walls' rims around a hole.
+        """
         import pybullet as pb
 
         h = hsv.DEFAULT_HEIGHTS[name]
         q = pb.getQuaternionFromEuler([0.0, 0.0, math.radians(yaw_deg)])
-        body = hsv.create_object_body(self.client, name, [position_xy[0], position_xy[1], h / 2], q)
+        pos = [position_xy[0], position_xy[1], h / 2]
+        if open_top:
+            spec = hsv.parse_object(name, hsv.DEFAULT_OBJECTS_DB[name])
+            w, d, t = spec.width / 2, spec.height / 2, 0.0025
+            halves = [[w, d, t], [t, d, h / 2], [t, d, h / 2], [w, t, h / 2], [w, t, h / 2]]
+            offsets = [[0, 0, -h / 2 + t], [-w + t, 0, 0], [w - t, 0, 0], [0, -d + t, 0], [0, d - t, 0]]
+            vs = pb.createVisualShapeArray(
+                shapeTypes=[pb.GEOM_BOX] * 5,
+                halfExtents=halves,
+                visualFramePositions=offsets,
+                rgbaColors=[hsv.object_rgba(spec)] * 5,
+                physicsClientId=self.client,
+            )
+            body = pb.createMultiBody(
+                0, -1, vs, basePosition=pos, baseOrientation=q, physicsClientId=self.client
+            )
+        else:
+            body = hsv.create_object_body(self.client, name, pos, q)
         T = np.eye(4)
         T[:3, :3] = np.array(pb.getMatrixFromQuaternion(q)).reshape(3, 3)
         T[:3, 3] = [position_xy[0], position_xy[1], h]
