@@ -99,7 +99,7 @@ class PlannerConfig:
     belief: str = "exact"  # default mode's real belief: 'exact' or 'particles'
     backup: str = "mean"  # default mode: 'mean' (POMCP) or 'max'
     prune: float = 0.03  # default mode: drop actions that are pointless with this probability
-    step_cost: float = 0.5  # default mode: search-only cost per step (time pressure; see POMCP)
+    step_cost: float = 2.0  # default mode: search-only cost per step (time pressure; see POMCP)
     search_noise: bool = False  # default mode: simulate the exogenous flips inside the search too
     warmup: int = 0
     background_iterations: int = 0
