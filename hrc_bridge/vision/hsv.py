@@ -46,11 +46,13 @@ so the render colours sit outside the overlap. Measured: with the sides inside t
 position error at a 20-40 deg view tilt was 10-80 mm; without, under 10 mm (bench/vision.py).
 ``create_object_body`` makes the box bodies.
 
-Open boxes: render them closed. The 5 mm rims of an open box are 3-6 px wide at 25-35 cm, and the
-original's erode x2 wipes them at oblique views; the lit floor inside, 5-7 cm lower and partly
-hidden by the walls, is then taken for the top face (10-60 mm errors at 20-40 deg of tilt; exact
-from straight above; bench/vision.py "screws_box (open)"). A lid of the box colour in the render
-scene (the camera's view only) keeps the original's size-based pose valid.
+Open boxes: give them walls of 10 mm or more, or render them closed. The rims of 4-5 mm walls are
+2-6 px wide at 25-50 cm, and the original's erode x2 wipes them at oblique views (and everywhere
+at 50 cm); the lit floor inside, 5-7 cm lower and partly hidden by the walls, is then taken for the
+top face: 10-60 mm errors at 20-40 deg of tilt (sim.Scene.add_object(open_top=True); bench/vision.py
+"screws_box (open)"), 115 mm in depth on the robot's 4 mm-walled boxes seen from the right pool
+pose. With 10 mm walls the error is under 1.5 mm at the same views; a lid of the box colour in the
+render scene (the camera's view only) works too.
 """
 
 from __future__ import annotations

@@ -139,12 +139,17 @@ class Scene:
         return T
 
     def add_object(
-        self, name: str, position_xy: Sequence[float], yaw_deg: float = 0.0, open_top: bool = False
+        self,
+        name: str,
+        position_xy: Sequence[float],
+        yaw_deg: float = 0.0,
+        open_top: bool = False,
+        wall: float = 0.005,
     ) -> np.ndarray:
         """A default HSV object on the table; returns the T_world_top of its top face centre.
 
-        ``open_top`` builds an open box instead (a floor and four 5 mm walls, as the robot's
-        screws and brackets boxes): from above, its outline is the walls' rims around a hole.
+        ``open_top`` builds an open box instead (a floor and four ``wall``-thick walls, as the
+        robot's screws and brackets boxes): from above, its outline is the walls' rims around a hole.
         """
         import pybullet as pb
 
@@ -153,7 +158,7 @@ class Scene:
         pos = [position_xy[0], position_xy[1], h / 2]
         if open_top:
             spec = hsv.parse_object(name, hsv.DEFAULT_OBJECTS_DB[name])
-            w, d, t = spec.width / 2, spec.height / 2, 0.0025
+            w, d, t = spec.width / 2, spec.height / 2, wall / 2
             halves = [[w, d, t], [t, d, h / 2], [t, d, h / 2], [w, t, h / 2], [w, t, h / 2]]
             offsets = [[0, 0, -h / 2 + t], [-w + t, 0, 0], [w - t, 0, 0], [0, -d + t, 0], [0, d - t, 0]]
             vs = pb.createVisualShapeArray(
