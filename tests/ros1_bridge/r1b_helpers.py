@@ -98,3 +98,19 @@ def wait_for(predicate, timeout: float = 10.0, what: str = "condition"):
             return value
         time.sleep(0.02)
     raise AssertionError(f"{what} not reached within {timeout} s")
+
+
+def wait_line(proc: Process, prefix: str, timeout: float = 15.0) -> str:
+    """The first complete output line of ``proc`` starting with ``prefix``."""
+    def find() -> str | None:
+        out = proc.stdout()
+        for line in out.splitlines(keepends=True):
+            if line.startswith(prefix) and line.endswith("\n"):
+                return line.rstrip("\n")
+        return None
+
+    try:
+        return wait_for(find, timeout, f"{proc.name}: line {prefix!r}")
+    except AssertionError:
+        raise AssertionError(f"{proc.name}: no line {prefix!r}\n--- stdout\n{proc.stdout()}\n"
+                             f"--- stderr\n{proc.stderr()[-3000:]}") from None

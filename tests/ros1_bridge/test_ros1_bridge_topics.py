@@ -1,0 +1,155 @@
+"""Topics across the bridge, both ways, against real rospy nodes (Debian ROS 1)."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import oracle
+import pytest
+from r1b_helpers import wait_for, wait_line
+
+from hrc_bridge import msg as hmsg
+from hrc_bridge.msgs.human_robot_collaboration_msgs.msg import ArmState
+from hrc_bridge.transport.node import Node
+from hrc_bridge.transport.topics import Publisher, Subscriber
+
+pytestmark = oracle.requires_ros1
+
+ARMSTATE = "human_robot_collaboration_msgs/ArmState"
+
+ROS_TALKER = r"""
+import sys, rospy
+from human_robot_collaboration_msgs.msg import ArmState
+rospy.init_node(sys.argv[1])
+latched = rospy.Publisher("/action_provider/left/state", ArmState, queue_size=10, latch=True)
+latched.publish(ArmState("START", "home", "none"))
+plain = rospy.Publisher("/ros_side/chatter", ArmState, queue_size=100)
+print("ready", flush=True)
+i = 0
+while not rospy.is_shutdown():
+    i += 1
+    plain.publish(ArmState("WORKING", "get", "leg%d" % i))
+    rospy.sleep(0.05)
+"""
+
+ROS_LISTENER = r"""
+import sys, rospy
+from human_robot_collaboration_msgs.msg import ArmState
+rospy.init_node("ros_listener")
+def cb(m):
+    h = m._connection_header
+    print("got", m.state, m.action, m.object, h["type"], h["md5sum"], h["latching"], h["callerid"],
+          repr(h["message_definition"]), flush=True)
+rospy.Subscriber(sys.argv[1], ArmState, cb)
+print("ready", flush=True)
+rospy.spin()
+"""
+
+
+def test_rospy_publisher_reaches_hrc_subscriber(ros1):
+    ros1.start_bridge()
+    talker = ros1.ros_python(ROS_TALKER, "talker", "talker")
+    talker.wait_output("ready", timeout=20)
+    node = Node("hrc_listener")
+    latched: list = []
+    plain: list = []
+    Subscriber("/action_provider/left/state", ArmState, latched.append, node=node)
+    Subscriber("/ros_side/chatter", ArmState, plain.append, node=node)
+    wait_for(lambda: latched and len(plain) >= 5, 20, "ArmState from rospy")
+    first = latched[0]
+    assert (first.state, first.action, first.object) == ("START", "home", "none")
+    header = first._connection_header
+    assert header["type"] == ARMSTATE
+    assert header["md5sum"] == hmsg.md5sum(ARMSTATE)
+    assert header["message_definition"] == hmsg.full_text(ARMSTATE)
+    assert header["latching"] == "1"
+    assert header["callerid"] == "/hrc_ros1_bridge"
+    objects = [m.object for m in plain]
+    numbers = [int(o[3:]) for o in objects]
+    assert numbers == sorted(numbers) and len(set(numbers)) == len(numbers)  # in order, no duplicates
+    assert plain[0]._connection_header["latching"] == "0"
+    # a late hrc subscriber still gets the latched state (latched across the bridge)
+    late: list = []
+    Subscriber("/action_provider/left/state", ArmState, late.append, node=Node("hrc_late"))
+    wait_for(lambda: late, 10, "latched ArmState for a late subscriber")
+    assert late[0].state == "START"
+
+
+def test_hrc_publisher_reaches_rospy_subscriber(ros1):
+    ros1.start_bridge()
+    node = Node("hrc_talker")
+    pub = Publisher("/action_provider/right/state", ArmState, latch=True, node=node)
+    pub.publish(ArmState("DONE", "get", "seat"))
+    ros1.wait_bridge("zenoh -> ROS: /action_provider/right/state")
+    listener = ros1.ros_python(ROS_LISTENER, "listener", "/action_provider/right/state")
+    line = wait_line(listener, "got DONE", timeout=20)  # latched: sent before the listener existed
+    fields = line.split(" ", 8)
+    assert fields[1:4] == ["DONE", "get", "seat"]
+    assert fields[4] == ARMSTATE and fields[5] == hmsg.md5sum(ARMSTATE)
+    assert fields[6] == "1" and fields[7] == "/hrc_ros1_bridge"
+    assert eval(fields[8]) == hmsg.full_text(ARMSTATE)
+    for i in range(3):
+        pub.publish(ArmState("WORKING", "pass", f"leg{i}"))
+    listener.wait_output("got WORKING pass leg2", timeout=10)
+
+
+def test_no_loop_with_publishers_on_both_sides(ros1):
+    """One topic with a publisher and a subscriber on each side: every message arrives once."""
+    ros1.start_bridge()
+    node = Node("hrc_both")
+    got: list = []
+    lock = threading.Lock()
+
+    def on(m):
+        with lock:
+            got.append(m.object)
+
+    Subscriber("/shared", ArmState, on, node=node)
+    pub = Publisher("/shared", ArmState, node=node)
+    talker = ros1.ros_python(r"""
+import rospy
+from human_robot_collaboration_msgs.msg import ArmState
+rospy.init_node("ros_both")
+seen = []
+rospy.Subscriber("/shared", ArmState, lambda m: seen.append(m.object))
+pub = rospy.Publisher("/shared", ArmState, queue_size=100)
+print("ready", flush=True)
+while pub.get_num_connections() == 0 and not rospy.is_shutdown():
+    rospy.sleep(0.05)
+rospy.sleep(1.0)
+for i in range(20):
+    pub.publish(ArmState("R", "", "ros%d" % i))
+    rospy.sleep(0.01)
+rospy.sleep(3.0)
+print("seen", " ".join(seen), flush=True)
+""", "ros_both")
+    talker.wait_output("ready", timeout=20)
+    ros1.wait_bridge("zenoh -> ROS: /shared", timeout=15)
+    ros1.wait_bridge("ROS -> zenoh: /shared", timeout=15)
+    time.sleep(1.0)
+    for i in range(20):
+        pub.publish(ArmState("H", "", f"hrc{i}"))
+        time.sleep(0.01)
+    seen = wait_line(talker, "seen", timeout=30).split()[1:]
+    ros_seen_hrc = [s for s in seen if s.startswith("hrc")]
+    assert ros_seen_hrc == [f"hrc{i}" for i in range(20)]  # once each, none of its own came back
+    # rospy delivers a node's own messages to its subscriber; the bridge must not add a second copy
+    assert [s for s in seen if s.startswith("ros")] == [f"ros{i}" for i in range(20)]
+    with lock:
+        hrc_seen_ros = [s for s in got if s.startswith("ros")]
+        own = [s for s in got if s.startswith("hrc")]
+    assert hrc_seen_ros == [f"ros{i}" for i in range(20)]
+    assert own == [f"hrc{i}" for i in range(20)]  # local delivery only: the bridge sent none back
+
+
+@pytest.mark.parametrize("args", [("--deny", "/secret.*"), ("--allow", "/public.*")])
+def test_topic_filters(ros1, args):
+    ros1.start_bridge(*args)
+    node = Node("hrc_filter")
+    Publisher("/secret/plan", ArmState, node=node).publish(ArmState("S", "", ""))
+    Publisher("/public/plan", ArmState, node=node).publish(ArmState("P", "", ""))
+    ros1.wait_bridge("zenoh -> ROS: /public/plan")
+    wait_for(lambda: "/public/plan" in ros1.ros_tool(["/usr/bin/rostopic", "list"]).stdout, 10, "rostopic")
+    assert "/secret/plan" not in ros1.ros_tool(["/usr/bin/rostopic", "list"]).stdout
+    assert "/secret/plan" not in ros1.bridge.stdout()
