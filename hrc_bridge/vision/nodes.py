@@ -17,8 +17,9 @@ Same interfaces as the original's nodes (original_system.md section 1.6):
   database when unset), ``~corner_method`` (``polygon``; ``rect`` = the original's corners).
 
 Camera pose: both nodes subscribe ``/tf`` and ``/tf_static`` (``tf2_msgs/TFMessage``) and keep the
-latest transform of each edge (``vision.tf.TransformBuffer``); poses are composed with
-``reference_frame <- camera_frame``, as the original does with TF.
+recent transforms of each edge (``vision.tf.TransformBuffer``); poses are composed with
+``reference_frame <- camera_frame`` at the image's stamp (the nearest stored transform; the latest
+for unstamped images), as the original does with TF.
 
 Differences from the original, on purpose: the nodes never block at start-up waiting for
 ``camera_info`` (images are dropped with a warning until one arrives, and a later CameraInfo
@@ -132,11 +133,14 @@ class CameraInput:
             return None
         return img
 
-    def reference_pose(self, reference_frame: str, camera_frame: str) -> np.ndarray | None:
-        """T_reference_camera from TF, or None after a warning."""
+    def reference_pose(self, reference_frame: str, camera_frame: str, msg: Any = None) -> np.ndarray | None:
+        """T_reference_camera from TF at the image's stamp (nearest stored), or None after a warning."""
         if strip_frame(reference_frame) == strip_frame(camera_frame):
             return np.eye(4)
-        T = self.tf.lookup(reference_frame, camera_frame)
+        stamp = None
+        if msg is not None and (msg.header.stamp.secs or msg.header.stamp.nsecs):
+            stamp = msg.header.stamp.secs + msg.header.stamp.nsecs * 1e-9
+        T = self.tf.lookup(reference_frame, camera_frame, stamp)
         if T is None:
             self.rospy.logwarn_throttle(
                 WARN_PERIOD,
@@ -239,7 +243,7 @@ def aruco_main(argv: list[str]) -> int:
         ref_frame = reference_frame or cam_frame
         found = detector.detect(img)
         stamp = cam_in.stamp(msg)
-        T_ref_cam = cam_in.reference_pose(ref_frame, cam_frame)
+        T_ref_cam = cam_in.reference_pose(ref_frame, cam_frame, msg)
         if T_ref_cam is not None:
             markers = []
             tfs = []
@@ -406,7 +410,7 @@ def _publish_hsv(
     ref_frame = reference_frame or cam_frame
     now = rospy.Time.now()
     if pub_objects.get_num_connections():
-        T_ref_cam = cam_in.reference_pose(ref_frame, cam_frame)
+        T_ref_cam = cam_in.reference_pose(ref_frame, cam_frame, msg)
         if T_ref_cam is not None:
             # as the original: the array header carries frame and stamp, the markers' own headers
             # and confidence stay empty
