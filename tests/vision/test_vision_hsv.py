@@ -246,3 +246,15 @@ def test_area_threshold_and_bad_images(view, scene):
         det.detect(np.zeros((100, 100, 3), np.uint8))
     with pytest.raises(ValueError, match="BGR uint8"):
         det.detect(np.zeros((400, 640), np.uint8))
+
+
+def test_open_boxes_with_10mm_walls():
+    """An open box segments by its rims; with 10 mm walls they survive the original's erode x2."""
+    with Scene(camera=baxter_hand_camera("right")) as s:
+        top = s.add_object("screws_box", (0.0, 0.0), yaw_deg=10, open_top=True, wall=0.01)
+        det = HSVDetector(s.camera, area_threshold=250)
+        for distance, tilt, roll in ((0.25, 20, 30), (0.35, 40, 10)):
+            T = camera_pose(top[:3, 3], distance, tilt, 30, roll)
+            found = _find(det, np.ascontiguousarray(s.render(T)[:, :, ::-1]), "screws_box")
+            assert found is not None and found.method == "polygon"
+            assert _errors(found, np.linalg.inv(T) @ top, "screws_box")[0] < 5.0
