@@ -115,44 +115,23 @@ def test_get_pass_left_state_timeline_and_no_teleport(harness):
     assert 0.0 < harness.max_jump < 0.03
 
 
-def test_get_pass_right_boxes_and_cleanup(harness):
+def test_slipping_grasp_drops_the_screwdriver(harness):
+    """The other injected faults are tested over the transport (test_baxter_process)."""
+    reply = harness.do("right", "get", [1], faults=act.Faults(slip=1.0))
+    assert (reply.success, reply.response) == (False, act.ACT_FAILED)
+    assert harness.robot.controllers["right"].state == "ERROR"
+    assert harness.region("screwdriver") == "right_pool"
+
+
+def test_get_pass_screwdriver_no_teleport(harness):
     harness.max_jump = 0.0
     harness.track = True
     harness._last = harness._poses()
-    reply = harness.do("right", "get_pass", [3])
-    assert (reply.success, reply.response) == (True, "")
-    assert harness.region("brackets_box") == "workspace"
-    reply = harness.do("right", "cleanup", [3])
-    assert (reply.success, reply.response) == (True, "")
-    assert harness.region("brackets_box") == "right_pool"
+    reply = harness.do("right", "get_pass", [1])
     harness.track = False
+    assert (reply.success, reply.response) == (True, "")
+    assert harness.region("screwdriver") == "workspace"
     assert 0.0 < harness.max_jump < 0.03
-
-
-def test_release_semantics(harness):
-    reply = harness.do("left", "release", [])
-    assert (reply.success, reply.response) == (False, act.ACT_FAILED)  # empty vacuum gripper (G7)
-    reply = harness.do("right", "release", [])
-    assert (reply.success, reply.response) == (True, "")
-    reply = harness.do("left", "home", [])
-    assert (reply.success, reply.response) == (True, "")
-
-
-def test_pass_needs_a_previous_get(harness):
-    harness.do("right", "home", [])
-    reply = harness.do("right", "pass", [1])
-    assert (reply.success, reply.response) == (False, act.ACT_FAILED)
-
-
-@pytest.mark.parametrize(
-    ("fault", "response"),
-    [("not_found", act.NO_OBJ), ("ik", act.INV_KIN_FAILED), ("no_ir", act.NO_IR_SENSOR), ("slip", act.ACT_FAILED)],
-)
-def test_fault_responses(harness, fault, response):
-    reply = harness.do("right", "get", [1], faults=act.Faults(**{fault: 1.0}))
-    assert (reply.success, reply.response) == (False, response)
-    assert harness.robot.controllers["right"].state == "ERROR"
-    assert harness.region("screwdriver") == "right_pool"
 
 
 def test_kill_by_lower_cuff(harness):

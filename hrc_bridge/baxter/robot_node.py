@@ -1,0 +1,341 @@
+"""The robot process's transport side: ``RobotNode`` publishes, serves and runs the simulation loop.
+
+See ``action_provider`` for the interfaces (the table of topics and the simulation interface).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import threading
+import time
+from typing import Any
+
+import cv2
+
+from hrc_bridge.baxter import actions as act
+from hrc_bridge.baxter import arm as arm_mod
+from hrc_bridge.baxter import gripper as grip_mod
+from hrc_bridge.baxter.display import Display
+from hrc_bridge.baxter.tts import Speech
+from hrc_bridge.baxter.world import DT, pose_matrix
+from hrc_bridge.msg import Time, get_message_class, get_service_class
+from hrc_bridge.vision.messages import array_to_image, camera_info_message, tf_message, transform_stamped
+
+ARMS = ("left", "right")
+ROOT = "/action_provider"
+
+
+def _msg(name: str) -> type:
+    return get_message_class(name)
+
+
+class RobotNode:
+    """The transport side of the robot process: publishers, services and the simulation loop."""
+
+    def __init__(self, rospy: Any, robot: act.Robot, args: argparse.Namespace) -> None:
+        self.rospy = rospy
+        self.robot = robot
+        self.args = args
+        self.display = Display()
+        self._display_dirty = True
+        self._lock = threading.Lock()
+        self._time_cond = threading.Condition()
+        pub = rospy.Publisher
+        M = _msg
+        self.pub_state = {a: pub(f"{ROOT}/{a}/state", M("human_robot_collaboration_msgs/ArmState"),
+                                 latch=True, queue_size=3) for a in ARMS}
+        self.pub_clock = pub("/clock", M("rosgraph_msgs/Clock"), queue_size=1)
+        self.pub_joints = pub("/robot/joint_states", M("sensor_msgs/JointState"), queue_size=1)
+        self.pub_endpoint = {a: pub(f"/robot/limb/{a}/endpoint_state", M("baxter_core_msgs/EndpointState"),
+                                    queue_size=1) for a in ARMS}
+        self.pub_command = {a: pub(f"/robot/limb/{a}/joint_command", M("baxter_core_msgs/JointCommand"),
+                                   queue_size=1) for a in ARMS}
+        self.pub_cd = {a: pub(f"/robot/limb/{a}/collision_detection_state",
+                              M("baxter_core_msgs/CollisionDetectionState"), queue_size=1) for a in ARMS}
+        self.pub_range = {a: pub(f"/robot/range/{a}_hand_range/state", M("sensor_msgs/Range"), queue_size=1)
+                          for a in ARMS}
+        self.pub_ee_state = {a: pub(f"/robot/end_effector/{a}_gripper/state", M("baxter_core_msgs/EndEffectorState"),
+                                    queue_size=1) for a in ARMS}
+        self.pub_ee_props = {a: pub(f"/robot/end_effector/{a}_gripper/properties",
+                                    M("baxter_core_msgs/EndEffectorProperties"), latch=True, queue_size=1)
+                             for a in ARMS}
+        self.pub_ee_cmd = {a: pub(f"/robot/end_effector/{a}_gripper/command",
+                                  M("baxter_core_msgs/EndEffectorCommand"), queue_size=10) for a in ARMS}
+        self.pub_button = {(a, b): pub(f"/robot/digital_io/{a}_{b}_button/state", M("baxter_core_msgs/DigitalIOState"),
+                                       queue_size=10) for a in ARMS for b in ("upper", "lower")}
+        self.pub_image = {a: pub(f"/cameras/{a}_hand_camera/image", M("sensor_msgs/Image"), queue_size=1)
+                          for a in ARMS}
+        self.pub_info = {a: pub(f"/cameras/{a}_hand_camera/camera_info", M("sensor_msgs/CameraInfo"),
+                                queue_size=1) for a in ARMS}
+        self.pub_tf = pub("/tf", M("tf2_msgs/TFMessage"), queue_size=10)
+        self.pub_wait = {a: pub(f"/sim/{a}/waiting", M("std_msgs/String"), latch=True, queue_size=3) for a in ARMS}
+        self.pub_objects = pub("/sim/objects", M("std_msgs/String"), latch=True, queue_size=1)
+        self.pub_xdisplay = pub("/robot/xdisplay", M("sensor_msgs/Image"), latch=True, queue_size=1)
+        self.pub_speech = pub("/svox_tts/speech_output", M("std_msgs/String"), queue_size=10)
+        self._sent_commands = {a: 0 for a in ARMS}
+        self._last_objects = ""
+        # listeners from the simulation thread
+        robot.state_listeners.append(self._on_state)
+        robot.wait_listeners.append(self._on_wait)
+        robot.button_listeners.append(self._on_button)
+        for a in ARMS:
+            state = robot.controllers[a]
+            self._on_state(a, state.state, state.action, state.object)
+            self._on_wait(a, {})
+            self._publish_properties(a)
+        # inputs
+        DIO = M("baxter_core_msgs/DigitalIOState")
+        self._subs = [
+            rospy.Subscriber(f"/sim/digital_io/{a}_{b}_button/state", DIO,
+                             lambda m, a=a, b=b: robot.press(a, b, int(m.state)), queue_size=10)
+            for a in ARMS for b in ("upper", "lower")
+        ]
+        self._subs.append(rospy.Subscriber("/sim/human", M("std_msgs/String"), self._on_human, queue_size=10))
+        # services
+        DoAction = get_service_class("human_robot_collaboration_msgs/DoAction")
+        AskFeedback = get_service_class("human_robot_collaboration_msgs/AskFeedback")
+        self.services = [
+            rospy.Service(f"{ROOT}/service_{a}", DoAction, lambda req, a=a: self._do_action(a, req)) for a in ARMS
+        ]
+        self.services += [
+            rospy.Service(f"{ROOT}/service_{a}_to_{o}", AskFeedback,
+                          lambda req: AskFeedback._response_class(success=False, reply="not implemented"))
+            for a, o in (("left", "right"), ("right", "left"))
+        ]
+        self.speech = None
+        if not args.no_tts:
+            Speech_srv = get_service_class("svox_tts/Speech")
+            self.speech = Speech(publish=self._say, wait=self.wait_sim, espeak=args.espeak)
+            self.services.append(rospy.Service("/svox_tts/speech", Speech_srv, self._on_speech))
+
+    # helpers --------------------------------------------------------------------------------------
+
+    def stamp(self) -> Time:
+        return Time.from_sec(self.robot.time)
+
+    def wait_sim(self, seconds: float) -> None:
+        """Block the calling (non-simulation) thread for ``seconds`` of simulated time."""
+        end = self.robot.time + seconds
+        deadline = time.monotonic() + max(60.0, 10 * seconds)  # never hang if the simulation stops
+        with self._time_cond:
+            while self.robot.time < end and time.monotonic() < deadline and not self.rospy.is_shutdown():
+                self._time_cond.wait(0.05)
+
+    # inputs ---------------------------------------------------------------------------------------
+
+    def _read_request_params(self) -> tuple[bool, act.Faults]:
+        get = self.rospy.get_param
+        try:
+            recovery = bool(get(f"{ROOT}/internal_recovery", True))
+        except Exception:
+            recovery = True
+        faults = act.Faults(**vars(self.robot.faults))
+        try:
+            override = get(f"{ROOT}/sim/faults", {}) or {}
+        except Exception:
+            override = {}
+        if isinstance(override, dict):
+            for key, value in override.items():
+                if hasattr(faults, key):
+                    try:
+                        setattr(faults, key, float(value))
+                    except (TypeError, ValueError):
+                        self.rospy.logwarn(f"ignoring fault {key}={value!r}: not a probability")
+        return recovery, faults
+
+    def _do_action(self, arm: str, req: Any) -> Any:
+        DoAction = get_service_class("human_robot_collaboration_msgs/DoAction")
+        Response = DoAction._response_class
+        objects = [int(o) for o in req.objects]
+        if req.action in (act.LIST_ACTIONS, act.LIST_OBJECTS):
+            reply = self.robot.request(arm, req.action, objects)
+        else:
+            recovery, faults = self._read_request_params()
+            reply = self.robot.request(arm, req.action, objects, recovery=recovery, faults=faults)
+        while not reply.wait(0.5):
+            if self.rospy.is_shutdown():
+                return Response(success=False, response=act.ACT_KILLED)
+        return Response(success=reply.success, response=reply.response)
+
+    def _on_human(self, m: Any) -> None:
+        try:
+            cmd = json.loads(m.data)
+            name = str(cmd["object"])
+            to = cmd.get("to")
+            target = (float(to[0]), float(to[1]), float(to[2]) if len(to) > 2 else 0.0) if to else None
+        except (ValueError, KeyError, TypeError, IndexError) as exc:
+            self.rospy.logwarn(f"/sim/human: ignoring {m.data!r}: {exc}")
+            return
+        self.robot.human(cmd.get("op", "carry"), name, target)
+
+    def _on_speech(self, req: Any) -> Any:
+        Speech_srv = get_service_class("svox_tts/Speech")
+        ok, response, value = self.speech.handle(int(req.mode), req.string, int(req.value))
+        return Speech_srv._response_class(success=ok, response=response, value=value)
+
+    def _say(self, text: str) -> None:
+        self.pub_speech.publish(_msg("std_msgs/String")(data=text))
+        with self._lock:
+            self.display.say(text, self.robot.time)
+            self._display_dirty = True
+
+    # simulation-thread listeners ------------------------------------------------------------------
+
+    def _on_state(self, arm: str, state: str, action: str, obj: str) -> None:
+        ArmState = _msg("human_robot_collaboration_msgs/ArmState")
+        self.pub_state[arm].publish(ArmState(state=state, action=action, object=obj))
+        with self._lock:
+            self.display.set_state(arm, state, action, obj)
+            self._display_dirty = True
+
+    def _on_wait(self, arm: str, info: dict) -> None:
+        self.pub_wait[arm].publish(_msg("std_msgs/String")(data=json.dumps(info, sort_keys=True)))
+
+    def _on_button(self, arm: str, button: str, state: int) -> None:
+        DIO = _msg("baxter_core_msgs/DigitalIOState")
+        self.pub_button[(arm, button)].publish(DIO(state=state, isInputOnly=True))
+
+    def _publish_properties(self, arm: str) -> None:
+        g = self.robot.grippers[arm]
+        props = _msg("baxter_core_msgs/EndEffectorProperties")(
+            id=grip_mod.GRIPPER_IDS[g.kind], ui_type=grip_mod.UI_TYPE[g.kind], manufacturer="Rethink Research Robot",
+            product="Suction Cup Gripper" if g.kind == grip_mod.SUCTION else "Electric Parallel Gripper",
+            has_calibration=g.kind == grip_mod.ELECTRIC, controls_grip=True, senses_grip=True,
+            controls_position=g.kind == grip_mod.ELECTRIC, senses_position=True,
+        )
+        self.pub_ee_props[arm].publish(props)
+
+    # periodic publication (simulation thread) ------------------------------------------------------
+
+    def publish_clock(self) -> None:
+        self.pub_clock.publish(_msg("rosgraph_msgs/Clock")(clock=self.stamp()))
+        with self._time_cond:
+            self._time_cond.notify_all()
+
+    def publish_robot(self) -> None:
+        r = self.robot
+        stamp = self.stamp()
+        model = r.world.robot
+        names = list(model.movable)
+        js = _msg("sensor_msgs/JointState")()
+        js.header.stamp = stamp
+        js.name = names
+        js.position = model.positions(names)
+        js.velocity = model.velocities(names)
+        js.effort = model.efforts(names)
+        self.pub_joints.publish(js)
+        transforms = []
+        for arm in ARMS:
+            a, g, c = r.arms[arm], r.grippers[arm], r.controllers[arm]
+            pos, quat = a.endpoint()
+            lin, ang = model.link_velocity(f"{arm}_gripper")
+            ep = _msg("baxter_core_msgs/EndpointState")()
+            ep.header.stamp = stamp
+            ep.header.frame_id = "base"
+            ep.pose.position.x, ep.pose.position.y, ep.pose.position.z = pos
+            o = ep.pose.orientation
+            o.x, o.y, o.z, o.w = quat
+            ep.twist.linear.x, ep.twist.linear.y, ep.twist.linear.z = lin
+            ep.twist.angular.x, ep.twist.angular.y, ep.twist.angular.z = ang
+            self.pub_endpoint[arm].publish(ep)
+            if c.busy():
+                cmd = _msg("baxter_core_msgs/JointCommand")(mode=1, command=list(a.goal), names=list(a.joint_names))
+                self.pub_command[arm].publish(cmd)
+            cd = _msg("baxter_core_msgs/CollisionDetectionState")(collision_state=g.in_contact())
+            cd.header.stamp = stamp
+            self.pub_cd[arm].publish(cd)
+            rng = _msg("sensor_msgs/Range")(radiation_type=1, field_of_view=0.5, min_range=arm_mod.IR_MIN,
+                                            max_range=arm_mod.IR_MAX, range=a.range())
+            rng.header.stamp = stamp
+            rng.header.frame_id = f"{arm}_hand_range"
+            self.pub_range[arm].publish(rng)
+            st = _msg("baxter_core_msgs/EndEffectorState")(
+                timestamp=stamp, id=grip_mod.GRIPPER_IDS[g.kind], enabled=1, calibrated=g.calibrated, ready=1,
+                moving=int(g.moving()), gripping=g.gripping, missed=0, error=0, reverse=0,
+                position=g.position(), force=30.0 if g.gripping else 0.0, state="{}",
+            )
+            if g.commands:
+                last = g.commands[-1]
+                st.command, st.command_sender, st.command_sequence = last.command, last.sender, last.sequence
+            self.pub_ee_state[arm].publish(st)
+            for link, frame in ((f"{arm}_hand_camera_link", f"{arm}_hand_camera"),
+                                (f"{arm}_gripper", f"{arm}_gripper"),
+                                (f"{arm}_hand_range_link", f"{arm}_hand_range")):
+                transforms.append(transform_stamped(pose_matrix(*model.link_pose(link)), "base", frame, stamp))
+        self.pub_tf.publish(tf_message(transforms))
+
+    def publish_commands(self) -> None:
+        for arm in ARMS:
+            g = self.robot.grippers[arm]
+            while self._sent_commands[arm] < len(g.commands):
+                c = g.commands[self._sent_commands[arm]]
+                self._sent_commands[arm] += 1
+                self.pub_ee_cmd[arm].publish(_msg("baxter_core_msgs/EndEffectorCommand")(
+                    id=grip_mod.GRIPPER_IDS[g.kind], command=c.command, args=c.args, sender=c.sender,
+                    sequence=c.sequence))
+
+    def publish_buttons(self) -> None:
+        for (arm, button), state in self.robot.buttons.items():
+            self._on_button(arm, button, state)
+
+    def publish_objects(self) -> None:
+        w = self.robot.world
+        text = json.dumps({name: w.region(name) for name in w.objects}, sort_keys=True)
+        if text != self._last_objects:
+            self._last_objects = text
+            self.pub_objects.publish(_msg("std_msgs/String")(data=text))
+
+    def publish_cameras(self) -> None:
+        for arm in ARMS:
+            if self.pub_image[arm].get_num_connections() == 0 and self.pub_info[arm].get_num_connections() == 0:
+                continue
+            stamp = self.stamp()
+            camera = self.robot.world.cameras[arm]
+            frame = f"{arm}_hand_camera"
+            rgb = self.robot.world.camera_image(arm)
+            self.pub_image[arm].publish(array_to_image(cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), "bgr8", stamp, frame))
+            self.pub_info[arm].publish(camera_info_message(camera, stamp, frame))
+
+    def publish_display(self) -> None:
+        with self._lock:
+            if not self._display_dirty or self.pub_xdisplay.get_num_connections() == 0:
+                return
+            self._display_dirty = False
+            img = self.display.render(self.robot.time)
+        self.pub_xdisplay.publish(array_to_image(img, "bgr8", self.stamp(), ""))
+
+    # the loop ---------------------------------------------------------------------------------------
+
+    def run(self, duration: float | None = None) -> None:
+        """Step the simulation (paced at the real-time factor) until shutdown or ``duration`` sim s."""
+        a = self.args
+        every = {
+            "robot": max(1, round(1.0 / (a.robot_rate * DT))),
+            "camera": max(1, round(1.0 / (a.camera_rate * DT))),
+            "slow": round(1.0 / DT),
+        }
+        rtf = a.real_time_factor
+        wall0, sim0 = time.monotonic(), self.robot.time
+        tick = 0
+        self.publish_clock()
+        while not self.rospy.is_shutdown():
+            if duration is not None and self.robot.time - sim0 >= duration:
+                break
+            self.robot.step()
+            tick += 1
+            self.publish_clock()
+            self.publish_commands()
+            if tick % every["robot"] == 0:
+                self.publish_robot()
+            if tick % every["camera"] == 0:
+                self.publish_cameras()
+            if tick % 10 == 0:
+                self.publish_display()
+            if tick % every["slow"] == 0:
+                self.publish_buttons()
+                self.publish_objects()
+            if rtf > 0:
+                ahead = (self.robot.time - sim0) / rtf - (time.monotonic() - wall0)
+                if ahead > 0:
+                    time.sleep(ahead)
