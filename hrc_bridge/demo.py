@@ -54,6 +54,7 @@ class ConditionResult:
     robot_actions: int = 0
     final_p_h: float = 0.0
     checks: dict[str, bool] = field(default_factory=dict)
+    builder: dict[str, Any] = field(default_factory=dict)  # the builder's last /builder/state
     problems: list[str] = field(default_factory=list)
 
     @property
@@ -197,6 +198,7 @@ def _read_back(result: ConditionResult, timer_path: Path) -> None:
         return
     result.decisions = [asdict(d) for d in session.decisions]
     decisions = session.decisions
+    holds = [d for d in decisions if d.action.startswith("hold")]
     result.robot_actions = sum(1 for d in decisions if d.robot_action)
     result.final_p_h = decisions[-1].p_h
     result.completion_time = decisions[-1].end - decisions[0].start
@@ -206,13 +208,17 @@ def _read_back(result: ConditionResult, timer_path: Path) -> None:
         if stops:
             result.completion_time = float(stops[-1]["elapsed"])
     ok = [d for d in decisions if d.observation == "none"]
-    brought = {d.action.split(" ", 1)[1] for d in ok if d.action.startswith("bring ")}
     cleared = {d.action.split(" ", 1)[1] for d in ok if d.action.startswith("clear ")}
-    legs = sum(1 for d in ok if d.action == "bring leg")
-    holds = [d for d in decisions if d.action.startswith("hold")]
+    builder = _builder_state(result.bag)
+    result.builder = builder
     result.checks["task finished (P(done) > 0.8)"] = result.exit_code == 0 and decisions[-1].p_finished > 0.8
-    result.checks["4 legs and the top brought"] = legs >= 4 and "top" in brought
-    result.checks["every tool brought"] = all(t in brought for t in TOOLS)
+    result.checks["all 8 subtasks done by the builder"] = (
+        bool(builder.get("done")) and builder.get("subtask") == 8
+    )
+    # every part and tool reached the workspace: passed by the robot, or fetched by the builder herself
+    arrived = set(builder.get("taken", [])) | set(builder.get("fetched", []))
+    needed = {"table_top", "leg_1", "leg_2", "leg_3", "leg_4", "screwdriver", "screws_box", "brackets_box"}
+    result.checks["every part and tool brought"] = needed <= arrived
     result.checks["workspace cleared"] = all(t in cleared for t in TOOLS)
     if result.condition == "A":
         result.checks["the robot holds"] = any(d.observation == "none" for d in holds)
@@ -230,6 +236,17 @@ def _read_back(result: ConditionResult, timer_path: Path) -> None:
             result.checks["no hold after the failed hold"] = not any(
                 d.action.startswith("hold") for d in decisions[first_fail + 1 :]
             )
+
+
+def _builder_state(bag: str) -> dict[str, Any]:
+    """The simulated builder's last progress report (subtasks done, objects taken and fetched)."""
+    from hrc_bridge.bag import Bag
+
+    state: dict[str, Any] = {}
+    with Bag(bag) as b:
+        for _, msg, _ in b.read_messages(topics=["/builder/state"]):
+            state = json.loads(msg.data)
+    return state
 
 
 # -------------------------------------------------------------------------------------------------
