@@ -279,7 +279,8 @@ def plot_multitask(cells: list[dict[str, Any]], path: Path, exclude_repeat: bool
     for ax, task in zip(axes[0], tasks, strict=True):
         mine = [c for c in cells if c["task"] == task
                 and not (exclude_repeat and c["policy"] == "repeat" and task != "sequence")]
-        ax.boxplot([c["returns"] for c in mine], labels=[c["policy"] for c in mine])
+        ax.boxplot([c["returns"] for c in mine])
+        ax.set_xticks(range(1, len(mine) + 1), [c["policy"] for c in mine])
         ax.set_title(task)
         ax.set_ylabel("return")
     fig.tight_layout()
@@ -313,7 +314,7 @@ def write_json(path: Path, doc: Any) -> None:
     path.write_text(json.dumps(doc, indent=1) + "\n")
 
 
-def progress_bar(total: int, desc: str):  # noqa: ANN201 - tqdm or a no-op
+def progress_bar(total: int, desc: str):
     """A tqdm bar on stderr when it is a terminal, else a silent counter."""
     from tqdm import tqdm
 

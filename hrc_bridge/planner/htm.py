@@ -118,7 +118,7 @@ class Alternative:
         return list(self.probabilities) if self.probabilities is not None else [1.0 / n] * n
 
 
-Node = Union[Leaf, Sequential, Parallel, Alternative]
+Node = Union[Leaf, Sequential, Parallel, Alternative]  # noqa: UP007 - a runtime alias on 3.10
 COMBINATIONS: dict[str, type] = {"Sequential": Sequential, "Parallel": Parallel, "Alternative": Alternative}
 
 
@@ -270,7 +270,8 @@ class HTM:
         try:
             doc = json.loads(text)
         except json.JSONDecodeError as exc:
-            raise HTMError(f"{p}: malformed JSON at line {exc.lineno} column {exc.colno}: {exc.msg}") from None
+            raise HTMError(f"{p}: malformed JSON at line {exc.lineno} column {exc.colno}: "
+                           f"{exc.msg}") from None
         return cls.from_dictionary(doc, str(p))
 
 

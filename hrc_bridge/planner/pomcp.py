@@ -129,7 +129,7 @@ class PlannerConfig:
 
     @classmethod
     def live(cls, faithful: bool = False, **kw: Any) -> PlannerConfig:
-        """The live robot: faithful = the original script (20 it, c 50, 200 particles, HTM 3, 2000 warm-up)."""
+        """The live robot - faithful: = the original script (20 it, c 50, 200 particles, HTM 3)."""
         if faithful:
             base = dict(faithful=True, iterations=20, exploration=50.0, n_particles=200, horizon=3,
                         horizon_type="htm", rollout="uniform", warmup=2000, background_iterations=200)
@@ -909,5 +909,14 @@ def clone(planner: POMCP) -> POMCP:
     return copy.deepcopy(planner)
 
 
-__all__ = ["FORMAT", "OBSERVATIONS", "POMCP", "A_ASK", "MaxSamplesReached", "PlannerConfig",
-           "PolicyRunner", "clone", "make_runner"]
+__all__ = [
+    "A_ASK",
+    "FORMAT",
+    "OBSERVATIONS",
+    "POMCP",
+    "MaxSamplesReached",
+    "PlannerConfig",
+    "PolicyRunner",
+    "clone",
+    "make_runner",
+]

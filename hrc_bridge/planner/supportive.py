@@ -246,7 +246,8 @@ class SupportivePOMDP:
         try:
             return OBSERVATIONS.index(name)
         except ValueError:
-            raise ValueError(f"unknown observation '{name}' (observations: {', '.join(OBSERVATIONS)})") from None
+            raise ValueError(f"unknown observation '{name}' "
+                             f"(observations: {', '.join(OBSERVATIONS)})") from None
 
     # ----------------------------------------------------------------------------- the dynamics
     def effects(self, a: int, st: int) -> list[tuple[float, int, int, float]]:

@@ -1,0 +1,128 @@
+"""POMCP: reproducibility, background planning, serialisation, robustness, live behaviour."""
+
+import json
+
+import numpy as np
+import pytest
+
+from hrc_bridge.planner import evaluation as ev
+from hrc_bridge.planner import htm, pomcp
+from hrc_bridge.planner import supportive as sp
+from hrc_bridge.planner.belief import MaxSamplesReached
+
+
+def _episode(runner, world, s, rs, n=60):
+    m = runner.model
+    out = []
+    for _ in range(n):
+        a = runner.get_action()
+        s, o, _ = world.world_step(s, m.action_index(a), rs)
+        runner.update(m.observations[o])
+        out.append((a, m.observations[o], runner.p_preference))
+        if world.is_final(s):
+            break
+    return out
+
+
+def _live_world(pref):
+    world = sp.SupportivePOMDP(htm.load_task("live"), sp.live_params().with_(p_change_preference=0.0))
+    rs = np.random.RandomState(7)
+    s = world.world_start(rs)
+    s = (s | (1 << world.shift_pref)) if pref else (s & ~(1 << world.shift_pref))
+    return world, s, rs
+
+
+def _runner(seed=3, **kw):
+    kw.setdefault("iterations", 300)
+    kw.setdefault("warmup", 300)
+    kw.setdefault("background_iterations", 100)
+    return pomcp.make_runner("live", seed=seed, **kw)
+
+
+def test_same_seed_same_decisions_with_and_without_background_thread():
+    a = _runner()
+    a.warm_up()
+    world, s, rs = _live_world(1)
+    plain = _episode(a, world, s, rs, 25)
+    b = _runner()
+    b.warm_up()
+    world, s, rs = _live_world(1)
+    with b:  # background planning between get_action and update
+        threaded = _episode(b, world, s, rs, 25)
+    assert b.background_done >= 100
+    assert [x[:2] for x in plain] == [x[:2] for x in threaded]
+
+
+def test_serialise_and_replay(tmp_path):
+    r = _runner(seed=11)
+    r.warm_up()
+    world, s, rs = _live_world(0)
+    _episode(r, world, s, rs, 12)
+    path = tmp_path / "planner.json"
+    path.write_text(json.dumps(r.to_dict()))
+    doc = json.loads(path.read_text())
+    again = pomcp.PolicyRunner.from_dict(doc)
+    assert again.config == r.config and again.model.params == r.model.params
+    assert again.replay(doc["history"]) is None
+    with pytest.raises(ValueError):
+        pomcp.PolicyRunner.from_dict({"format": "other"})
+
+
+def test_live_hold_condition():
+    r = _runner()
+    r.warm_up()
+    world, s, rs = _live_world(1)
+    steps = _episode(r, world, s, rs, 60)
+    acts = [a for a, _, _ in steps]
+    assert world.is_final(s) or acts[-1] == "wait"
+    assert sum(a.startswith("hold") for a in acts) >= 4
+    assert steps[-1][2] > 0.9  # p_H near 1 after successful holds
+    first_hold = next(i for i, a in enumerate(acts) if a.startswith("hold"))
+    assert {"bring screwdriver", "bring screws"} <= set(acts[:first_hold])
+    assert {"clear screwdriver", "clear screws"} <= set(acts[-6:])
+    assert r.p_finished > 0.8
+
+
+def test_live_no_hold_condition():
+    r = _runner()
+    r.warm_up()
+    world, s, rs = _live_world(0)
+    steps = _episode(r, world, s, rs, 60)
+    fails = [i for i, (a, o, _) in enumerate(steps) if a.startswith("hold") and o == "fail"]
+    assert fails, "the planner should try one hold"
+    i = fails[0]
+    assert steps[i][2] < 0.1
+    assert not any(a.startswith("hold") for a, _, _ in steps[i + 1:])
+    assert sum(a == "wait" for a, _, _ in steps) >= 7
+
+
+def test_unexpected_observation_never_crashes_default_but_faithful_raises():
+    r = _runner(iterations=50, warmup=0, background_iterations=0)
+    r.get_action()
+    r.update("yes", action="bring leg")  # impossible under the model
+    assert abs(r.belief.sum() - 1) < 1e-9
+    r.get_action()
+    f = pomcp.make_runner("live", faithful=True, seed=1, warmup=0, iterations=30, background_iterations=0)
+    f.get_action()
+    with pytest.raises(MaxSamplesReached):
+        f.update("yes", action="bring leg")
+
+
+def test_faithful_search_keeps_particle_sets():
+    m = sp.SupportivePOMDP(htm.load_task("live"), sp.live_params(), faithful=True)
+    p = pomcp.POMCP(m, pomcp.PlannerConfig.live(faithful=True, seed=5))
+    p.search(200)
+    assert p.n_simulations == 200 and len(p.node.particles) == 200
+    children = [c for d in p.node.ch if d for c in d.values()]
+    assert children and all(len(c.particles) == 200 for c in children)
+    a = p.choose()
+    assert 0 <= a < m.n_actions
+    assert 0.0 <= p.p_preference <= 1.0
+
+
+def test_preference_planner_beats_both_scripts_at_extremes_and_middle():
+    cfg = pomcp.PlannerConfig(iterations=300, seed=1)
+    for p_h in (0.0, 0.5, 1.0):
+        cells = {job.policy: ev.run_job(job, 6, jobs=1) for job in ev.preference_jobs(False, cfg, [p_h])}
+        best = max(cells["never-hold"]["mean"], cells["always-hold"]["mean"])
+        assert cells["pomcp"]["mean"] >= best - 1e-9, (p_h, {k: v["mean"] for k, v in cells.items()})
