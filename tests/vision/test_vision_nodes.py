@@ -94,7 +94,19 @@ def test_aruco_node_answers_an_image_with_poses_in_base(graph):
 
 
 def test_aruco_node_survives_bad_input(graph):
-    node = graph.spawn(["hrc-bridge", "aruco-detector", "--arm", "left"], "aruco")
+    # started the way the launch file does: name, remappings and private parameters on the command line
+    argv = [
+        "hrc-bridge",
+        "aruco-detector",
+        "__name:=baxter_aruco_left",
+        "image:=/cameras/left_hand_camera/image",
+        "camera_info:=/cameras/left_hand_camera/camera_info",
+        "_marker_size:=0.05",
+        "_reference_frame:=/base",
+        "_camera_frame:=/left_hand_camera",
+        "_image_is_rectified:=True",
+    ]
+    node = graph.spawn(argv, "aruco")
     out = graph.drive("aruco_bad")
     assert out["before_good"] == 0 and out["found"]
     assert node.poll() is None
