@@ -174,6 +174,48 @@ def regress(
     return result
 
 
+#: What a session bag must keep for ``regress`` and ``replay-peer`` (``--slim``).
+SESSION_TOPICS = (
+    CONFIG_TOPIC,
+    DECISION_TOPIC,
+    *(
+        f"/action_provider/service_{arm}/{kind}"
+        for arm in ("left", "right")
+        for kind in ("request", "response")
+    ),
+    "/svox_tts/speech/request",
+    "/svox_tts/speech/response",
+    "/svox_tts/speech_output",
+    "/speech_to_text/transcript",
+    "/action_provider/left/state",
+    "/action_provider/right/state",
+    "/builder/state",
+    *(
+        f"/robot/digital_io/{arm}_{cuff}_button/state"
+        for arm in ("left", "right")
+        for cuff in ("upper", "lower")
+    ),
+)
+
+
+def slim_session(src: str | Path, dst: str | Path) -> int:
+    """Copy the planner-relevant part of a session bag (:data:`SESSION_TOPICS`; cuff states only
+    where they change) to ``dst``, LZ4-compressed; returns the number of messages written."""
+    from hrc_bridge.bag import Bag
+
+    last_state: dict[str, int] = {}
+    count = 0
+    with Bag(src) as inbag, Bag(dst, "w", compression="lz4") as outbag:
+        for topic, msg, t in inbag.read_messages(topics=list(SESSION_TOPICS)):
+            if topic.endswith("_button/state"):
+                if last_state.get(topic) == msg.state:
+                    continue
+                last_state[topic] = msg.state
+            outbag.write(topic, msg, t)
+            count += 1
+    return count
+
+
 def _override(text: str) -> tuple[str, Any]:
     name, sep, value = text.partition("=")
     if not sep or not name:
@@ -203,6 +245,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--tolerance", type=float, default=1e-6, help="allowed p_H difference (default 1e-6)")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    parser.add_argument(
+        "--slim",
+        metavar="OUT",
+        help="also write the planner-relevant topics of BAG to OUT "
+        "(what regress and replay-peer need; for regression bags kept in a repository)",
+    )
     opts = parser.parse_args(argv)
     try:
         result = regress(opts.bag, dict(opts.overrides), opts.tolerance)
@@ -212,6 +260,9 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, TypeError, KeyError) as exc:
         print(f"hrc-bridge regress: cannot rebuild the planner: {exc}", file=sys.stderr)
         return 2
+    if opts.slim:
+        count = slim_session(opts.bag, opts.slim)
+        print(f"{opts.slim}: {count} messages of {len(SESSION_TOPICS)} session topics", file=sys.stderr)
     if opts.json:
         diff = result.difference
         print(
