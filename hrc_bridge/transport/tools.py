@@ -320,9 +320,10 @@ def _topic_list(tool: _Tool, args: argparse.Namespace) -> int:
     if args.verbose:
         out = [""]
         if not args.subscribers:
-            out += ["Published topics:", *_verbose_rows(pubs, "publisher"), ""]
+            out += ["Published topics:", *_verbose_rows(pubs, "publisher", {}), ""]
         if not args.publishers:
-            out += ["Subscribed topics:", *_verbose_rows(subs, "subscriber"), ""]
+            known = {t.name: t.type for t in pubs}
+            out += ["Subscribed topics:", *_verbose_rows(subs, "subscriber", known), ""]
         print("\n".join(out))
         return 0
     if args.publishers:
@@ -336,10 +337,11 @@ def _topic_list(tool: _Tool, args: argparse.Namespace) -> int:
     return 0
 
 
-def _verbose_rows(infos: list[graph.TopicInfo], what: str) -> list[str]:
+def _verbose_rows(infos: list[graph.TopicInfo], what: str, known: dict[str, str]) -> list[str]:
+    """rostopic's `` * /topic [type] N publishers`` rows; an AnyMsg subscriber shows the topic's type."""
     groups: dict[tuple[str, str], set[str]] = {}
     for t in infos:
-        type_ = t.type if t.type != "*" else "*"
+        type_ = known.get(t.name, "*") if t.type == "*" else t.type
         groups.setdefault((t.name, type_), set()).add(t.node)
     rows = []
     for (name, type_), nodes in sorted(groups.items()):
@@ -785,7 +787,7 @@ def _pretty_print(value: dict, indent: str = "") -> None:
         elif isinstance(v, str):
             print(f"{indent}{k}: {v}")
         else:
-            sys.stdout.write(f"{indent}{k}: {_param_yaml(v)}")
+            sys.stdout.write(f"{indent}{k}: {_param_yaml(v).rstrip()}\n")
 
 
 def _param_set(tool: _Tool, args: argparse.Namespace) -> int:
