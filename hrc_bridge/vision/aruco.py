@@ -110,22 +110,32 @@ class MarkerDetection:
         return np.asarray(T_reference_camera, dtype=np.float64) @ self.pose_ros
 
 
-def _fit_line(points: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-    """Total-least-squares line (point, unit direction) with one pass of outlier rejection."""
-    pts = points
+def _fit_lines(points: np.ndarray, group: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray] | None:
+    """Total-least-squares lines of ``n`` point groups at once: (means (n, 2), unit directions).
+
+    One pass of outlier rejection (residual over max(0.75 px, 3 RMS)); None when a group has fewer
+    than 4 points.
+    """
+    x, y = points[:, 0], points[:, 1]
+    w = np.ones(len(points))
     for _ in range(2):
-        if len(pts) < 4:
+        W = np.bincount(group, w, n)
+        if (W < 4).any():
             return None
-        mean = pts.mean(axis=0)
-        _, _, vt = np.linalg.svd(pts - mean, full_matrices=False)
-        direction = vt[0]
-        normal = np.array([-direction[1], direction[0]])
-        resid = np.abs((pts - mean) @ normal)
-        keep = resid <= max(0.75, 3.0 * float(np.median(resid)))
-        if keep.all():
+        mx, my = np.bincount(group, w * x, n) / W, np.bincount(group, w * y, n) / W
+        dx, dy = x - mx[group], y - my[group]
+        sxx = np.bincount(group, w * dx * dx, n)
+        syy = np.bincount(group, w * dy * dy, n)
+        sxy = np.bincount(group, w * dx * dy, n)
+        theta = 0.5 * np.arctan2(2.0 * sxy, sxx - syy)  # principal axis of each group
+        cos, sin = np.cos(theta), np.sin(theta)
+        resid = np.abs(dy * cos[group] - dx * sin[group])
+        rms = np.sqrt(np.bincount(group, w * resid * resid, n) / W)
+        keep = (resid <= np.maximum(0.75, 3.0 * rms)[group]).astype(np.float64)
+        if np.array_equal(keep, w):
             break
-        pts = pts[keep]
-    return mean, direction
+        w = keep
+    return np.stack([mx, my], axis=1), np.stack([cos, sin], axis=1)
 
 
 def _intersect(l1: tuple[np.ndarray, np.ndarray], l2: tuple[np.ndarray, np.ndarray]) -> np.ndarray | None:
@@ -187,13 +197,10 @@ def refine_corners_lines(gray: np.ndarray, corners: np.ndarray, cells: int = MAR
     p0, p1 = p[rows, j], p[rows, j + 1]
     off = offsets[j] + p0 / (p0 - p1) * (offsets[j + 1] - offsets[j])
     points = base[rows] + off[:, None] * normal[rows]
-    point_side = side[rows]
-    lines = []
-    for k in range(4):
-        line = _fit_line(points[point_side == k])
-        if line is None:
-            return c
-        lines.append(line)
+    fitted = _fit_lines(points, side[rows], 4)
+    if fitted is None:
+        return c
+    lines = list(zip(*fitted, strict=True))
     out = c.copy()
     for k in range(4):
         p = _intersect(lines[(k - 1) % 4], lines[k])
