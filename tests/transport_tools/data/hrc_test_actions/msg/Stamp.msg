@@ -1,0 +1,3 @@
+# when a countdown step happened
+time stamp
+string label
