@@ -23,6 +23,9 @@ Deliberate fixes of rospy's actionlib, same API otherwise:
   ``actionlib_status_frequency`` 0 (rospy's raises ``AttributeError``).
 - ``SimpleActionClient`` marks a goal DONE *before* calling ``done_cb``, so a ``done_cb`` that sends
   the next goal is not overwritten back to DONE (rospy's ordering loses that goal's state).
+- Feedback carries its goal's status: the client applies it before calling ``feedback_cb``, so
+  ``active_cb`` always comes before the first feedback (status and feedback are separate topics, and
+  rospy can call them in either order).
 - Goal ids come from one thread-safe counter; ``wait_for_server`` checks the server's endpoints in
   the graph (goal/cancel subscribers, result/feedback publishers of the node that sent the status),
   the Zenoh equivalent of rospy's connection checks. Missing parameter server: defaults are used.
@@ -1096,7 +1099,15 @@ class CommStateMachine:
     def update_feedback(self, action_feedback: Any) -> None:
         if self.action_goal.goal_id.id != action_feedback.status.goal_id.id:
             return
-        if self.feedback_cb and self.state != CommState.DONE:
+        with self.mutex:
+            if self.state == CommState.DONE:
+                return
+            # status and feedback travel on different topics; the status inside the feedback is
+            # applied first, so a client never sees feedback for a goal it still thinks is pending
+            array = GoalStatusArray()
+            array.status_list = [action_feedback.status]
+            self.update_status(array)
+        if self.feedback_cb:
             self.feedback_cb(ClientGoalHandle(self), action_feedback.feedback)
 
 
