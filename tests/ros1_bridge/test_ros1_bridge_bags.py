@@ -14,10 +14,10 @@ import sys
 import time
 
 import oracle
+from hrc_bridge.msgs.human_robot_collaboration_msgs.msg import ArmState
 from r1b_helpers import wait_for, wait_line
 
 from hrc_bridge import msg as hmsg
-from hrc_bridge.msgs.human_robot_collaboration_msgs.msg import ArmState
 from hrc_bridge.transport.node import Node
 from hrc_bridge.transport.topics import Publisher
 
@@ -31,7 +31,8 @@ bag = rosbag.Bag(sys.argv[1])
 conns = {}
 for c in bag._connections.values():
     h = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in c.header.items()}
-    conns[c.topic] = {k: h.get(k, "") for k in ("type", "md5sum", "message_definition", "latching", "callerid")}
+    keys = ("type", "md5sum", "message_definition", "latching", "callerid")
+    conns[c.topic] = {k: h.get(k, "") for k in keys}
 msgs = {}
 for topic, m, t in bag.read_messages(raw=True):
     cls = genpy.dynamic.generate_dynamic(m[0], conns[topic]["message_definition"])[m[0]]
@@ -54,7 +55,25 @@ def _check_conn(conn: dict, latched: str) -> None:
     assert conn["latching"] == latched
 
 
-def test_real_rosbag_record_records_hrc_topics(ros1, tmp_path):
+ROS_TALKER = r"""
+import rospy
+from human_robot_collaboration_msgs.msg import ArmState
+rospy.init_node("ros_robot")
+latched = rospy.Publisher("/ros_side/left/state", ArmState, queue_size=10, latch=True)
+latched.publish(ArmState("START", "home", ""))
+plain = rospy.Publisher("/ros_side/chatter", ArmState, queue_size=100)
+print("ready", flush=True)
+i = 0
+while not rospy.is_shutdown():
+    plain.publish(ArmState("WORKING", "get", "leg%d" % i))
+    i += 1
+    rospy.sleep(0.05)
+"""
+
+
+
+def test_recorders_on_both_sides(ros1, tmp_path):
+    """Real ``rosbag record`` of hrc_bridge topics; ``hrc-bridge bag record`` of rospy topics."""
     ros1.start_bridge()
     node = Node("hrc_robot")
     state = Publisher("/hrc/left/state", ArmState, latch=True, node=node)
@@ -81,25 +100,7 @@ def test_real_rosbag_record_records_hrc_topics(ros1, tmp_path):
     assert data["msgs"]["/hrc/left/state"] == [["START", "home", ""]]
     assert data["msgs"]["/hrc/chatter"] == [["WORKING", "get", f"leg{i}"] for i in range(10)]
 
-
-ROS_TALKER = r"""
-import rospy
-from human_robot_collaboration_msgs.msg import ArmState
-rospy.init_node("ros_robot")
-latched = rospy.Publisher("/ros_side/left/state", ArmState, queue_size=10, latch=True)
-latched.publish(ArmState("START", "home", ""))
-plain = rospy.Publisher("/ros_side/chatter", ArmState, queue_size=100)
-print("ready", flush=True)
-i = 0
-while not rospy.is_shutdown():
-    plain.publish(ArmState("WORKING", "get", "leg%d" % i))
-    i += 1
-    rospy.sleep(0.05)
-"""
-
-
-def test_hrc_bag_record_records_rospy_topics(ros1, tmp_path):
-    ros1.start_bridge()
+    # the other side: our recorder, rospy publishers
     talker = ros1.ros_python(ROS_TALKER, "talker")
     talker.wait_output("ready", timeout=20)
     ros1.wait_bridge("ROS -> zenoh: /ros_side/chatter")

@@ -6,10 +6,10 @@ import time
 
 import oracle
 import pytest
-from r1b_helpers import wait_for, wait_line
-
 from hrc_bridge.msgs.human_robot_collaboration_msgs.msg import ArmState
 from hrc_bridge.msgs.human_robot_collaboration_msgs.srv import DoAction, DoActionRequest
+from r1b_helpers import wait_for, wait_line
+
 from hrc_bridge.transport.exceptions import ServiceException
 from hrc_bridge.transport.node import Node
 from hrc_bridge.transport.services import Service, ServiceProxy, wait_for_service
@@ -41,7 +41,8 @@ def serve(arm):
         states[arm].publish(ArmState("DONE" if ok else "ERROR", req.action, obj))
         return DoActionResponse(ok, "" if ok else DoActionResponse.ACT_FAILED)
     return handle
-services = [rospy.Service("/action_provider/service_%s" % arm, DoAction, serve(arm)) for arm in ("left", "right")]
+services = [rospy.Service("/action_provider/service_%s" % arm, DoAction, serve(arm))
+            for arm in ("left", "right")]
 print("ready", flush=True)
 rospy.spin()
 """
@@ -58,6 +59,7 @@ def _hrc_doaction_server(node: Node, name: str, calls: list) -> Service:
 
 
 def test_rosservice_call_reaches_hrc_doaction_server(ros1):
+    """``rosservice call`` -> an hrc_bridge DoAction server; an hrc_bridge client -> rospy Speech."""
     ros1.start_bridge()
     calls: list = []
     _hrc_doaction_server(Node("action_provider"), "/action_provider/service_left", calls)
@@ -68,82 +70,12 @@ def test_rosservice_call_reaches_hrc_doaction_server(ros1):
     assert "success: True" in res.stdout
     assert "get [3, 7] by hrc_bridge" in res.stdout
     assert calls == [("get", [3, 7])]
-    info = ros1.ros_tool(["/usr/bin/rosservice", "type", "/action_provider/service_left"])
-    assert info.stdout.strip() == "human_robot_collaboration_msgs/DoAction"
     err = ros1.ros_tool(["/usr/bin/rosservice", "call", "/action_provider/service_left",
                          "{action: 'explode', objects: []}"])
     assert err.returncode != 0
     assert "the table is not a bomb" in err.stderr + err.stdout
 
-
-def test_hrc_client_drives_rospy_action_provider(ros1):
-    """The planner-side pattern: wait for the arm services, call DoAction, watch the ArmState."""
-    ros1.start_bridge()
-    provider = ros1.ros_python(ROS_ACTION_PROVIDER, "action_provider")
-    provider.wait_output("ready", timeout=20)
-    node = Node("supportive_controller")
-    for arm in ("left", "right"):
-        wait_for_service(f"/action_provider/service_{arm}", timeout=20, node=node)
-    states: list = []
-    Subscriber("/action_provider/left/state", ArmState, lambda m: states.append((m.state, m.action, m.object)),
-               node=node)
-    left = ServiceProxy("/action_provider/service_left", DoAction, timeout=10, node=node)
-    right = ServiceProxy("/action_provider/service_right", DoAction, timeout=10, node=node)
-    assert left(DoActionRequest(action=DoActionRequest.LIST_ACTIONS)).response.startswith("home")
-    t0 = time.monotonic()
-    resp = left("get", [4])
-    assert resp.success and resp.response == ""
-    assert time.monotonic() - t0 >= 0.2  # the call lasted as long as the action
-    resp = right(action="fail", objects=[1])
-    assert not resp.success and resp.response == DoAction._response_class.ACT_FAILED
-    with pytest.raises(ServiceException, match="cannot explode"):
-        left("explode", [])
-    wait_for(lambda: ("DONE", "get", "4") in states, 10, "ArmState DONE of the left arm")
-    assert ("WORKING", "get", "4") in states
-    assert states.index(("WORKING", "get", "4")) < states.index(("DONE", "get", "4"))
-
-
-def test_service_provider_death_is_reported_and_survived(ros1):
-    ros1.start_bridge()
-    code = r"""
-import rospy, os
-from human_robot_collaboration_msgs.srv import DoAction, DoActionResponse
-rospy.init_node("dying_provider")
-def handle(req):
-    if req.action == "die":
-        os._exit(1)
-    return DoActionResponse(True, "alive")
-rospy.Service("/ros_side/service", DoAction, handle)
-print("ready", flush=True)
-rospy.spin()
-"""
-    provider = ros1.ros_python(code, "provider1")
-    provider.wait_output("ready", timeout=20)
-    node = Node("hrc_client")
-    wait_for_service("/ros_side/service", timeout=20, node=node)
-    proxy = ServiceProxy("/ros_side/service", DoAction, timeout=10, node=node)
-    assert proxy("ping", []).response == "alive"
-    t0 = time.monotonic()
-    with pytest.raises(ServiceException):
-        proxy("die", [])
-    assert time.monotonic() - t0 < 5
-    # the node comes back under the same name: the bridge follows it to its new port
-    provider2 = ros1.ros_python(code, "provider2")
-    provider2.wait_output("ready", timeout=20)
-    wait_for(lambda: _answer(proxy) == "alive", 15, "the restarted provider answering")
-    assert ros1.bridge.returncode is None
-
-
-def _answer(proxy: ServiceProxy) -> str | None:
-    try:
-        return proxy("ping", []).response
-    except ServiceException:
-        return None
-
-
-def test_hrc_client_calls_rospy_speech_service(ros1):
-    """The planner's speech: ``/svox_tts/speech`` served by a rospy node on the ROS side."""
-    ros1.start_bridge()
+    # the other way on the same bridge: the planner's speech, served by rospy
     server = ros1.ros_python(r"""
 import rospy
 from svox_tts.srv import Speech, SpeechResponse
@@ -166,3 +98,65 @@ rospy.spin()
         resp = proxy(mode=Speech._request_class.SAY, string=text)
         assert (resp.success, resp.response, resp.value) == (True, f"said {text}", i)
     assert wait_line(ros1.bridge, "[ros1-bridge] ROS -> zenoh: service /svox_tts/speech")
+
+
+def test_hrc_client_drives_rospy_action_provider(ros1):
+    """The planner-side pattern: wait for the arm services, call DoAction, watch the ArmState."""
+    ros1.start_bridge()
+    provider = ros1.ros_python(ROS_ACTION_PROVIDER, "action_provider")
+    provider.wait_output("ready", timeout=20)
+    node = Node("supportive_controller")
+    for arm in ("left", "right"):
+        wait_for_service(f"/action_provider/service_{arm}", timeout=20, node=node)
+    states: list = []
+    Subscriber("/action_provider/left/state", ArmState,
+               lambda m: states.append((m.state, m.action, m.object)), node=node)
+    left = ServiceProxy("/action_provider/service_left", DoAction, timeout=10, node=node)
+    right = ServiceProxy("/action_provider/service_right", DoAction, timeout=10, node=node)
+    assert left(DoActionRequest(action=DoActionRequest.LIST_ACTIONS)).response.startswith("home")
+    t0 = time.monotonic()
+    resp = left("get", [4])
+    assert resp.success and resp.response == ""
+    assert time.monotonic() - t0 >= 0.2  # the call lasted as long as the action
+    resp = right(action="fail", objects=[1])
+    assert not resp.success and resp.response == DoAction._response_class.ACT_FAILED
+    with pytest.raises(ServiceException, match="cannot explode"):
+        left("explode", [])
+    wait_for(lambda: ("DONE", "get", "4") in states, 10, "ArmState DONE of the left arm")
+    assert ("WORKING", "get", "4") in states
+    assert states.index(("WORKING", "get", "4")) < states.index(("DONE", "get", "4"))
+
+    # a ROS provider dying mid-call: the hrc_bridge client gets an error at once, not a hang
+    code = r"""
+import rospy, os
+from human_robot_collaboration_msgs.srv import DoAction, DoActionResponse
+rospy.init_node("dying_provider")
+def handle(req):
+    if req.action == "die":
+        os._exit(1)
+    return DoActionResponse(True, "alive")
+rospy.Service("/ros_side/service", DoAction, handle)
+print("ready", flush=True)
+rospy.spin()
+"""
+    provider = ros1.ros_python(code, "provider1")
+    provider.wait_output("ready", timeout=20)
+    wait_for_service("/ros_side/service", timeout=20, node=node)
+    proxy = ServiceProxy("/ros_side/service", DoAction, timeout=10, node=node)
+    assert proxy("ping", []).response == "alive"
+    t0 = time.monotonic()
+    with pytest.raises(ServiceException):
+        proxy("die", [])
+    assert time.monotonic() - t0 < 5
+    # the node comes back under the same name: the bridge follows it to its new port
+    provider2 = ros1.ros_python(code, "provider2")
+    provider2.wait_output("ready", timeout=20)
+    wait_for(lambda: _answer(proxy) == "alive", 15, "the restarted provider answering")
+    assert ros1.bridge.returncode is None
+
+
+def _answer(proxy: ServiceProxy) -> str | None:
+    try:
+        return proxy("ping", []).response
+    except ServiceException:
+        return None

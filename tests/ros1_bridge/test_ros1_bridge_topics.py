@@ -6,11 +6,10 @@ import threading
 import time
 
 import oracle
-import pytest
+from hrc_bridge.msgs.human_robot_collaboration_msgs.msg import ArmState
 from r1b_helpers import wait_for, wait_line
 
 from hrc_bridge import msg as hmsg
-from hrc_bridge.msgs.human_robot_collaboration_msgs.msg import ArmState
 from hrc_bridge.transport.node import Node
 from hrc_bridge.transport.topics import Publisher, Subscriber
 
@@ -47,7 +46,8 @@ rospy.spin()
 """
 
 
-def test_rospy_publisher_reaches_hrc_subscriber(ros1):
+def test_armstate_both_ways_with_latching(ros1):
+    """rospy ArmState -> hrc_bridge subscriber and hrc_bridge ArmState -> rospy subscriber."""
     ros1.start_bridge()
     talker = ros1.ros_python(ROS_TALKER, "talker", "talker")
     talker.wait_output("ready", timeout=20)
@@ -75,9 +75,7 @@ def test_rospy_publisher_reaches_hrc_subscriber(ros1):
     wait_for(lambda: late, 10, "latched ArmState for a late subscriber")
     assert late[0].state == "START"
 
-
-def test_hrc_publisher_reaches_rospy_subscriber(ros1):
-    ros1.start_bridge()
+    # and the reverse: an hrc_bridge (latched) publisher, a rospy subscriber
     node = Node("hrc_talker")
     pub = Publisher("/action_provider/right/state", ArmState, latch=True, node=node)
     pub.publish(ArmState("DONE", "get", "seat"))
@@ -95,9 +93,15 @@ def test_hrc_publisher_reaches_rospy_subscriber(ros1):
 
 
 def test_no_loop_with_publishers_on_both_sides(ros1):
-    """One topic with a publisher and a subscriber on each side: every message arrives once."""
-    ros1.start_bridge()
+    """One topic with a publisher and a subscriber on each side: every message arrives once.
+
+    The same bridge filters topics: ``--allow`` and ``--deny`` regexes on whole names.
+    """
+    ros1.start_bridge("--allow", "/shared|/public/.*|/secret/.*", "--deny", "/secret/.*")
     node = Node("hrc_both")
+    Publisher("/secret/plan", ArmState, node=node).publish(ArmState("S", "", ""))
+    Publisher("/public/plan", ArmState, node=node).publish(ArmState("P", "", ""))
+    Publisher("/elsewhere", ArmState, node=node).publish(ArmState("E", "", ""))
     got: list = []
     lock = threading.Lock()
 
@@ -117,17 +121,20 @@ pub = rospy.Publisher("/shared", ArmState, queue_size=100)
 print("ready", flush=True)
 while pub.get_num_connections() == 0 and not rospy.is_shutdown():
     rospy.sleep(0.05)
-rospy.sleep(1.0)
+rospy.sleep(0.5)
 for i in range(20):
     pub.publish(ArmState("R", "", "ros%d" % i))
     rospy.sleep(0.01)
-rospy.sleep(3.0)
+deadline = rospy.get_time() + 5.0
+while len([s for s in seen if s.startswith("hrc")]) < 20 and rospy.get_time() < deadline:
+    rospy.sleep(0.05)
+rospy.sleep(0.5)
 print("seen", " ".join(seen), flush=True)
 """, "ros_both")
     talker.wait_output("ready", timeout=20)
     ros1.wait_bridge("zenoh -> ROS: /shared", timeout=15)
     ros1.wait_bridge("ROS -> zenoh: /shared", timeout=15)
-    time.sleep(1.0)
+    time.sleep(0.5)
     for i in range(20):
         pub.publish(ArmState("H", "", f"hrc{i}"))
         time.sleep(0.01)
@@ -141,15 +148,7 @@ print("seen", " ".join(seen), flush=True)
         own = [s for s in got if s.startswith("hrc")]
     assert hrc_seen_ros == [f"ros{i}" for i in range(20)]
     assert own == [f"hrc{i}" for i in range(20)]  # local delivery only: the bridge sent none back
-
-
-@pytest.mark.parametrize("args", [("--deny", "/secret.*"), ("--allow", "/public.*")])
-def test_topic_filters(ros1, args):
-    ros1.start_bridge(*args)
-    node = Node("hrc_filter")
-    Publisher("/secret/plan", ArmState, node=node).publish(ArmState("S", "", ""))
-    Publisher("/public/plan", ArmState, node=node).publish(ArmState("P", "", ""))
-    ros1.wait_bridge("zenoh -> ROS: /public/plan")
-    wait_for(lambda: "/public/plan" in ros1.ros_tool(["/usr/bin/rostopic", "list"]).stdout, 10, "rostopic")
-    assert "/secret/plan" not in ros1.ros_tool(["/usr/bin/rostopic", "list"]).stdout
-    assert "/secret/plan" not in ros1.bridge.stdout()
+    topics = ros1.ros_tool(["/usr/bin/rostopic", "list"]).stdout.split()
+    assert "/public/plan" in topics and "/shared" in topics
+    assert "/secret/plan" not in topics and "/elsewhere" not in topics
+    assert "/secret/plan" not in ros1.bridge.stdout() and "/elsewhere" not in ros1.bridge.stdout()
