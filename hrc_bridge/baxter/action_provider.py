@@ -10,7 +10,7 @@ name                                           type                             
 ``/action_provider/service_left_to_right``,    AskFeedback (server)              "not implemented"
 ``/action_provider/service_right_to_left``
 ``/action_provider/left|right/state``          ArmState, latched                 each state change
-``/clock``                                     rosgraph_msgs/Clock               every 10 ms of sim time
+``/clock``                                     rosgraph_msgs/Clock               10 ms sim, >= 2 ms wall apart
 ``/robot/joint_states``                        sensor_msgs/JointState            ``--robot-rate`` (sim Hz)
 ``/robot/limb/<arm>/endpoint_state``           baxter_core_msgs/EndpointState    ``--robot-rate``
 ``/robot/limb/<arm>/joint_command``            baxter_core_msgs/JointCommand     ``--robot-rate`` while busy
@@ -20,7 +20,7 @@ name                                           type                             
 ``/robot/end_effector/<arm>_gripper/properties``  EndEffectorProperties, latched once
 ``/robot/end_effector/<arm>_gripper/command``  EndEffectorCommand                each gripper command
 ``/robot/digital_io/<arm>_<upper|lower>_button/state``  DigitalIOState           on change, and 1 Hz
-``/cameras/<arm>_hand_camera/image``           sensor_msgs/Image bgr8 640x400    ``--camera-rate``, only while subscribed
+``/cameras/<arm>_hand_camera/image``           sensor_msgs/Image bgr8 640x400    ``--camera-rate`` (2), only while subscribed
 ``/cameras/<arm>_hand_camera/camera_info``     sensor_msgs/CameraInfo            with each image
 ``/tf``                                        tf2_msgs/TFMessage                ``--robot-rate``: base -> hand cameras, grippers
 ``/svox_tts/speech`` + ``/svox_tts/speech_output``  svox_tts/Speech + String     (``tts.py``)
@@ -76,8 +76,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--seed", type=int, default=0, help="seed of the robot's random choices and faults")
     parser.add_argument("--robot-rate", type=float, default=20.0, metavar="HZ",
                         help="rate (sim Hz) of joint/endpoint/range/gripper states and /tf (default 20)")
-    parser.add_argument("--camera-rate", type=float, default=10.0, metavar="HZ",
-                        help="rate (sim Hz) of the hand camera images while subscribed (default 10)")
+    parser.add_argument("--camera-rate", type=float, default=2.0, metavar="HZ",
+                        help="rate (sim Hz) of the hand camera images while subscribed; each 640x400 frame "
+                        "costs ~40 ms of rendering, unless nothing moved (default 2)")
     parser.add_argument("--duration", type=float, default=None, metavar="S",
                         help="stop after this many simulated seconds (default: run until shut down)")
     for name, text in (("not-found", "objects not detected"), ("slip", "a slipping grasp"),

@@ -584,8 +584,9 @@ class Robot:
         faults: Faults | None = None,
         internal_recovery: Callable[[], bool] | None = None,
         sender: str = "/modular_action_provider",
+        scene_seed: int | None = None,
     ) -> None:
-        self.world = World()
+        self.world = World(scene_seed=scene_seed)
         self.rng = random.Random(seed)
         self.faults = faults or Faults()
         self._internal_recovery = internal_recovery or (lambda: True)
@@ -601,6 +602,7 @@ class Robot:
         self.controllers = {side: ArmController(self, side, dbs.get(side, {})) for side in ("left", "right")}
         self.buttons = {(side, b): 0 for side in ("left", "right") for b in ("upper", "lower")}
         self.button_listeners: list[Callable[[str, str, int], None]] = []
+        self._asleep = False  # quiescent and idle: steps only advance the clock until an input arrives
 
     @property
     def time(self) -> float:
@@ -660,12 +662,15 @@ class Robot:
 
     # simulation thread --------------------------------------------------------------------------
 
-    def _drain(self) -> None:
+    def _drain(self) -> int:
+        """Apply the inputs queued by other threads; returns how many there were."""
+        count = 0
         while True:
             try:
                 kind, a, b = self._inbox.get_nowait()
             except queue.Empty:
-                return
+                return count
+            count += 1
             if kind == "request":
                 self.controllers[a].submit(b)
             elif kind == "button":
@@ -707,7 +712,10 @@ class Robot:
         While nothing can move (``_quiescent``) the physics step is skipped and only the clock
         advances: waiting for the human costs almost no CPU.
         """
-        self._drain()
+        if self._drain() == 0 and self._asleep:
+            self.world.advance()  # nothing happened and nothing moves: only the clock goes on
+            return
+        self._asleep = False
         for controller in self.controllers.values():
             controller.tick()
         for side in ("left", "right"):
@@ -715,6 +723,7 @@ class Robot:
             self.grippers[side].tick()
         if self._quiescent():
             self.world.advance()
+            self._asleep = not any(c.busy() or c.queue or c._pending_reply for c in self.controllers.values())
         else:
             self.world.step()
 

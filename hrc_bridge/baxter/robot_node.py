@@ -319,12 +319,18 @@ class RobotNode:
         wall0, sim0 = time.monotonic(), self.robot.time
         tick = 0
         self.publish_clock()
+        last_clock = time.monotonic()
         while not self.rospy.is_shutdown():
             if duration is not None and self.robot.time - sim0 >= duration:
                 break
             self.robot.step()
             tick += 1
-            self.publish_clock()
+            # /clock every tick, but at most every 2 ms of wall time: when the simulation races
+            # (nothing moves) thousands of clock messages a second would only load the graph
+            now = time.monotonic()
+            if now - last_clock >= 0.002:
+                self.publish_clock()
+                last_clock = now
             self.publish_commands()
             if tick % every["robot"] == 0:
                 self.publish_robot()
@@ -339,3 +345,6 @@ class RobotNode:
                 ahead = (self.robot.time - sim0) / rtf - (time.monotonic() - wall0)
                 if ahead > 0:
                     time.sleep(ahead)
+                    if time.monotonic() - last_clock >= 0.002:
+                        self.publish_clock()
+                        last_clock = time.monotonic()

@@ -242,7 +242,9 @@ class World:
     construction. The hand cameras are rendered on demand with ``camera_image(arm)``.
     """
 
-    def __init__(self, *, visuals: bool = False) -> None:
+    def __init__(self, *, visuals: bool = False, scene_seed: int | None = None) -> None:
+        """``scene_seed`` (when given) perturbs every object's start pose by up to 1.5 cm and 8
+        degrees, so seeded trials differ; without it the scene is the nominal one."""
         self.client = p.connect(p.DIRECT)
         p.setGravity(0, 0, -9.81, physicsClientId=self.client)
         p.setPhysicsEngineParameter(fixedTimeStep=DT, numSolverIterations=60, physicsClientId=self.client)
@@ -261,12 +263,17 @@ class World:
             )
         self.objects: dict[str, int] = {}
         self.body_names: dict[int, str] = {}
+        rng = np.random.default_rng(scene_seed) if scene_seed is not None else None
         for obj in OBJECTS:
             top = LEFT_POOL_Z if obj.arm == "left" else RIGHT_POOL_Z
             col = _multi_shape(self.client, obj, visual=False)
+            x, y, yaw = obj.start[0], obj.start[1], obj.yaw
+            if rng is not None:
+                x, y = x + rng.uniform(-0.015, 0.015), y + rng.uniform(-0.015, 0.015)
+                yaw += rng.uniform(-0.14, 0.14)
             body = p.createMultiBody(
-                obj.mass, col, -1, basePosition=[*obj.start, top + obj.size[2] / 2 + 0.0005],
-                baseOrientation=_quat_yaw(obj.yaw), physicsClientId=self.client,
+                obj.mass, col, -1, basePosition=[x, y, top + obj.size[2] / 2 + 0.0005],
+                baseOrientation=_quat_yaw(yaw), physicsClientId=self.client,
             )
             p.changeDynamics(body, -1, lateralFriction=0.8, spinningFriction=0.001, physicsClientId=self.client)
             self.objects[obj.name] = body
@@ -276,6 +283,7 @@ class World:
         self.cameras = {arm: baxter_hand_camera(arm) for arm in baxter_model.ARMS}
         self.renderer = Renderer(self.objects, self.client)
         self.renders = 0
+        self._frames: dict[tuple, tuple[bytes, np.ndarray]] = {}
         # let everything settle on the tables
         for _ in range(20):
             p.stepSimulation(physicsClientId=self.client)
@@ -380,9 +388,26 @@ class World:
         return pose_matrix(*self.robot.link_pose(f"{arm}_hand_camera_link"))
 
     def camera_image(self, arm: str, camera: PinholeCamera | None = None) -> np.ndarray:
-        """RGB image of an arm's hand camera (by default its 640x400 model), rendered now."""
+        """RGB image of an arm's hand camera (by default its 640x400 model), rendered now.
+
+        When neither the camera nor any object moved (to 0.1 mm / 1e-4) since this camera's last
+        frame, that frame is returned again: a still scene costs no rendering.
+        """
+        camera = camera or self.cameras[arm]
+        T = self.camera_pose(arm)
+        key_parts = [np.round(T[:3, :], 4).tobytes()]
+        for body in self.objects.values():
+            pos, quat = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
+            key_parts.append(np.round(np.asarray((*pos, *quat)), 4).tobytes())
+        key = b"".join(key_parts)
+        cache_id = (arm, camera.width, camera.height)
+        cached = self._frames.get(cache_id)
+        if cached is not None and cached[0] == key:
+            return cached[1]
         self.renders += 1
-        return self.renderer.image(camera or self.cameras[arm], self.camera_pose(arm))
+        image = self.renderer.image(camera, T)
+        self._frames[cache_id] = (key, image)
+        return image
 
     def close(self) -> None:
         """Disconnect both pybullet clients."""
