@@ -36,6 +36,7 @@ from hrc_bridge import msg as _msg
 from hrc_bridge.transport import keys
 from hrc_bridge.transport.exceptions import ROSException, ROSInterruptException, ROSSerializationException
 from hrc_bridge.transport.node import Node, get_node
+from hrc_bridge.transport.session import direct
 
 UNBOUNDED_QUEUE = 1 << 16
 
@@ -105,6 +106,7 @@ class Publisher:
         self._has_header = bool(getattr(data_class, "_has_header", False)) and not self._raw
         self._seq = 0
         self._closed = False
+        self._matching: list[bool] | None = None
         sess = self._node.session
         self.key = keys.data_key(self.type, self.md5sum, self.name, self._node.bridge_ns)
         if self.latch:
@@ -116,7 +118,7 @@ class Publisher:
                 self.key, congestion_control=zenoh.CongestionControl.BLOCK,
                 reliability=zenoh.Reliability.RELIABLE)
         self._put = self._pub.put
-        self._attachment = self._node.name.encode()
+        self._attachment = zenoh.ZBytes(self._node.name.encode())
         self._serialize = _msg.serialize
         self._uid = self._node.register("pub", self.name, self.type, self.md5sum, self.definition,
                                         self.latch, beacon="pub")
@@ -173,11 +175,20 @@ class Publisher:
         return sum(1 for t in self._node.graph.find("sub", self.name) if t.md5sum in (self.md5sum, "any"))
 
     def has_subscribers(self) -> bool:
-        """Cheap check for any matching Zenoh subscriber (service mirroring uses it)."""
-        try:
-            return bool(self._pub.matching_status.matching)
-        except Exception:  # advanced publishers may not expose it
-            return self.get_num_connections() > 0
+        """Cheap check for any matching Zenoh subscriber (service mirroring calls it per call).
+
+        Kept up to date by a Zenoh matching listener, so the check is an attribute read.
+        """
+        if self._matching is None:
+            state = [bool(self._pub.matching_status.matching)]
+
+            def update(status: Any) -> None:
+                state[0] = bool(status.matching)
+
+            self._matching_listener = self._pub.declare_matching_listener(direct(update))
+            state[0] = bool(self._pub.matching_status.matching)
+            self._matching = state
+        return self._matching[0]
 
     def unregister(self) -> None:
         if self._closed:
@@ -210,29 +221,34 @@ class _Receiver:
         self.key = keys.data_key("*" if self._any else type_name, md5sum, name, "*")
         self._sub = zx.declare_advanced_subscriber(
             node.session, self.key, handler, history=zx.HistoryConfig(detect_late_publishers=True))
-        self._conns: dict[tuple[str, bytes], ConnectionInfo] = {}
+        self._conns: dict = {}
         self._closed = False
 
     def start(self) -> None:
         self._thread = threading.Thread(target=self._run, name=f"hrc-sub{self.name}", daemon=True)
         self._thread.start()
 
-    def connection(self, sample: zenoh.Sample, definition: str | None) -> ConnectionInfo:
-        """Connection info of a sample (cached per publisher key and callerid)."""
+    def connection(self, sample: zenoh.Sample, definition: str | None) -> tuple[ConnectionInfo, dict]:
+        """Connection info of a sample and its rospy header dict, cached per publisher.
+
+        A typed subscription only ever sees its own type and md5, so the callerid alone identifies
+        the connection; an AnyMsg one also needs the key (type and md5 of that publisher).
+        """
         att = sample.attachment
         callerid = att.to_bytes() if att is not None else b""
-        ck = (str(sample.key_expr), callerid)
-        info = self._conns.get(ck)
-        if info is None:
-            dk = keys.parse_data_key(ck[0])
+        key = str(sample.key_expr) if self._any else ""
+        ck = (key, callerid) if self._any else callerid
+        found = self._conns.get(ck)
+        if found is None:
+            dk = keys.parse_data_key(key or str(sample.key_expr))
             type_name, md5 = (dk.type, dk.md5sum) if dk else ("*", "*")
             caller = callerid.decode(errors="replace")
             latched = any(t.latched for t in self._node.graph.find("pub", self.name) if t.node == caller)
             if definition is None:
                 definition = self._lookup_definition(caller, md5)
             info = ConnectionInfo(self.name, type_name, md5, definition, latched, caller)
-            self._conns[ck] = info
-        return info
+            found = self._conns[ck] = (info, info.header())
+        return found
 
     def _lookup_definition(self, caller: str, md5: str) -> str:
         from hrc_bridge.transport import graph
@@ -291,7 +307,7 @@ class Subscriber:
         self._warned = False
         self._closed = False
         self._deserialize = _msg.deserialize
-        self._bad: set[tuple[str, bytes]] = set()
+        self._bad: set[str] = set()
         self._receiver = _Receiver(self._node, self.name, self.type, self.md5sum, queue_size, self._handle)
         token_md5 = "any" if self._any else self.md5sum
         self._uid = self._node.register("sub", self.name, self.type, token_md5, self.definition,
@@ -314,24 +330,22 @@ class Subscriber:
 
     def _handle(self, sample: zenoh.Sample) -> None:
         data = sample.payload.to_bytes()
-        rx = self._receiver
         if self._any:
-            info = rx.connection(sample, None)
+            info, header = self._receiver.connection(sample, None)
             message = _msg.AnyMsg(data, info.type, info.md5sum, info.definition)
         else:
             try:
                 message = self._deserialize(self.data_class, data)
             except Exception as exc:  # garbage on the wire: report once per publisher, keep going
-                info = rx.connection(sample, self.definition)
-                ck = (info.callerid, info.md5sum)
-                if ck not in self._bad:
-                    self._bad.add(ck)
+                info, header = self._receiver.connection(sample, self.definition)
+                if info.callerid not in self._bad:
+                    self._bad.add(info.callerid)
                     self._node.log.err(f"cannot deserialize [{self.type}] from [{info.callerid}] on "
                                        f"[{self.name}]: {exc}", stacklevel=0)
                 return
-            info = rx.connection(sample, self.definition)
+            info, header = self._receiver.connection(sample, self.definition)
         try:
-            message._connection_header = info.header()
+            message._connection_header = header
         except AttributeError:
             pass
         cb = self.callback
@@ -342,9 +356,8 @@ class Subscriber:
                 cb(message)
             else:
                 cb(message, self.callback_args)
-        except Exception as exc:  # rospy logs a bad callback and keeps the subscription
+        except Exception:  # rospy logs a bad callback and keeps the subscription
             self._node.log.err(f"bad callback: {cb!r}\n{traceback.format_exc()}", stacklevel=0)
-            del exc
 
     def get_num_connections(self) -> int:
         """Publishers on the graph this subscriber can receive from."""
@@ -387,7 +400,7 @@ class RawSubscriber:
     def _handle(self, sample: zenoh.Sample) -> None:
         now = time.time()
         data = sample.payload.to_bytes()
-        info = self._receiver.connection(sample, None)
+        info, _ = self._receiver.connection(sample, None)
         try:
             self.callback(data, ConnectionInfo(info.topic, info.type, info.md5sum, info.definition,
                                                info.latched, info.callerid, now))
