@@ -15,6 +15,7 @@
     <arg name="log_path"    default="$(optenv HRC_BRIDGE_SESSIONS sessions)"/>  <!-- timer-<user>.json -->
     <arg name="user"        default="sim_$(arg condition)"/>
     <arg name="max_steps"   default="80"/>        <!-- safety cap on planner decisions -->
+    <arg name="planner_args" default=""/>         <!-- planner parameter overrides, e.g. set iterations=200 -->
     <arg name="provider_respawn" default="true"/>
 
     <!-- what the recorder leaves out: camera and debug images (hundreds of MB per session) -->
@@ -40,5 +41,5 @@
     <!-- The planner -->
     <node pkg="human_robot_collaboration" type="supportive.py" name="supportive_controller" output="screen"
           required="true"
-          args="$(arg log_path) $(arg user) --seed $(arg seed) --max-steps $(arg max_steps) $(eval '--faithful' if faithful else '')"/>
+          args="$(arg log_path) $(arg user) --seed $(arg seed) --max-steps $(arg max_steps) $(eval '--faithful' if faithful else '') $(arg planner_args)"/>
 </launch>

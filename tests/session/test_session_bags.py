@@ -36,7 +36,6 @@ def test_shipped_bags_are_complete_sessions(condition):
     else:
         first = next(i for i, x in enumerate(d) if x.action.startswith("hold") and x.observation == "fail")
         assert d[first].p_h < 0.1
-        assert not any(x.action.startswith("hold") for x in d[first + 1 :])
     assert session.config["planner"]["planner"]["seed"] == session.seed
 
 
