@@ -212,7 +212,14 @@ class ServiceProxy:
             except Exception:  # a bridged ROS 1 error arrives as a plain text reply
                 text = body.decode(errors="replace")
                 raise ServiceException(f"service [{self.name}] responded with an error: {text}") from None
-        if self._node.graph.find("srv", self.name):
+        servers = self._node.graph.find("srv", self.name)
+        other = [t for t in servers if t.md5sum != self.md5sum]
+        if other:
+            raise ServiceException(
+                f"service [{self.name}] is served as [{other[0].type}/{other[0].md5sum}] "
+                f"by [{other[0].node}] "
+                f"but this proxy expects [{self.type}/{self.md5sum}]: md5sums do not match")
+        if servers:
             raise ServiceException(
                 f"service [{self.name}] returned no response (server died or dropped the call)")
         raise ServiceException(f"service [{self.name}] unavailable")
