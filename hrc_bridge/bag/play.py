@@ -246,9 +246,6 @@ class Player:
         if self._tty:
             sys.stdout.write("\n")
             sys.stdout.flush()
-        if opts.keep_alive:
-            while True:
-                time.sleep(3600)
 
     def _tick_clock(self, stamp: int) -> None:
         now = time.perf_counter()
@@ -391,8 +388,12 @@ def main(argv: list[str]) -> int:
     sink = GraphSink(clock=args.clock)
     try:
         n = Player(args.bags, options, sink).run()
+        if not args.quiet:
+            print(f"Done: {n} messages published.", file=sys.stderr, flush=True)
+        if args.keep_alive:  # latched messages stay available to late subscribers until Ctrl-C
+            print("Keeping the publishers alive (Ctrl-C to quit).", file=sys.stderr, flush=True)
+            while True:
+                time.sleep(3600)
     finally:
         sink.close()
-    if not args.quiet:
-        print(f"Done: {n} messages published.", file=sys.stderr)
     return 0

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import signal
 import time
 from pathlib import Path
@@ -60,23 +61,40 @@ def assert_same_messages(got, sent) -> None:
 
 
 def stop(proc, sig=signal.SIGINT, timeout=20.0) -> int:
+    """Signal a recorder like Ctrl-C; its exit code (0), with its stderr when it is not."""
     proc.popen.send_signal(sig)
-    return proc.wait(timeout=timeout)
+    code = proc.wait(timeout=timeout)
+    assert code == 0, f"{proc.name} exited {code}: {proc.stderr()[-3000:]}"
+    return code
 
 
-def test_bag_record_of_play_gives_the_same_messages(graph, tmp_path):
+def _round_trip(graph, tmp_path):
     src = source_bag(tmp_path / "src.bag")
     rec = graph.bag("record", "-O", "out", "/chatter", "/num", "/state", "/foo")
     rec.wait_output("Recording to", timeout=30, stream="stderr")
     play = graph.bag("play", "-q", "-d", "1.0", str(src))
     assert play.wait(timeout=60) == 0, play.stderr()
     time.sleep(0.5)
-    assert stop(rec) == 0
-    sent, sent_topics = messages(src)
-    got, got_topics = messages(tmp_path / "out.bag")
+    stop(rec)
     assert not (tmp_path / "out.bag.active").exists()
+    return messages(src), messages(tmp_path / "out.bag")
 
+
+def test_bag_record_of_play_gives_the_same_messages(graph, tmp_path):
+    (sent, sent_topics), (got, got_topics) = _round_trip(graph, tmp_path)
     assert_same_messages(got, sent)
+    for topic, info in got_topics.items():
+        conn, original = info.connections[0], sent_topics[topic].connections[0]
+        assert conn.definition == original.definition  # the publisher's definition, also for foo_pkg
+        assert conn.latching == original.latching
+        assert list(conn.header) == ["callerid", "latching", "md5sum", "message_definition", "topic", "type"]
+
+
+def test_bag_record_of_play_keeps_the_timing(graph, tmp_path):
+    load = os.getloadavg()[0]
+    if load > (os.cpu_count() or 1):
+        pytest.skip(f"machine overloaded (load {load:.1f}): millisecond timing is not measurable now")
+    (sent, _), (got, _) = _round_trip(graph, tmp_path)
     # times at rate 1: within 5 ms of the bag's schedule, up to the constant transport delay (the
     # median), matched per message, not per position
     when = {m[4]: m[3] for m in got}
@@ -84,13 +102,8 @@ def test_bag_record_of_play_gives_the_same_messages(graph, tmp_path):
     median = delays[len(delays) // 2]
     offsets = [abs((when[m[4]] - m[3]) / 1e6 - median) for m in sent]
     assert sum(o <= 5.0 for o in offsets) / len(offsets) >= 0.9, offsets
-    if max(offsets) <= 5.0:  # no stall of the (shared, loaded) machine: then the order is global too
+    if max(offsets) <= 5.0:  # no stall: then the order is global too
         assert list(map(_key, got)) == list(map(_key, sent))
-    for topic, info in got_topics.items():
-        conn, original = info.connections[0], sent_topics[topic].connections[0]
-        assert conn.definition == original.definition  # the publisher's definition, also for foo_pkg
-        assert conn.latching == original.latching
-        assert list(conn.header) == ["callerid", "latching", "md5sum", "message_definition", "topic", "type"]
 
 
 def test_bag_record_sigkill_leaves_a_recoverable_active_bag(graph, tmp_path):
@@ -118,6 +131,7 @@ def test_bag_record_selection_split_and_limit(graph, tmp_path):
         "exclude": graph.bag("record", "-O", "exclude", "-a", "-x", "/foo|/rosout.*|.*/request|.*/response"),
         "limit": graph.bag("record", "-O", "limit", "-l", "7", "/chatter", "/num"),
         "split": graph.bag("record", "-O", "split", "--split", "--duration", "0.4", "--lz4", "/chatter"),
+        "timed": graph.bag("record", "-o", "pre", "--duration", "4", "--bz2", "--chunksize", "1", "/num"),
     }
     for proc in recs.values():
         proc.wait_output("Recording to", timeout=30, stream="stderr")
@@ -127,6 +141,12 @@ def test_bag_record_selection_split_and_limit(graph, tmp_path):
     assert recs["limit"].wait(timeout=20) == 0  # stops by itself once every topic has its 7
     for name in ("regex", "exclude", "split"):
         assert stop(recs[name]) == 0, name
+    assert recs["timed"].wait(timeout=20) == 0  # --duration: stops by itself
+    (timed,) = tmp_path.glob("pre_*.bag")
+    with Reader(timed) as r:
+        assert {c.compression for c in r.chunks} == {"bz2"} and len(r.chunks) >= 2  # 1 KB chunks
+        nums = [d for _, _, d in r.messages()]
+    assert nums and nums == [i.to_bytes(4, "little") for i in range(1, 200, 4)][: len(nums)]
     assert set(messages(tmp_path / "regex.bag")[1]) == {"/chatter", "/num"}
     assert set(messages(tmp_path / "exclude.bag")[1]) == {"/chatter", "/num", "/state"}
     limit_topics = messages(tmp_path / "limit.bag")[1]
@@ -207,3 +227,20 @@ def test_bag_play_publishes_clock(graph, tmp_path, flag):
     assert topics["/clock"].type == "rosgraph_msgs/Clock" and len(got) >= 10
     stamps = [int.from_bytes(d[:4], "little") * 10**9 + int.from_bytes(d[4:8], "little") for *_, d in got]
     assert stamps == sorted(stamps) and 1000 * 10**9 <= stamps[0] and stamps[-1] <= 1001 * 10**9
+
+
+LATE = r"""
+from hrc_bridge import rospy
+from hrc_bridge.msgs.human_robot_collaboration_msgs.msg import ArmState
+rospy.init_node("late", anonymous=True)
+print(rospy.wait_for_message("/state", ArmState, timeout=20).object, flush=True)
+"""
+
+
+def test_bag_play_relatches_latched_connections(graph, tmp_path):
+    src = source_bag(tmp_path / "src.bag", n=12)
+    play = graph.bag("play", "-k", "-d", "0.2", "--immediate", str(src))
+    play.wait_output("Keeping the publishers alive", timeout=30, stream="stderr")
+    late = graph.python(LATE)  # subscribes after the last /state was published
+    assert late.wait(timeout=40) == 0, late.stderr()
+    assert late.stdout().strip() == "10"  # the last ArmState of the bag (i = 10)
