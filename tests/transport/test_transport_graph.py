@@ -168,3 +168,26 @@ def test_mesh_survives_rendezvous_holder_exit(ros_graph_nocore):
     g.wait_for(lambda: _count(sub, "sub") > before + 20, 10, "traffic after the holder left")
     late = g.python(MESH_NODE, name="late", args=["late"])  # takes the port over; the others rejoin
     g.wait_for(lambda: _count(late, "late") > 5, 15, "a process started later joins the mesh")
+
+
+def test_sigint_and_sigterm_shut_down_cleanly(ros_graph):
+    import signal
+
+    code = """
+from hrc_bridge import rospy
+rospy.init_node("sig")
+rospy.on_shutdown(lambda: print("hook ran", flush=True))
+ticks = []
+rospy.Timer(rospy.Duration(0.05), ticks.append)
+print("spinning", flush=True)
+rospy.spin()
+print("after spin", rospy.is_shutdown(), len(ticks) > 2, flush=True)
+"""
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        proc = ros_graph.python(code, name=f"sig{int(sig)}")
+        proc.wait_output("spinning")
+        time.sleep(0.4)
+        proc.signal(sig)
+        assert proc.wait(10) == 0, proc.stderr()
+        assert "hook ran" in proc.stdout() and "after spin True True" in proc.stdout()
+        assert "Traceback" not in proc.stderr()
