@@ -109,6 +109,11 @@ class _Tool:
     def find(self, kind: str, name: str) -> list[Any]:
         return self.cache().find(kind, name)
 
+    def has_node(self, name: str) -> bool:
+        cache = self.cache()
+        with cache.cond:
+            return any(t.kind == "node" and t.node == name for t in cache.tokens.values())
+
     def close(self) -> None:
         from hrc_bridge.transport.session import close_session
 
@@ -288,10 +293,12 @@ def _topic_split(tool: _Tool, spec: str, wait: bool) -> tuple[str, list[str]]:
                 return topic, parts[i:]
         return None
 
-    found = tool.wait_for(lookup, None if wait else DISCOVERY_WAIT)
-    if not found:
-        raise ToolError(f"topic [{name}] is not published (use --wait to wait for a publisher)")
-    return found
+    found = tool.wait_for(lookup, DISCOVERY_WAIT)
+    if found:
+        return found
+    if wait:  # subscribe now to the whole name, like rostopic, and wait for a publisher
+        return name, []
+    raise ToolError(f"topic [{name}] is not published (use --wait to wait for a publisher)")
 
 
 def _field(msg: Any, path: list[str], topic: str) -> Any:
@@ -913,9 +920,12 @@ def _node_list(tool: _Tool, args: argparse.Namespace) -> int:
 def _node_info(tool: _Tool, args: argparse.Namespace) -> int:
     for spec in args.nodes:
         name = _resolve(spec)
+        if not tool.wait_for(lambda name=name: tool.has_node(name), DISCOVERY_WAIT):
+            raise ToolError(f"Unknown node [{name}]")
+        tool.settle(0.5, 0.1)
         info = graph.node_info(name, session=tool.session)
         if info is None:
-            raise ToolError(f"Unknown node [{name}]")
+            raise ToolError(f"node [{name}] does not answer")
         pubs = sorted({(t.name, t.type) for t in info.publications})
         subs = sorted({(t.name, t.type) for t in info.subscriptions})
         srvs = sorted({s.name for s in info.services})

@@ -74,3 +74,8 @@ class Cli:
 @pytest.fixture
 def cli(ros_graph: RosGraph) -> Cli:  # noqa: F811 (the fixture imported above)
     return Cli(ros_graph)
+
+
+@pytest.fixture
+def cli_nocore(ros_graph_nocore: RosGraph) -> Cli:  # noqa: F811 (the fixture imported above)
+    return Cli(ros_graph_nocore)

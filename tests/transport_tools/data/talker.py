@@ -6,9 +6,9 @@ from std_msgs.msg import String
 
 
 def talker():
+    rospy.init_node("talker", anonymous=False)
     pub = rospy.Publisher("chatter", String, queue_size=10)
     pose = rospy.Publisher("pose", PoseStamped, queue_size=1, latch=True)
-    rospy.init_node("talker", anonymous=False)
     msg = PoseStamped()
     msg.header.frame_id = "base"
     msg.pose.position.x = 1.5
