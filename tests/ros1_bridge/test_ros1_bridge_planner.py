@@ -1,0 +1,67 @@
+"""The original planner-side pattern across the bridge: hrc_bridge's real planner process
+(``hrc-bridge supportive-controller``) drives an action provider that lives on the ROS 1 side.
+
+The ROS side is a small rospy stand-in for the C++ action provider and the TTS node: DoAction
+services of both arms (``/action_provider/service_left|right``) and ``/svox_tts/speech``, each call
+logged. The planner homes both arms, then maps its decisions onto DoAction calls and speech, all of
+which cross the bridge as raw TCPROS <-> zenoh service calls.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import oracle
+
+pytestmark = oracle.requires_ros1
+
+ROS_ROBOT = r"""
+import rospy
+from human_robot_collaboration_msgs.srv import DoAction, DoActionResponse
+from svox_tts.srv import Speech, SpeechResponse
+rospy.init_node("action_provider")
+def arm_server(arm):
+    def handle(req):
+        print("call", arm, req.action, list(req.objects), flush=True)
+        rospy.sleep(0.05)
+        return DoActionResponse(True, "")
+    return handle
+for arm in ("left", "right"):
+    rospy.Service("/action_provider/service_%s" % arm, DoAction, arm_server(arm))
+def say(req):
+    print("say", repr(req.string), flush=True)
+    return SpeechResponse(True, "", 0)
+rospy.Service("/svox_tts/speech", Speech, say)
+print("ready", flush=True)
+rospy.spin()
+"""
+
+OBJECTS_LEFT = {"table_top": 200, "leg_1": 150, "leg_2": 151, "leg_3": 152, "leg_4": 153}
+OBJECTS_RIGHT = {"screwdriver": 1, "screws_box": 2, "brackets_box": 3}
+
+
+def test_planner_drives_ros1_action_provider(ros1):
+    ros1.start_bridge()
+    robot = ros1.ros_python(ROS_ROBOT, "ros_robot")
+    robot.wait_output("ready", timeout=20)
+    params = ros1.graph.core.params
+    params.set("/action_provider/objects_left", OBJECTS_LEFT)
+    params.set("/action_provider/objects_right", OBJECTS_RIGHT)
+    argv = [sys.executable, "-m", "hrc_bridge", "supportive-controller", "--max-steps", "3",
+            "--service-timeout", "20", "--call-timeout", "20"]
+    planner = ros1.graph.spawn(argv, name="planner")
+    code = planner.wait(90)
+    out = planner.stdout()
+    calls = [ln.split(" ", 3)[1:] for ln in robot.stdout().splitlines() if ln.startswith("call ")]
+    assert sorted(map(tuple, calls[:2])) == [("left", "home", "[]"), ("right", "home", "[]")], robot.stdout()
+    steps = [ln for ln in out.splitlines() if ln.startswith("step ")]
+    assert len(steps) == 3, out + planner.stderr()
+    # every decision's robot call reached the ROS side, with the planner's own arguments, and its
+    # success came back as the observation 'none'
+    decisions = calls[2:2 + len(steps)]
+    assert len(decisions) == 3
+    for step, (arm, action, objects) in zip(steps, decisions, strict=True):
+        assert f"[{arm} {action} {objects}: ok]" in step and "-> none" in step
+    assert "aborting: no end after 3 decisions" in out
+    assert code == 1  # the --max-steps abort, after homing both arms again
+    assert sorted(map(tuple, calls[5:])) == [("left", "home", "[]"), ("right", "home", "[]")]
