@@ -19,7 +19,6 @@
 
 from __future__ import annotations
 
-import bisect
 import random
 from collections import Counter
 from collections.abc import Callable, Sequence
@@ -111,14 +110,21 @@ def particle_successor(model: SupportivePOMDP, particles: Sequence[int], a: int,
     """The original's rejection-sampled successor belief, drawn from its exact law (see module doc)."""
     counts = Counter(particles)
     k = len(particles)
-    comp_w: list[float] = []
-    comps: list[tuple[list[int], list[float], float]] = []
+    cache = model.__dict__.setdefault("_successor_cache", {})
+    parts_s: list[np.ndarray] = []
+    parts_w: list[np.ndarray] = []
+    p_acc = 0.0
     for s, c in counts.items():
-        d = model.outcome_distribution(s, a).get(o)
-        if d is not None and d[2] > 0.0:
-            comp_w.append(c * d[2] / k)
-            comps.append(d)
-    p_acc = sum(comp_w)
+        key = (s, a, o)
+        got = cache.get(key)
+        if got is None:
+            d = model.outcome_distribution(s, a).get(o)
+            got = None if d is None else (np.asarray(d[0], dtype=np.int64), np.diff([0.0, *d[1]]), d[2])
+            cache[key] = got if got is not None else ()
+        if got:
+            parts_s.append(got[0])
+            parts_w.append(got[1] * (c / k))
+            p_acc += got[2] * c / k
     if p_acc <= 0.0:
         raise MaxSamplesReached(f"no particle explains '{model.observations[o]}' after "
                                 f"'{model.actions[a]}'")
@@ -129,21 +135,13 @@ def particle_successor(model: SupportivePOMDP, particles: Sequence[int], a: int,
         if n_acc == 0:
             raise MaxSamplesReached(f"no particle explains '{model.observations[o]}' after "
                                     f"'{model.actions[a]}'")
-    cum_w = []
-    acc = 0.0
-    for w in comp_w:
-        acc += w
-        cum_w.append(acc)
-    bis = bisect.bisect_right
-    last = len(comps) - 1
-    out = []
-    for _ in range(n_acc):
-        j = min(bis(cum_w, rnd() * acc), last)
-        states, cum, tot = comps[j]
-        out.append(states[min(bis(cum, rnd() * tot), len(states) - 1)])
-    while len(out) < n_particles:  # the original's filler: resample the accepted ones
-        out.append(out[int(rnd() * n_acc)])
-    return out
+    states = np.concatenate(parts_s) if len(parts_s) > 1 else parts_s[0]
+    cum = np.cumsum(np.concatenate(parts_w) if len(parts_w) > 1 else parts_w[0])
+    idx = np.searchsorted(cum, gen.random(n_acc) * cum[-1], side="right")
+    out = states[np.minimum(idx, len(states) - 1)]
+    if n_acc < n_particles:  # the original's filler: resample the accepted ones
+        out = np.concatenate([out, out[gen.integers(0, n_acc, n_particles - n_acc)]])
+    return out.tolist()
 
 
 def rejection_successor(step: Callable[[int, int], tuple[int, int, float]], particles: Sequence[int],

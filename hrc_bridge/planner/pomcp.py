@@ -65,7 +65,13 @@ from typing import Any
 
 import numpy as np
 
-from hrc_bridge.planner.belief import ExactFilter, MaxSamplesReached, histogram, particle_successor
+from hrc_bridge.planner.belief import (
+    ExactFilter,
+    MaxSamplesReached,
+    histogram,
+    particle_successor,
+    rejection_successor,
+)
 from hrc_bridge.planner.htm import HTM, load_task
 from hrc_bridge.planner.supportive import (
     A_ASK,
@@ -96,6 +102,7 @@ class PlannerConfig:
     rollout: str = "task"  # 'task' or 'uniform'
     rollout_iterations: int = 1
     alpha: float = 0.001  # faithful value averages: recency weight
+    successor: str = "exact-law"  # faithful node beliefs: 'exact-law' or the literal 'rejection'
     belief: str = "exact"  # default mode's real belief: 'exact' or 'particles'
     backup: str = "mean"  # default mode: 'mean' (POMCP) or 'max'
     prune: float = 0.03  # default mode: drop actions that are pointless with this probability
@@ -111,6 +118,8 @@ class PlannerConfig:
             raise ValueError(f"horizon_type must be 'transitions' or 'htm', not {self.horizon_type!r}")
         if self.rollout not in ("task", "uniform"):
             raise ValueError(f"rollout must be 'task' or 'uniform', not {self.rollout!r}")
+        if self.successor not in ("exact-law", "rejection"):
+            raise ValueError(f"successor must be 'exact-law' or 'rejection', not {self.successor!r}")
         if self.belief not in ("exact", "particles"):
             raise ValueError(f"belief must be 'exact' or 'particles', not {self.belief!r}")
         for name in ("iterations", "n_particles", "horizon", "max_steps", "rollout_iterations"):
@@ -177,7 +186,7 @@ class POMCP:
         self.n_simulations = 0
         self.n_simulator_calls = 0
         self.n_depletions = 0  # faithful: successor beliefs that could not be built
-        self.filter = ExactFilter(model)
+        self.filter = shared_filter(model)
         # The default search plans on the model without the exogenous flips (the paper's "remove
         # part of the randomness" of the planning model): they are rare, unobservable events the
         # robot cannot act on, and they drown differences of one action's cost in noise. The real
@@ -353,7 +362,7 @@ class POMCP:
             child = chd.get(o)
             if child is None:
                 try:
-                    belief = particle_successor(m, node.particles, a, o, cfg.n_particles, rnd, self.gen)
+                    belief = self._successor(node.particles, a, o)
                 except MaxSamplesReached:
                     self.n_depletions += 1
                     tail = 0.0
@@ -374,6 +383,12 @@ class POMCP:
             nd.total = (nd.total + ret) * (1 - alpha) + alpha * (nd.n + 1) * ret
             nd.n += 1
         self.n_simulator_calls += calls
+
+    def _successor(self, particles: list[int], a: int, o: int) -> list[int]:
+        cfg = self.config
+        if cfg.successor == "rejection":
+            return rejection_successor(self._step, particles, a, o, cfg.n_particles, self.rng)
+        return particle_successor(self.model, particles, a, o, cfg.n_particles, self._rnd, self.gen)
 
     def _rollout_faithful(self, node: _Node, hz: int, reached_final: bool) -> tuple[float, int]:
         if hz <= 0 or reached_final:
@@ -601,7 +616,7 @@ class POMCP:
         child = chd.get(o) if chd is not None else None
         if cfg.faithful:
             if child is None:
-                belief = particle_successor(m, prev.particles, a, o, cfg.n_particles, self._rnd, self.gen)
+                belief = self._successor(prev.particles, a, o)
                 child = _Node(m.n_actions, belief)
                 if chd is None:
                     prev.ch[a] = {}
@@ -653,6 +668,14 @@ class POMCP:
 
     def htm_belief(self) -> dict[str, float]:
         return self.model.htm_leaf_marginal(self.real_belief())
+
+
+def shared_filter(model: SupportivePOMDP) -> ExactFilter:
+    """The exact filter of ``model``, built once per model (its tables are read-only)."""
+    f = model.__dict__.get("_exact_filter")
+    if f is None:
+        f = model.__dict__["_exact_filter"] = ExactFilter(model)
+    return f
 
 
 def _useful_actions(model: SupportivePOMDP) -> list[list[int]]:

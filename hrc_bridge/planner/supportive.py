@@ -410,19 +410,37 @@ class SupportivePOMDP:
         got = self._outcome_cache.get(key)
         if got is not None:
             return got
-        acc: dict[int, dict[int, float]] = {}
-        for mask, pm in self.tables().noise:
-            for po, s2, o, _ in self.effects(a, s ^ mask):
-                d = acc.setdefault(o, {})
-                d[s2] = d.get(s2, 0.0) + pm * po
-        res = {}
-        for o, d in acc.items():
-            states = sorted(d)
-            c, cum = 0.0, []
-            for x in states:
-                c += d[x]
-                cum.append(c)
-            res[o] = (states, cum, c)
+        t = self.tables()
+        n = self.n_states
+        pfl, sfl, ofl, rst = t.p_first, t.s_first, t.o_first, t.rest
+        acc: dict[int, float] = {}
+        for mask, pm in t.noise:
+            i = key - s + (s ^ mask)
+            pf = pfl[i]
+            k = ofl[i] * n + sfl[i]
+            acc[k] = acc.get(k, 0.0) + pm * pf
+            r = rst[i]
+            if r:
+                prev = 0.0
+                for c, s2, o, _ in r:
+                    c = 1.0 if c > 1.0 else c
+                    k = o * n + s2
+                    acc[k] = acc.get(k, 0.0) + pm * (c - prev) * (1.0 - pf)
+                    prev = c
+        res: dict[int, tuple[list[int], list[float], float]] = {}
+        for k in sorted(acc):
+            w = acc[k]
+            if w <= 0.0:
+                continue
+            o, s2 = divmod(k, n)
+            entry = res.get(o)
+            if entry is None:
+                res[o] = ([s2], [w], w)
+            else:
+                states, cum, tot = entry
+                states.append(s2)
+                cum.append(tot + w)
+                res[o] = (states, cum, tot + w)
         self._outcome_cache[key] = res
         return res
 

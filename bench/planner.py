@@ -1,0 +1,169 @@
+"""Planner speed: faithful and default POMCP against the original's figures (planner.md 5.3-5.5).
+
+Run: ``python bench/planner.py [--quick]``. Everything is process CPU time (``time.process_time``),
+the metric of the spec, measured in this one run on this machine; ratios are printed against the
+spec's figures for the original code and against the faithful mode measured here.
+
+1. Raw simulator (one ``sample_transition``): spec 73 150 calls per CPU-second.
+2. Faithful mode on the live model (20 iterations, 200 particles, HTM horizon 3, c = 50, 2000
+   warm-up simulations, four episodes seeded 1000 + k): simulations per CPU-second (spec 107.0) and
+   CPU ms per decision (spec 186.8). Twice: with the node beliefs drawn from the rejection
+   sampler's exact law (the faithful default) and with the literal rejection sampler.
+3. Faithful mode at the paper's settings (1000 iterations, 150 particles, 20 transitions) on the
+   multitask ``sequence`` model: CPU s per decision (spec 5.8-7.3 s).
+4. Default mode: CPU ms per decision on the live task (goal < 50 ms) and at the settings that
+   give the paper-quality returns on the multitask tasks (goal < 100 ms), with those returns.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import numpy as np
+
+from hrc_bridge.planner import evaluation as ev
+from hrc_bridge.planner import htm, pomcp
+from hrc_bridge.planner import supportive as sp
+
+SPEC = {"raw_calls_per_cpu_s": 73150.0, "live_sims_per_cpu_s": 107.0, "live_ms_per_decision": 186.8,
+        "live_warmup_cpu_s": 25.1, "paper_s_per_decision": (5.8, 7.3)}
+
+
+def raw_simulator(n: int) -> float:
+    m = sp.SupportivePOMDP(htm.load_task("live"), sp.live_params(), faithful=True)
+    import random
+
+    rng = random.Random(0)
+    step = m.make_step(rng.random)
+    acts = [int(rng.random() * m.n_actions) for _ in range(4096)]
+    s = m.sample_start(rng.random)
+    final = m.htm_final
+    t0 = time.process_time()
+    for i in range(n):
+        s, _, _ = step(s, acts[i & 4095])
+        if s >> m.shift_htm == final:
+            s = m.sample_start(rng.random)
+    return n / (time.process_time() - t0)
+
+
+def live_faithful(successor: str, episodes: int) -> dict[str, float]:
+    m = sp.SupportivePOMDP(htm.load_task("live"), sp.live_params(), faithful=True)
+    cpu, sims, warm = [], 0, []
+    for k in range(episodes):
+        cfg = pomcp.PlannerConfig.live(faithful=True, seed=1000 + k, successor=successor)
+        p = pomcp.POMCP(m, cfg)
+        t0 = time.process_time()
+        p.search(cfg.warmup)
+        warm.append(time.process_time() - t0)
+        rs = np.random.RandomState(1000 + k)
+        s = m.world_start(rs)
+        for _ in range(150):
+            t0 = time.process_time()
+            a = p.get_action()
+            cpu.append(time.process_time() - t0)
+            sims += cfg.iterations
+            s, o, _ = m.world_step(s, a, rs)
+            try:
+                p.step(a, o)
+            except pomcp.MaxSamplesReached:
+                break
+            if m.is_final(s):
+                break
+    total = sum(cpu)
+    return {"decisions": len(cpu), "ms_per_decision": 1000 * total / len(cpu),
+            "ms_p90": 1000 * float(np.percentile(cpu, 90)), "sims_per_cpu_s": sims / total,
+            "warmup_cpu_s": float(np.mean(warm))}
+
+
+def paper_faithful(decisions: int) -> dict[str, float]:
+    m = sp.SupportivePOMDP(htm.load_task("sequence"), sp.multitask_params("sequence"), faithful=True)
+    cfg = pomcp.PlannerConfig.original(seed=1)
+    p = pomcp.POMCP(m, cfg)
+    t0 = time.process_time()
+    p.search(cfg.warmup)
+    warm = time.process_time() - t0
+    rs = np.random.RandomState(100000)
+    s = m.world_start(rs)
+    cpu = []
+    for _ in range(decisions):
+        t0 = time.process_time()
+        a = p.get_action()
+        cpu.append(time.process_time() - t0)
+        s, o, _ = m.world_step(s, a, rs)
+        p.step(a, o)
+    return {"decisions": decisions, "s_per_decision": float(np.mean(cpu)), "warmup_cpu_s": warm,
+            "sims_per_cpu_s": cfg.iterations * decisions / sum(cpu)}
+
+
+def default_live(episodes: int) -> dict[str, float]:
+    cpu = []
+    for job in ev.live_jobs(False, pomcp.PlannerConfig.live(seed=1)):
+        res = ev.run_job(job, episodes, jobs=1)
+        cpu += [c for e in res["episodes_detail"] for c in e["decision_cpu_s"]]
+    return {"decisions": len(cpu), "ms_per_decision": 1000 * float(np.mean(cpu)),
+            "ms_p90": 1000 * float(np.percentile(cpu, 90))}
+
+
+def default_paper(episodes: int) -> list[dict[str, float]]:
+    out = []
+    cfg = pomcp.PlannerConfig(seed=1)
+    for job in ev.multitask_jobs(False, cfg, policies=["pomcp"]):
+        res = ev.run_job(job, episodes, jobs=1)
+        out.append({"task": job.task, "episodes": episodes, "mean_return": res["mean"],
+                    "ms_per_decision": res["decision_cpu_ms_mean"], "ms_p90": res["decision_cpu_ms_p90"]})
+    return out
+
+
+def main(argv: list[str]) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="fewer episodes and decisions")
+    args = ap.parse_args(argv)
+    q = args.quick
+    print("planner benchmark (process CPU time; the machine may be shared)\n")
+
+    raw = raw_simulator(100_000 if q else 400_000)
+    print(f"raw simulator: {raw:,.0f} calls/CPU-s   (original {SPEC['raw_calls_per_cpu_s']:,.0f}: "
+          f"x{raw / SPEC['raw_calls_per_cpu_s']:.1f})\n")
+
+    print("faithful POMCP, live model (20 it/decision, 200 particles, HTM horizon 3, c 50, warm-up 2000):")
+    lf = live_faithful("exact-law", 1 if q else 4)
+    lr = live_faithful("rejection", 1)
+    for name, r in (("exact-law beliefs (faithful default)", lf), ("literal rejection sampler", lr)):
+        sims_x = r["sims_per_cpu_s"] / SPEC["live_sims_per_cpu_s"]
+        ms_x = SPEC["live_ms_per_decision"] / r["ms_per_decision"]
+        print(f"  {name:<38} {r['sims_per_cpu_s']:8.0f} sims/CPU-s (x{sims_x:.0f}"
+              f" vs original {SPEC['live_sims_per_cpu_s']:.0f})   {r['ms_per_decision']:6.2f} ms/decision "
+              f"(original {SPEC['live_ms_per_decision']:.0f}: x{ms_x:.0f})"
+              f"   warm-up {r['warmup_cpu_s']:.2f} s (original {SPEC['live_warmup_cpu_s']:.1f})"
+              f"   [{r['decisions']} decisions]")
+    print(f"  exact-law vs literal rejection, same run: x{lf['sims_per_cpu_s'] / lr['sims_per_cpu_s']:.2f}\n")
+
+    pf = paper_faithful(3 if q else 8)
+    lo, hi = SPEC["paper_s_per_decision"]
+    print("faithful POMCP, paper settings (sequence, 1000 it, 150 particles, 20 transitions):")
+    print(f"  {pf['s_per_decision'] * 1000:8.1f} ms/decision (original {lo}-{hi} s: "
+          f"x{lo / pf['s_per_decision']:.0f}-{hi / pf['s_per_decision']:.0f})   "
+          f"{pf['sims_per_cpu_s']:.0f} sims/CPU-s   warm-up {pf['warmup_cpu_s']:.2f} s "
+          f"(original 17-22 s)\n")
+
+    dl = default_live(1)
+    print("default planner, live task (500 it/decision, exact belief), conditions A and B:")
+    print(f"  {dl['ms_per_decision']:8.1f} ms/decision (p90 {dl['ms_p90']:.1f})   goal < 50 ms: "
+          f"{'met' if dl['ms_per_decision'] < 50 else 'NOT met'}   vs faithful live here "
+          f"x{lf['ms_per_decision'] / dl['ms_per_decision']:.2f}, vs original "
+          f"x{SPEC['live_ms_per_decision'] / dl['ms_per_decision']:.0f}\n")
+
+    print("default planner at paper quality (1000 it/decision), multitask tasks:")
+    for r in default_paper(2 if q else 4):
+        print(f"  {r['task']:<12} {r['ms_per_decision']:8.1f} ms/decision (p90 {r['ms_p90']:.1f})  "
+              f"goal < 100 ms: {'met' if r['ms_per_decision'] < 100 else 'NOT met'}   vs original "
+              f"x{lo * 1000 / r['ms_per_decision']:.0f}-{hi * 1000 / r['ms_per_decision']:.0f}   "
+              f"vs faithful paper settings here x{pf['s_per_decision'] * 1000 / r['ms_per_decision']:.0f}"
+              f"   mean return {r['mean_return']:.1f} over {r['episodes']} episodes")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
