@@ -344,6 +344,9 @@ def main(argv: list[str] | None = None) -> int:
         p50, p99 = _percentiles(res["lat"])
         record(impl, f"service{label} p50 ms", p50)
         record(impl, f"service{label} p99 ms", p99)
+        if impl == "hrc_bridge":  # one code path for persistent and default proxies: no connection set-up
+            for metric, value in ((" (new conn) p50 ms", p50), (" (new conn) p99 ms", p99)):
+                results.setdefault(f"service{metric}", {})[impl] = value
 
     print(f"transport bench: {args.small} small msgs, {args.images} images, {args.calls} calls", flush=True)
     only = set(args.only or ["small", "image", "service"])
@@ -389,8 +392,9 @@ def main(argv: list[str] | None = None) -> int:
             else:
                 ratios += f"{'-':>10}"
         print(f"{metric:<30}{cells}{ratios}")
-    print("(ratios: how many times better hrc_bridge is; < 1 means slower. rospy 'service (new conn)' is the"
-          " default non-persistent proxy)")
+    print("(ratios: how many times better hrc_bridge is; < 1 means slower. 'service' compares with rospy's"
+          " persistent proxy, 'service (new conn)' with its default proxy, which connects per call; an"
+          " hrc_bridge proxy is the same either way)")
     hrc = {m: r.get("hrc_bridge", 0.0) for m, r in results.items()}
     print("\ngoals: service p50 < 0.5 ms: {}; >= 30,000 small msgs/s: {}; >= 300 MB/s images: {}".format(
         "met" if hrc.get("service p50 ms", 9) < 0.5 else "NOT met",

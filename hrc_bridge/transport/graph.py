@@ -165,14 +165,16 @@ def system_state(*, session: zenoh.Session | None = None, timeout: float = DEFAU
     return tuple([[n, sorted(v)] for n, v in sorted(groups[k].items())] for k in ("pub", "sub", "srv"))
 
 
-WatchCallback = Callable[[str, TopicInfo | ServiceInfo], None]
+WatchCallback = Callable[[str, Any], None]
 
 
 class Watcher:
     """Calls ``callback(event, info)`` with ``event`` in ``"added"``/``"removed"`` for endpoints of ``kind``.
 
-    Already-present endpoints are reported as ``"added"`` first. For ``"added"`` publications the
-    definition is resolved before the call (on the watcher's own thread, never a zenoh thread).
+    ``kind``: ``pub``/``sub`` (``info`` is a ``TopicInfo``), ``srv`` (``ServiceInfo``), ``*`` (all three)
+    or ``node`` (``NodeInfo`` with name and pid only). Already-present ones are reported as
+    ``"added"`` first. For ``"added"`` publications the definition is resolved before the call (on
+    the watcher's own thread, never a zenoh thread).
     """
 
     def __init__(self, callback: WatchCallback, kind: str = "pub", *,
@@ -183,8 +185,9 @@ class Watcher:
         self._timeout = timeout
         self._closed = False
         self._defs: dict[str, dict[tuple, str]] = {}
+        selector = f"{keys.LV_PREFIX}/node/**" if kind == "node" else keys.endpoint_query(kind)
         self._sub = self._session.liveliness().declare_subscriber(
-            keys.endpoint_query(kind), zenoh.handlers.FifoChannel(4096), history=True)
+            selector, zenoh.handlers.FifoChannel(4096), history=True)
         self._thread = threading.Thread(target=self._run, name="hrc-graph-watch", daemon=True)
         self._thread.start()
 
@@ -209,8 +212,12 @@ class Watcher:
             if tok is None or self._closed:
                 continue
             added = sample.kind == zenoh.SampleKind.PUT
-            if tok.kind == "srv":
-                info: TopicInfo | ServiceInfo = ServiceInfo(tok.name, tok.type, tok.md5sum, tok.node)
+            if (tok.kind == "node") != (self._kind == "node"):
+                continue
+            if tok.kind == "node":
+                info: TopicInfo | ServiceInfo | NodeInfo = NodeInfo(tok.node, tok.pid)
+            elif tok.kind == "srv":
+                info = ServiceInfo(tok.name, tok.type, tok.md5sum, tok.node)
             else:
                 definition = self._definition(tok) if added and tok.kind == "pub" else ""
                 info = TopicInfo(tok.name, tok.type, tok.md5sum, definition, tok.latched, tok.node)

@@ -180,13 +180,16 @@ class Publisher:
         Kept up to date by a Zenoh matching listener, so the check is an attribute read.
         """
         if self._matching is None:
-            state = [bool(self._pub.matching_status.matching)]
+            state = [False]
 
             def update(status: Any) -> None:
                 state[0] = bool(status.matching)
 
-            self._matching_listener = self._pub.declare_matching_listener(direct(update))
-            state[0] = bool(self._pub.matching_status.matching)
+            try:
+                self._matching_listener = self._pub.declare_matching_listener(direct(update))
+                state[0] = bool(self._pub.matching_status.matching)
+            except Exception:  # a publisher kind without matching status: ask the graph instead
+                return self.get_num_connections() > 0
             self._matching = state
         return self._matching[0]
 

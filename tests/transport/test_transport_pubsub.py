@@ -177,3 +177,32 @@ def test_wait_for_message_and_queue_size(ros_graph):
     assert rospy.wait_for_message("/state", String, timeout=10).data == "state-2"
     assert ["/state", "std_msgs/String"] in rospy.get_published_topics()
     assert Header._has_header is False
+
+
+def test_subscriber_queue_size_drops_oldest(ros_graph):
+    rospy.init_node("slow_reader", anonymous=True)
+    got: list = []
+
+    def slow(m) -> None:
+        got.append(int(m.data))
+        time.sleep(0.1)
+
+    rospy.Subscriber("/burst", Int32, slow, queue_size=1)
+    writer = ros_graph.python(
+        """
+import time
+from hrc_bridge import rospy
+from hrc_bridge.msgs.std_msgs.msg import Int32
+rospy.init_node("burst")
+pub = rospy.Publisher("/burst", Int32, queue_size=100)
+while pub.get_num_connections() == 0:
+    time.sleep(0.01)
+time.sleep(0.2)
+for i in range(100):
+    pub.publish(Int32(i))
+print("sent", flush=True)
+time.sleep(3)
+""", name="burst")
+    writer.wait_output("sent")
+    ros_graph.wait_for(lambda: got and got[-1] == 99, 10, "the newest message")
+    assert len(got) < 20 and got == sorted(got)
