@@ -6,7 +6,10 @@ the reply the response body). Errors keep their meaning on each side:
 - ROS -> zenoh: the ROS server's error text is sent as ``reply_err``, which hrc_bridge clients
   raise as ``ServiceException`` (zenoh-bridge-ros1 sends it as a plain reply, which our clients also
   understand). Each query is served on its own thread, so long robot actions (``DoAction`` takes
-  seconds) never block one another; each call is bounded by the bridge's service timeout.
+  seconds) never block one another; each call is bounded by the bridge's service timeout. Like an
+  hrc_bridge server, the mirror publishes each call on ``<service>/request`` and
+  ``<service>/response`` while someone subscribes, so ``hrc-bridge bag record -a`` records the
+  calls to ROS services too (for services whose types we bundle).
 - zenoh -> ROS: a ``rospy.Service`` with a raw service class forwards the request with a zenoh
   ``get``; an ``reply_err`` becomes a ``rospy.ServiceException``, so ``rosservice call`` prints it.
 """
@@ -22,6 +25,7 @@ from hrc_bridge import msg as _msg
 from hrc_bridge.ros1_bridge.tcpros import ServiceCallError
 from hrc_bridge.ros1_bridge.topics import known_definition
 from hrc_bridge.transport import keys
+from hrc_bridge.transport.topics import Publisher
 
 # rospy prefixes handler errors with this; hrc_bridge servers already did
 _ROSPY_PREFIX = "service cannot process request: "
@@ -66,8 +70,16 @@ class RosToZenohService:
         node = ctx.node
         self.key = keys.data_key(type_name, md5sum, name, node.bridge_ns)
         self._queryable = node.session.declare_queryable(self.key, self._on_query)
-        self._uid = node.register("srv", name, type_name, md5sum, service_definition(type_name, md5sum),
-                                  beacon="srv")
+        definition = service_definition(type_name, md5sum)
+        self._uid = node.register("srv", name, type_name, md5sum, definition, beacon="srv")
+        # service traffic on <name>/request and <name>/response, as hrc_bridge servers publish it
+        # (only for services we know: the halves' md5s and definitions come from our definitions)
+        self._mirrors: list[Publisher] = []
+        if definition:
+            for suffix in ("Request", "Response"):
+                half = type_name + suffix
+                cls = _msg.any_msg_class(half, _msg.md5sum(half), _msg.full_text(half))
+                self._mirrors.append(Publisher(f"{name}/{suffix.lower()}", cls, node=node))
         ctx.log(f"ROS -> zenoh: service {name} [{type_name}]")
 
     def _on_query(self, query: zenoh.Query) -> None:
@@ -86,6 +98,9 @@ class RosToZenohService:
                 return
             query.reply(query.key_expr, body)
             self.calls += 1
+            for pub, data in zip(self._mirrors, (request, body), strict=False):
+                if pub.has_subscribers():
+                    pub.publish_bytes(data)
         except Exception as exc:  # zenoh refused the reply (query expired, session closing)
             if not self._closed:
                 print(f"[ros1-bridge] service {self.name}: {exc}")
@@ -94,6 +109,8 @@ class RosToZenohService:
 
     def close(self) -> None:
         self._closed = True
+        for pub in self._mirrors:
+            pub.unregister()
         self.ctx.node.unregister(self._uid)
         try:
             self._queryable.undeclare()

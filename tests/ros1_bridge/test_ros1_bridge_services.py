@@ -106,6 +106,11 @@ def test_hrc_client_drives_rospy_action_provider(ros1):
     provider = ros1.ros_python(ROS_ACTION_PROVIDER, "action_provider")
     provider.wait_output("ready", timeout=20)
     node = Node("supportive_controller")
+    traffic: list = []  # service calls are visible as topics, as an hrc_bridge server shows them
+    Subscriber("/action_provider/service_left/request", DoAction._request_class,
+               lambda m: traffic.append(("request", m.action, list(m.objects))), node=node)
+    Subscriber("/action_provider/service_left/response", DoAction._response_class,
+               lambda m: traffic.append(("response", m.success)), node=node)
     for arm in ("left", "right"):
         wait_for_service(f"/action_provider/service_{arm}", timeout=20, node=node)
     states: list = []
@@ -123,6 +128,12 @@ def test_hrc_client_drives_rospy_action_provider(ros1):
     with pytest.raises(ServiceException, match="cannot explode"):
         left("explode", [])
     wait_for(lambda: ("DONE", "get", "4") in states, 10, "ArmState DONE of the left arm")
+    wait_for(lambda: len(traffic) >= 4, 10, "service traffic topics")
+    time.sleep(0.2)
+    # the left arm's successful calls, each once; the failed one is not a response
+    requests = [t for t in traffic if t[0] == "request"]
+    assert requests == [("request", "list_actions", []), ("request", "get", [4])]
+    assert [t for t in traffic if t[0] == "response"] == [("response", True)] * 2
     assert ("WORKING", "get", "4") in states
     assert states.index(("WORKING", "get", "4")) < states.index(("DONE", "get", "4"))
 
