@@ -110,3 +110,39 @@ def test_service_md5_mismatch_is_named(ros_graph):
         raise AssertionError("call with the wrong md5 succeeded")
     assert json.dumps(ros_graph.core.params.get("/run_id"))
     assert isinstance(zenoh.KeyExpr(STRING_KEY), zenoh.KeyExpr)
+
+
+def test_zenoh_config_file_points_nodes_at_a_router(ros_graph_nocore, tmp_path):
+    """The documented multi-host set-up: a router (``core --router``) and clients from a config file."""
+    from hrc_bridge.testing.graph import free_port
+
+    g = ros_graph_nocore
+    port = free_port()
+    endpoint = f"tcp/127.0.0.1:{port}"
+    g.spawn([sys.executable, "-m", "hrc_bridge", "core", "--router", "--listen", endpoint],
+            name="router").wait_output("parameter server up")
+    config = tmp_path / "client.json5"
+    config.write_text(json.dumps({"mode": "client", "connect": {"endpoints": [endpoint]},
+                                  "scouting": {"multicast": {"enabled": False}}}))
+    env = {"HRC_BRIDGE_ZENOH_CONFIG": str(config), "HRC_BRIDGE_ZENOH_PORT": str(free_port())}
+    listener = g.python(
+        """
+from hrc_bridge import rospy
+from hrc_bridge.msgs.std_msgs.msg import String
+rospy.init_node("far_listener")
+print("param", rospy.get_param("/rosdistro").strip(), flush=True)
+print("got", rospy.wait_for_message("/far", String, timeout=20).data, flush=True)
+""", name="far_listener", env=env)
+    listener.wait_output("param noetic")
+    g.python(
+        """
+import time
+from hrc_bridge import rospy
+from hrc_bridge.msgs.std_msgs.msg import String
+rospy.init_node("far_talker")
+pub = rospy.Publisher("/far", String, latch=True)
+pub.publish(String("through the router"))
+time.sleep(20)
+""", name="far_talker", env=env)
+    assert listener.wait(25) == 0, listener.stderr()
+    assert "got through the router" in listener.stdout()
