@@ -127,7 +127,7 @@ def bench_aruco_accuracy(distances, tilts, rolls) -> None:
 
 def bench_hsv_accuracy(distances, tilts, rolls) -> None:
     print(f"== HSV pose error vs ground truth (top face centre; tilts {list(tilts)}, rolls {list(rolls)}) ==")
-    print("object              distance | corners | found |  pos mm mean  max | normal deg mean  max")
+    print("object                 distance | corners | found |  pos mm mean  max | normal deg mean  max")
     with Scene(camera=baxter_hand_camera("right")) as scene:
         objects = {
             n: scene.add_object(n, xy, yaw)
@@ -137,34 +137,37 @@ def bench_hsv_accuracy(distances, tilts, rolls) -> None:
                 ("brackets_box", (-0.45, 0), -30),
             )
         }
-        # an open box (5 mm walls): erode x2 wipes its rims at oblique views (see hsv.py)
-        objects["screws_box (open)"] = scene.add_object("screws_box", (0.0, 0.6), 10, open_top=True)
-        dets = {
-            m: HSVDetector(scene.camera, area_threshold=250, corner_method=m) for m in ("polygon", "rect")
-        }
-        for name, top in objects.items():
-            for d in distances:
-                frames = []
-                for tilt, roll in itertools.product(tilts, rolls):
-                    T = camera_pose(top[:3, 3], d, tilt, 30, roll)
-                    frames.append((np.ascontiguousarray(scene.render(T)[:, :, ::-1]), np.linalg.inv(T) @ top))
-                for method, det in dets.items():
-                    pos, normal, found = [], [], 0
-                    for bgr, truth in frames:
-                        res = [o for o in det.detect(bgr) if o.name == name.split(" ")[0]]
-                        if res:
-                            found += 1
-                            Tc = res[0].T_camera_object
-                            pos.append(float(np.linalg.norm(Tc[:3, 3] - truth[:3, 3])) * 1000)
-                            normal.append(
-                                math.degrees(math.acos(min(1.0, abs(float(Tc[:3, 2] @ truth[:3, 2])))))
-                            )
-                    label = "lines" if method == "polygon" else "minrect"
-                    print(
-                        f"{name:19s}  {d:4.2f} m | {label:7s} | {found:2d}/{len(frames):2d} |"
-                        f"      {_summary(pos)} |          {_summary(normal)}"
-                    )
+        _hsv_rows(scene, objects, distances, tilts, rolls)
+    # open boxes (rims of 5 and 10 mm walls): erode x2 wipes thin rims at oblique views (hsv.py)
+    for wall in (0.005, 0.010):
+        with Scene(camera=baxter_hand_camera("right")) as scene:
+            top = scene.add_object("screws_box", (0.0, 0.0), 10, open_top=True, wall=wall)
+            _hsv_rows(scene, {f"screws_box open {wall * 1000:.0f}mm": top}, distances, tilts, rolls)
     print()
+
+
+def _hsv_rows(scene, objects, distances, tilts, rolls) -> None:
+    dets = {m: HSVDetector(scene.camera, area_threshold=250, corner_method=m) for m in ("polygon", "rect")}
+    for name, top in objects.items():
+        for d in distances:
+            frames = []
+            for tilt, roll in itertools.product(tilts, rolls):
+                T = camera_pose(top[:3, 3], d, tilt, 30, roll)
+                frames.append((np.ascontiguousarray(scene.render(T)[:, :, ::-1]), np.linalg.inv(T) @ top))
+            for method, det in dets.items():
+                pos, normal, found = [], [], 0
+                for bgr, truth in frames:
+                    res = [o for o in det.detect(bgr) if o.name == name.split(" ")[0]]
+                    if res:
+                        found += 1
+                        Tc = res[0].T_camera_object
+                        pos.append(float(np.linalg.norm(Tc[:3, 3] - truth[:3, 3])) * 1000)
+                        normal.append(math.degrees(math.acos(min(1.0, abs(float(Tc[:3, 2] @ truth[:3, 2]))))))
+                label = "lines" if method == "polygon" else "minrect"
+                print(
+                    f"{name:22s}  {d:4.2f} m | {label:7s} | {found:2d}/{len(frames):2d} |"
+                    f"      {_summary(pos)} |          {_summary(normal)}"
+                )
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -47,12 +47,11 @@ position error at a 20-40 deg view tilt was 10-80 mm; without, under 10 mm (benc
 ``create_object_body`` makes the box bodies.
 
 Open boxes: give them walls of 10 mm or more, or render them closed. The rims of 4-5 mm walls are
-2-6 px wide at 25-50 cm, and the original's erode x2 wipes them at oblique views (and everywhere
-at 50 cm); the lit floor inside, 5-7 cm lower and partly hidden by the walls, is then taken for the
-top face: 10-60 mm errors at 20-40 deg of tilt (sim.Scene.add_object(open_top=True); bench/vision.py
-"screws_box (open)"), 115 mm in depth on the robot's 4 mm-walled boxes seen from the right pool
-pose. With 10 mm walls the error is under 1.5 mm at the same views; a lid of the box colour in the
-render scene (the camera's view only) works too.
+2-6 px wide at 25-50 cm, and the original's erode x2 wipes them; the lit floor inside, 5-7 cm lower
+and partly hidden by the walls, is then taken for the top face. Measured (bench/vision.py, "screws_box
+open"): 5 mm walls, max error 6-8 mm at 15-25 cm but 80-110 mm at 35-60 cm; 10 mm walls, under
+1.5 mm up to 45 cm. The robot's 4 mm-walled boxes seen from the right pool pose (51 cm) came out
+115 mm too deep. A lid of the box colour in the render scene (the camera's view only) works too.
 """
 
 from __future__ import annotations
