@@ -171,6 +171,7 @@ class ArmController:
         self._pending_reply: tuple[float, Request] | None = None
         self._upper_presses = 0
         self._slip = False
+        self.step = ""  # the step of the running action (for failure logs)
         self.publish(START, "", "")
 
     # listings -----------------------------------------------------------------------------------
@@ -269,6 +270,7 @@ class ArmController:
         # G13 fix: detections are those of this action; the original kept the visible ids of earlier
         # actions (an empty detector message does not clear them) and picked blindly at stale poses
         self.perception.reset()
+        self.step = "start"
         self.set_state(WORKING)
         fn = self.actions.get(request.action)
         if fn is None:
@@ -283,6 +285,8 @@ class ArmController:
             ok = False
         self.set_state(DONE if ok else ERROR)
         self.arm.killed = False
+        if not ok:
+            self.robot.log(f"{self.side} {request.action} {request.objects}: {self.sub_state} (at step '{self.step}')")
         self._pending_reply = (max(self.robot.time, t_request + REPLY_DELAY), request)
         if not ok and recovery and request.action not in (ACTION_HOME, ACTION_RELEASE):
             yield from self._recover(request.action)
@@ -314,6 +318,7 @@ class ArmController:
     def _wait_cuff_upper(self, timeout: float, what: str) -> Action:
         """``waitForUserCuffUpperFb``: only a press after the wait starts counts."""
         presses = self._upper_presses
+        self.step = f"wait for the upper cuff ({what})"
         info = {"wait": what, "action": self.action, "object": self.objects.get(self.selected, ""),
                 "timeout": timeout}
         self.robot.notify_wait(self.side, info)
@@ -397,6 +402,7 @@ class ArmController:
             self.sub_state = NO_IR_SENSOR
             return False
         oid = self.selected
+        self.step = "detect"
         if not (yield from self.perception.wait_for_data(oid, self.ok)):
             self.sub_state = NO_OBJ if self.state != KILLED else self.sub_state
             return False
@@ -404,12 +410,14 @@ class ArmController:
         quat = self._orientation()
         obj = self.perception.positions[oid]
         z_now = self.arm.endpoint()[0][2]
+        self.step = "approach"
         if not (yield from self._go((obj[0] + dx, obj[1] + dy, z_now - 0.15), quat, LOOSE)):
             return False
         if not (yield from self.perception.wait_for_data(oid, self.ok)):
             self.sub_state = NO_OBJ if self.state != KILLED else self.sub_state
             return False
         z_start = self.arm.endpoint()[0][2]
+        self.step = "descend"
         poll_ticks = round(0.1 / DT)  # servoing updates at the camera's 10 Hz
         failures = 0
         for tick in range(int(arm_mod.MOTION_TIMEOUT / DT)):
@@ -433,6 +441,7 @@ class ArmController:
     def _get(self) -> Action:
         """``ArmCtrl::getObject``."""
         self.pick_position = None
+        self.step = "home"
         if not (yield from self.arm.home_pose_strict()):
             return False
         yield from self.arm.wait(0.05)
@@ -440,14 +449,18 @@ class ArmController:
             return False
         if not (yield from self._pick_up_object()):
             return False
+        self.step = "grip"
         yield from self._close()
         self.pick_position = np.asarray(self.arm.endpoint()[0])
+        self.step = "lift"
         if not (yield from self.arm.move_arm("up", 0.1)):
             return False
         if self._slip:
             self.gripper.detach()
+        self.step = "home with the object"
         if not (yield from self.arm.home_pose_strict()):
             return False
+        self.step = "check gripping"
         return self.gripper.is_gripping()
 
     def _get_pass(self) -> Action:
@@ -469,8 +482,10 @@ class ArmController:
     def _pass(self) -> Action:
         """``passObject`` with the modular overrides (left: legs carried away first; right: boxes
         put on the table)."""
+        self.step = "pass: previous action"
         if self.prev_action != "get":
             return False
+        self.step = "pass: to the pass pose"
         name = self._object_name()
         if self.side == "left":
             if not (yield from self._go((0.80, 0.26, 0.32), arm_mod.HORIZONTAL_ORI_L)):
@@ -592,6 +607,7 @@ class Robot:
         self._internal_recovery = internal_recovery or (lambda: True)
         self.state_listeners: list[StateListener] = []
         self.wait_listeners: list[WaitListener] = []
+        self.log_listeners: list[Callable[[str], None]] = []
         self.ik = IKSolver()
         self.arms = {side: Arm(self.world, side, self.ik) for side in ("left", "right")}
         self.grippers = {side: Gripper(self.world, side, sender) for side in ("left", "right")}
@@ -624,6 +640,11 @@ class Robot:
             ik=self.rng.random() < f.ik if f.ik else False,
             no_ir=self.rng.random() < f.no_ir if f.no_ir else False,
         )
+
+    def log(self, text: str) -> None:
+        """A line for the process log (failure reasons)."""
+        for listener in self.log_listeners:
+            listener(text)
 
     def notify_wait(self, side: str, info: dict) -> None:
         self.waits[side] = info

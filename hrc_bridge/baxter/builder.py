@@ -18,7 +18,7 @@ Behaviour, all in simulated time (``/clock``) and seeded (``--seed``):
 - **Parts and tools.** At the start of a subtask the builder checks ``/sim/objects``. What is missing
   and not on its way (no arm is WORKING on a ``get_pass`` of it) it fetches itself: it takes
   ``--fetch-time`` seconds and its hand carries the object from the pool to the workspace
-  (``/sim/human``). It waits at most ``--patience`` seconds for something the robot is bringing.
+  (``/sim/human``), never while the robot arm of that pool is picking there. It waits at most ``--patience`` seconds for something the robot is bringing.
 - **Taking what the robot passes.** When an arm waits at a ``pass`` (``/sim/<arm>/waiting``), the
   builder presses that arm's upper cuff after ``--reaction`` seconds: the robot's hand-over, "the
   human took it" (the robot's simulation moves the object to the workspace).
@@ -318,6 +318,16 @@ class Builder:
         self.state.phase = f"fetching {name}"
         self.publish_state()
         yield from self._sleep(self._jitter(self.s.fetch_time))
+        # never reach into a pool while the robot arm of that pool picks there
+        pool_arm = {"left_pool": "left", "right_pool": "right"}
+        while True:
+            with self._lock:
+                arm = pool_arm.get(self.objects.get(name, ""))
+                state, action, _ = self.arm_state[arm] if arm else ("", "", "")
+                busy = state == "WORKING" and action in ("get", "get_pass", "cleanup")
+            if not busy:
+                break
+            yield
         self.carry(name)
         self.state.fetched.append(name)
         end = self.now() + 15.0

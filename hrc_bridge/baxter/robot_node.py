@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import threading
 import time
 from typing import Any
@@ -79,6 +80,7 @@ class RobotNode:
         robot.state_listeners.append(self._on_state)
         robot.wait_listeners.append(self._on_wait)
         robot.button_listeners.append(self._on_button)
+        robot.log_listeners.append(self._log)
         for a in ARMS:
             state = robot.controllers[a]
             self._on_state(a, state.state, state.action, state.object)
@@ -110,6 +112,11 @@ class RobotNode:
             self.services.append(rospy.Service("/svox_tts/speech", Speech_srv, self._on_speech))
 
     # helpers --------------------------------------------------------------------------------------
+
+    def _log(self, text: str) -> None:
+        line = f"[{self.robot.time:9.2f}] {text}"
+        print(line, file=sys.stderr, flush=True)
+        self.rospy.loginfo(line)
 
     def stamp(self) -> Time:
         return Time.from_sec(self.robot.time)
