@@ -39,8 +39,10 @@ from hrc_bridge import msg as _msg
 from hrc_bridge.transport import graph, names
 from hrc_bridge.transport.exceptions import ROSException, ServiceException
 
-#: how long tools wait for the graph to show an endpoint that is not known yet
+#: how long a tool that just joined the graph waits for an endpoint it does not know yet
 DISCOVERY_WAIT = 2.0
+#: the same, for a tool run inside a process that was already on the graph (its view is current)
+WARM_DISCOVERY_WAIT = 0.5
 
 
 class ToolError(Exception):
@@ -61,10 +63,13 @@ class _Tool:
     """The graph connection of one tool run: session, graph cache and (lazily) a node."""
 
     def __init__(self, name: str) -> None:
-        from hrc_bridge.transport.session import get_session
+        from hrc_bridge.transport import session
 
         self.name = name
-        self.session = get_session()
+        current = session._session
+        # a tool run inside a process that is already on the graph (tests, scripts) leaves it there
+        self._owns_session = current is None or current.is_closed()
+        self.session = session.get_session()
         self._node: Any = None
 
     @property
@@ -106,6 +111,10 @@ class _Tool:
         cache.wait_for(check, timeout)
         return box[0] if box else None
 
+    @property
+    def discovery_wait(self) -> float:
+        return DISCOVERY_WAIT if self._owns_session else WARM_DISCOVERY_WAIT
+
     def find(self, kind: str, name: str) -> list[Any]:
         return self.cache().find(kind, name)
 
@@ -119,7 +128,8 @@ class _Tool:
 
         if self._node is not None:
             self._node.shutdown("tool done")
-        close_session()
+        if self._owns_session:
+            close_session()
 
 
 def _resolve(name: str) -> str:
@@ -293,7 +303,7 @@ def _topic_split(tool: _Tool, spec: str, wait: bool) -> tuple[str, list[str]]:
                 return topic, parts[i:]
         return None
 
-    found = tool.wait_for(lookup, DISCOVERY_WAIT)
+    found = tool.wait_for(lookup, tool.discovery_wait)
     if found:
         return found
     if wait:  # subscribe now to the whole name, like rostopic, and wait for a publisher
@@ -359,7 +369,7 @@ def _verbose_rows(infos: list[graph.TopicInfo], what: str, known: dict[str, str]
 
 def _topic_info(tool: _Tool, args: argparse.Namespace) -> int:
     name = _resolve(args.topic)
-    found = tool.wait_for(lambda: tool.find("pub", name) or tool.find("sub", name), DISCOVERY_WAIT)
+    found = tool.wait_for(lambda: tool.find("pub", name) or tool.find("sub", name), tool.discovery_wait)
     if not found:
         raise ToolError(f"Unknown topic {name}")
     tool.settle(0.5, 0.1)
@@ -639,7 +649,7 @@ def topic_main(argv: Sequence[str]) -> int:
 
 def _service_token(tool: _Tool, spec: str, wait: bool = False) -> Any:
     name = _resolve(spec)
-    toks = tool.wait_for(lambda: tool.find("srv", name), None if wait else DISCOVERY_WAIT)
+    toks = tool.wait_for(lambda: tool.find("srv", name), None if wait else tool.discovery_wait)
     if not toks:
         raise ToolError(f"Service [{name}] is not available.")
     return toks[0]
@@ -920,7 +930,7 @@ def _node_list(tool: _Tool, args: argparse.Namespace) -> int:
 def _node_info(tool: _Tool, args: argparse.Namespace) -> int:
     for spec in args.nodes:
         name = _resolve(spec)
-        if not tool.wait_for(lambda name=name: tool.has_node(name), DISCOVERY_WAIT):
+        if not tool.wait_for(lambda name=name: tool.has_node(name), tool.discovery_wait):
             raise ToolError(f"Unknown node [{name}]")
         tool.settle(0.5, 0.1)
         info = graph.node_info(name, session=tool.session)

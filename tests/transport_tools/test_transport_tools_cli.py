@@ -6,6 +6,8 @@ from __future__ import annotations
 import re
 import signal
 
+from hrc_bridge.transport import graph, tools
+
 # rostopic echo prints "field: " (with a trailing blank) before a nested message
 POSE_ECHO = "".join(line + "\n" for line in [
     'header: ',
@@ -30,7 +32,8 @@ POSE_ECHO = "".join(line + "\n" for line in [
 
 def _start_talker(cli, ros_graph):
     talker = cli.exec_script("talker.py")
-    ros_graph.wait_for(lambda: cli.run("topic", "list").out.count("/chatter"), 30, "talker on the graph")
+    ros_graph.wait_for(lambda: any(t.name == "/chatter" for t in graph.topics(definitions=False)), 30,
+                       "talker on the graph")
     return talker
 
 
@@ -76,7 +79,7 @@ def test_topic_pub_and_hz(cli, ros_graph):
     _start_talker(cli, ros_graph)
     echo = ros_graph.spawn(cli.argv("topic", "echo", "--wait", "-n", "1", "/cmd"), name="echo")
     hz = ros_graph.spawn(cli.argv("topic", "hz", "/chatter"), name="hz")
-    ros_graph.wait_for(lambda: cli.run("topic", "list", "-s").out.count("/cmd"), 30, "echo subscribed")
+    ros_graph.wait_for(lambda: any(t.name == "/cmd" for t in graph.subscriptions()), 30, "echo subscribed")
     pub, pub_dict = cli.run_many(
         ["topic", "pub", "-1", "/cmd", "geometry_msgs/Point", "1", "2", "3"],
         ["topic", "pub", "-1", "/cmd2", "std_msgs/Header", "{stamp: now, frame_id: f}"])
@@ -146,7 +149,19 @@ def test_param_tools(cli, ros_graph):
     assert gone.rc == 1 and gone.err.strip() == "hrc-bridge param: Parameter [/a] is not set"
 
 
-def test_every_subcommand_fails_in_one_line(cli, ros_graph):
+def _in_process(argv: list[str], capsys) -> tuple[int, str, str]:
+    """Run one tool in this process (it joins the test's graph and leaves its session open)."""
+    main = {"topic": tools.topic_main, "service": tools.service_main, "param": tools.param_main,
+            "node": tools.node_main}[argv[0]]
+    try:
+        rc = main(argv[1:])
+    except SystemExit as exc:  # argparse usage errors
+        rc = exc.code
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def test_every_subcommand_fails_in_one_line(cli, ros_graph, capsys):
     bad_yaml = ros_graph.tmp_path / "bad.yaml"
     bad_yaml.write_text("x: [1\n")
     cases = [
@@ -159,6 +174,7 @@ def test_every_subcommand_fails_in_one_line(cli, ros_graph):
         (["topic", "pub", "-1", "/x", "std_msgs/String", "{dat: 1}"], "No field name [dat]"),
         (["topic", "pub", "-1", "/x", "std_msgs/String", "{data: 1}"], "data"),
         (["topic", "pub", "-1", "-f", str(bad_yaml), "/x", "std_msgs/String"], "bad.yaml"),
+        (["topic", "echo", "-n", "0", "/rosout"], "-n"),
         (["service", "call", "/nonexistent"], "/nonexistent"),
         (["service", "type", "/nonexistent"], "/nonexistent"),
         (["param", "load", str(bad_yaml)], "bad.yaml"),
@@ -168,17 +184,19 @@ def test_every_subcommand_fails_in_one_line(cli, ros_graph):
         (["param", "delete", "/nonexistent"], "/nonexistent"),
         (["node", "info", "/nonexistent"], "/nonexistent"),
         (["topic", "frobnicate"], "invalid choice"),
-        (["param"], None),
+        (["service", "call"], "required"),
     ]
-    results = cli.run_many(*(argv for argv, _ in cases))
-    for (_, needle), r in zip(cases, results, strict=True):
-        assert r.rc != 0, r
-        if needle is None:
-            continue
-        lines = r.err.strip().splitlines()
-        assert len(lines) == 1 and "Traceback" not in r.err, r
-        assert lines[0].startswith("hrc-bridge "), r
-        assert needle in lines[0], r
+    for argv, needle in cases:
+        rc, out, err = _in_process(argv, capsys)
+        assert rc != 0, (argv, rc, out, err)
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and "Traceback" not in err, (argv, err)
+        assert lines[0].startswith("hrc-bridge "), (argv, err)
+        assert needle in lines[0], (argv, err)
+    # and end to end, as a fresh process that has to discover the graph first
+    echo, = cli.run_many(["topic", "echo", "/nonexistent"])
+    assert echo.rc == 1 and echo.err == ("hrc-bridge topic: topic [/nonexistent] is not published "
+                                         "(use --wait to wait for a publisher)\n"), echo
 
 
 def test_param_tools_without_parameter_server(cli_nocore, ros_graph_nocore):
