@@ -37,15 +37,18 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-OBJECTS = {"left": [("table_top", 200), ("leg_1", 150), ("leg_2", 151), ("leg_3", 152), ("leg_4", 153)],
-           "right": [("screwdriver", 1), ("screws_box", 2), ("brackets_box", 3)]}
+OBJECTS = {
+    "left": [("table_top", 200), ("leg_1", 150), ("leg_2", 151), ("leg_3", 152), ("leg_4", 153)],
+    "right": [("screwdriver", 1), ("screws_box", 2), ("brackets_box", 3)],
+}
 
 
 # -- in-process helpers ------------------------------------------------------------------------------
 
 
-def run_action(robot, side: str, action: str, objects: list[int], press: str | None = "upper",
-               timeout: float = 200.0):
+def run_action(
+    robot, side: str, action: str, objects: list[int], press: str | None = "upper", timeout: float = 200.0
+):
     """Run one request to completion (reply and the arm idle), pressing ``press`` at cuff waits."""
     reply = robot.request(side, action, objects)
     t0 = robot.time
@@ -70,11 +73,23 @@ def part_durations() -> None:
 
     robot = Robot(seed=0)
     sequence = [
-        ("left", "home", []), ("left", "get_pass", [200]), ("left", "get_pass", [150, 151, 152, 153]),
-        ("left", "get", [151]), ("left", "pass", [151]), ("left", "release", []),
-        ("right", "get_pass", [1]), ("right", "get_pass", [2]), ("right", "get", [3]), ("right", "pass", [3]),
-        ("right", "hold_leg", [60, 180]), ("right", "hold_top", [60, 180]), ("right", "cleanup", [1]),
-        ("right", "cleanup", [2]), ("right", "cleanup", [3]), ("right", "release", []), ("right", "home", []),
+        ("left", "home", []),
+        ("left", "get_pass", [200]),
+        ("left", "get_pass", [150, 151, 152, 153]),
+        ("left", "get", [151]),
+        ("left", "pass", [151]),
+        ("left", "release", []),
+        ("right", "get_pass", [1]),
+        ("right", "get_pass", [2]),
+        ("right", "get", [3]),
+        ("right", "pass", [3]),
+        ("right", "hold_leg", [60, 180]),
+        ("right", "hold_top", [60, 180]),
+        ("right", "cleanup", [1]),
+        ("right", "cleanup", [2]),
+        ("right", "cleanup", [3]),
+        ("right", "release", []),
+        ("right", "home", []),
     ]
     print("\n== per-action durations (simulated seconds; cuff pressed 1.0 s into each wait) ==")
     print(f"{'arm':6} {'action':10} {'objects':18} {'ok':5} {'sim s':>7} {'wall s':>7}  response")
@@ -84,11 +99,14 @@ def part_durations() -> None:
         reply, sim = run_action(robot, side, action, objects)
         wall = time.monotonic() - wall
         total += sim
-        print(f"{side:6} {action:10} {objects!s:18} {reply.success!s:5} {sim:7.1f} {wall:7.2f}  {reply.response!r}")
+        row = f"{side:6} {action:10} {objects!s:18} {reply.success!s:5} {sim:7.1f} {wall:7.2f}"
+        print(f"{row}  {reply.response!r}")
     robot.close()
     print(f"total {total:.1f} sim s for {len(sequence)} actions ({total / len(sequence):.1f} s each)")
-    print("original: every reply >= 0.5 s (fixed sleep); perception waits <= 2.9 s per stage; the paper's "
-          "session: 649 s / 21 actions in A (30.9 s per action, human time included), 747 s / 14 in B.")
+    print(
+        "original: every reply >= 0.5 s (fixed sleep); perception waits <= 2.9 s per stage; the paper's "
+        "session: 649 s / 21 actions in A (30.9 s per action, human time included), 747 s / 14 in B."
+    )
 
 
 def part_trials(trials: int) -> dict[str, float]:
@@ -110,8 +128,11 @@ def part_trials(trials: int) -> dict[str, float]:
                     failures[reply.response or "not in the workspace"] = failures.get(reply.response, 0) + 1
                 robot.close()
             rates[name] = ok / trials
-            print(f"{name:13} {ok:3d}/{trials} = {100 * ok / trials:5.1f} %  "
-                  f"({(time.monotonic() - wall) / trials:.1f} wall s per trial) {failures or ''}", flush=True)
+            print(
+                f"{name:13} {ok:3d}/{trials} = {100 * ok / trials:5.1f} %  "
+                f"({(time.monotonic() - wall) / trials:.1f} wall s per trial) {failures or ''}",
+                flush=True,
+            )
     total = sum(rates.values()) / len(rates)
     print(f"overall {100 * total:.1f} %  (goal: >= 95 % per object)")
     return rates
@@ -135,9 +156,10 @@ def part_rtf(window: float) -> None:
     procs: list[subprocess.Popen] = []
 
     def spawn(name: str, argv: list[str]) -> subprocess.Popen:
-        out = open(tmp / f"{name}.log", "wb")  # noqa: SIM115 - closed with the process
-        proc = subprocess.Popen(["hrc-bridge", *argv], env=env, stdout=out, stderr=subprocess.STDOUT,
-                                start_new_session=True)
+        out = open(tmp / f"{name}.log", "wb")
+        proc = subprocess.Popen(
+            ["hrc-bridge", *argv], env=env, stdout=out, stderr=subprocess.STDOUT, start_new_session=True
+        )
         procs.append(proc)
         return proc
 
@@ -153,10 +175,16 @@ def part_rtf(window: float) -> None:
         DoAction = get_service_class("human_robot_collaboration_msgs/DoAction")
         rospy.wait_for_service("/action_provider/service_right", timeout=60)
         clock = [0.0]
-        rospy.Subscriber("/clock", get_message_class("rosgraph_msgs/Clock"), lambda m: clock.__setitem__(0, m.clock.to_sec()))
+        rospy.Subscriber(
+            "/clock",
+            get_message_class("rosgraph_msgs/Clock"),
+            lambda m: clock.__setitem__(0, m.clock.to_sec()),
+        )
         DIO = get_message_class("baxter_core_msgs/DigitalIOState")
-        press = {a: rospy.Publisher(f"/sim/digital_io/{a}_upper_button/state", DIO, queue_size=10)
-                 for a in ("left", "right")}
+        press = {
+            a: rospy.Publisher(f"/sim/digital_io/{a}_upper_button/state", DIO, queue_size=10)
+            for a in ("left", "right")
+        }
 
         def on_wait(arm, m):
             if json.loads(m.data):
@@ -164,8 +192,9 @@ def part_rtf(window: float) -> None:
                 press[arm].publish(DIO(state=0))
 
         for arm in ("left", "right"):
-            rospy.Subscriber(f"/sim/{arm}/waiting", get_message_class("std_msgs/String"),
-                             lambda m, a=arm: on_wait(a, m))
+            rospy.Subscriber(
+                f"/sim/{arm}/waiting", get_message_class("std_msgs/String"), lambda m, a=arm: on_wait(a, m)
+            )
         srv = {a: rospy.ServiceProxy(f"/action_provider/service_{a}", DoAction) for a in ("left", "right")}
         counts = {"aruco": 0, "hsv": 0}
 
@@ -191,18 +220,26 @@ def part_rtf(window: float) -> None:
         base_busy = measure("both arms get_pass, no camera subscriber (baseline)", True)
         spawn("aruco", ["aruco-detector", "--arm", "left"])
         spawn("hsv", ["hsv-detector", "--arm", "right"])
-        rospy.Subscriber("/baxter_aruco_left/markers", get_message_class("aruco_msgs/MarkerArray"),
-                         lambda m: counts.__setitem__("aruco", counts["aruco"] + 1))
-        rospy.Subscriber("/hsv_detector/objects", get_message_class("aruco_msgs/MarkerArray"),
-                         lambda m: counts.__setitem__("hsv", counts["hsv"] + 1))
+        rospy.Subscriber(
+            "/baxter_aruco_left/markers",
+            get_message_class("aruco_msgs/MarkerArray"),
+            lambda m: counts.__setitem__("aruco", counts["aruco"] + 1),
+        )
+        rospy.Subscriber(
+            "/hsv_detector/objects",
+            get_message_class("aruco_msgs/MarkerArray"),
+            lambda m: counts.__setitem__("hsv", counts["hsv"] + 1),
+        )
         deadline = time.monotonic() + 60
         while (counts["aruco"] == 0 or counts["hsv"] == 0) and time.monotonic() < deadline:
             time.sleep(0.1)
         idle = measure("idle, both cameras streaming to the detectors", False)
         busy = measure("both arms get_pass, both cameras streaming", True)
         print(f"detector outputs received: aruco {counts['aruco']}, hsv {counts['hsv']}")
-        print(f"ratios to the no-camera baseline: idle {idle / base_idle:.2f}, busy {busy / base_busy:.2f}; "
-              f"goal >= 5x real time with both cameras: {'met' if min(idle, busy) >= 5 else 'NOT met'}")
+        print(
+            f"ratios to the no-camera baseline: idle {idle / base_idle:.2f}, busy {busy / base_busy:.2f}; "
+            f"goal >= 5x real time with both cameras: {'met' if min(idle, busy) >= 5 else 'NOT met'}"
+        )
     finally:
         for proc in procs:
             try:
@@ -218,7 +255,9 @@ def part_rtf(window: float) -> None:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--part", choices=("rtf", "durations", "trials", "all"), default="all")
     parser.add_argument("--trials", type=int, default=20, help="seeded scenes per object (default 20)")
     parser.add_argument("--window", type=float, default=10.0, help="wall seconds of each idle measurement")

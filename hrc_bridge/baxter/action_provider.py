@@ -3,29 +3,20 @@
 Serves the original modular-furniture provider's interfaces (original_system.md 1.1, names rooted
 at ``/action_provider/``) on a simulated Baxter (``actions.Robot``), plus the robot's own topics:
 
-=============================================  ================================  ====================
-name                                           type                              when
-=============================================  ================================  ====================
-``/action_provider/service_left|right``        DoAction (server)                 blocking, as the original
-``/action_provider/service_left_to_right``,    AskFeedback (server)              "not implemented"
-``/action_provider/service_right_to_left``
-``/action_provider/left|right/state``          ArmState, latched                 each state change
-``/clock``                                     rosgraph_msgs/Clock               10 ms sim, >= 2 ms wall apart
-``/robot/joint_states``                        sensor_msgs/JointState            ``--robot-rate`` (sim Hz)
-``/robot/limb/<arm>/endpoint_state``           baxter_core_msgs/EndpointState    ``--robot-rate``
-``/robot/limb/<arm>/joint_command``            baxter_core_msgs/JointCommand     ``--robot-rate`` while busy
-``/robot/limb/<arm>/collision_detection_state``  CollisionDetectionState         ``--robot-rate``
-``/robot/range/<arm>_hand_range/state``        sensor_msgs/Range                 ``--robot-rate``
-``/robot/end_effector/<arm>_gripper/state``    EndEffectorState                  ``--robot-rate``
-``/robot/end_effector/<arm>_gripper/properties``  EndEffectorProperties, latched once
-``/robot/end_effector/<arm>_gripper/command``  EndEffectorCommand                each gripper command
-``/robot/digital_io/<arm>_<upper|lower>_button/state``  DigitalIOState           on change, and 1 Hz
-``/cameras/<arm>_hand_camera/image``           sensor_msgs/Image bgr8 640x400    ``--camera-rate`` (2), only while subscribed
-``/cameras/<arm>_hand_camera/camera_info``     sensor_msgs/CameraInfo            with each image
-``/tf``                                        tf2_msgs/TFMessage                ``--robot-rate``: base -> hand cameras, grippers
-``/svox_tts/speech`` + ``/svox_tts/speech_output``  svox_tts/Speech + String     (``tts.py``)
-``/robot/xdisplay``                            sensor_msgs/Image bgr8 1024x600   on change, only while subscribed
-=============================================  ================================  ====================
+- ``/action_provider/service_left|right`` (DoAction server): blocking, as the original;
+- ``/action_provider/service_left_to_right|right_to_left`` (AskFeedback): "not implemented";
+- ``/action_provider/left|right/state`` (ArmState, latched): each state change;
+- ``/clock`` (rosgraph_msgs/Clock): every 10 ms of sim time, at least 2 ms of wall time apart;
+- at ``--robot-rate`` (20 sim Hz): ``/robot/joint_states``, ``/robot/limb/<arm>/endpoint_state``,
+  ``/robot/limb/<arm>/joint_command`` (while busy), ``/robot/limb/<arm>/collision_detection_state``,
+  ``/robot/range/<arm>_hand_range/state``, ``/robot/end_effector/<arm>_gripper/state``, ``/tf``
+  (base -> ``<arm>_hand_camera``, ``<arm>_gripper``, ``<arm>_hand_range``);
+- ``/robot/end_effector/<arm>_gripper/properties`` (latched, once), ``.../command`` (each command);
+- ``/robot/digital_io/<arm>_<upper|lower>_button/state`` (DigitalIOState): on change, and at 1 Hz;
+- ``/cameras/<arm>_hand_camera/image`` (bgr8 640x400) + ``camera_info``: at ``--camera-rate``
+  (2 sim Hz), only while subscribed, re-rendered only when something moved;
+- ``/svox_tts/speech`` (svox_tts/Speech) + ``/svox_tts/speech_output`` (String), see ``tts.py``;
+- ``/robot/xdisplay`` (bgr8 1024x600): on change, only while subscribed.
 
 Simulation interface (ours; for the simulated human and tests):
 
@@ -71,22 +62,53 @@ def build_parser() -> argparse.ArgumentParser:
         description="The robot process: a simulated Baxter serving the modular-furniture action provider's "
         "ROS interfaces (/action_provider/service_left|right, ArmState, robot topics, /clock, svox_tts).",
     )
-    parser.add_argument("--real-time-factor", type=float, default=20.0, metavar="X",
-                        help="simulated seconds per wall second (0: as fast as possible; default 20)")
+    parser.add_argument(
+        "--real-time-factor",
+        type=float,
+        default=20.0,
+        metavar="X",
+        help="simulated seconds per wall second (0: as fast as possible; default 20)",
+    )
     parser.add_argument("--seed", type=int, default=0, help="seed of the robot's random choices and faults")
-    parser.add_argument("--robot-rate", type=float, default=20.0, metavar="HZ",
-                        help="rate (sim Hz) of joint/endpoint/range/gripper states and /tf (default 20)")
-    parser.add_argument("--camera-rate", type=float, default=2.0, metavar="HZ",
-                        help="rate (sim Hz) of the hand camera images while subscribed; each 640x400 frame "
-                        "costs ~40 ms of rendering, unless nothing moved (default 2)")
-    parser.add_argument("--duration", type=float, default=None, metavar="S",
-                        help="stop after this many simulated seconds (default: run until shut down)")
-    for name, text in (("not-found", "objects not detected"), ("slip", "a slipping grasp"),
-                       ("ik", "an IK failure"), ("no-ir", "no IR callback")):
-        parser.add_argument(f"--fault-{name}", type=float, default=0.0, metavar="P",
-                            help=f"probability per action of {text} (default 0)")
+    parser.add_argument(
+        "--robot-rate",
+        type=float,
+        default=20.0,
+        metavar="HZ",
+        help="rate (sim Hz) of joint/endpoint/range/gripper states and /tf (default 20)",
+    )
+    parser.add_argument(
+        "--camera-rate",
+        type=float,
+        default=2.0,
+        metavar="HZ",
+        help="rate (sim Hz) of the hand camera images while subscribed; each 640x400 frame "
+        "costs ~40 ms of rendering, unless nothing moved (default 2)",
+    )
+    parser.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        metavar="S",
+        help="stop after this many simulated seconds (default: run until shut down)",
+    )
+    for name, text in (
+        ("not-found", "objects not detected"),
+        ("slip", "a slipping grasp"),
+        ("ik", "an IK failure"),
+        ("no-ir", "no IR callback"),
+    ):
+        parser.add_argument(
+            f"--fault-{name}",
+            type=float,
+            default=0.0,
+            metavar="P",
+            help=f"probability per action of {text} (default 0)",
+        )
     parser.add_argument("--no-tts", action="store_true", help="do not serve /svox_tts/speech")
-    parser.add_argument("--espeak", action="store_true", help="also speak aloud with espeak-ng when installed")
+    parser.add_argument(
+        "--espeak", action="store_true", help="also speak aloud with espeak-ng when installed"
+    )
     return parser
 
 
@@ -132,7 +154,9 @@ def main(argv: list[str] | None = None) -> int:
             except rospy.ROSException:
                 pass
         if not isinstance(db, dict):
-            print(f"hrc-bridge action-provider: {ROOT}/objects_{arm} must be a dict name -> id", file=sys.stderr)
+            print(
+                f"hrc-bridge action-provider: {ROOT}/objects_{arm} must be a dict name -> id", file=sys.stderr
+            )
             return 2
         objects[arm] = {str(k): int(v) for k, v in db.items()}
     robot = act.Robot(seed=args.seed, objects=objects, faults=faults, sender=f"/{NODE_NAME}")

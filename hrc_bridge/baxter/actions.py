@@ -69,7 +69,15 @@ ACT_FAILED = "Action failed"
 INV_KIN_FAILED = "Inverse Kinematics failed"
 
 # states (robot_utils/utils.h)
-START, WORKING, DONE, ERROR, KILLED, STOPPED, RECOVER = "START", "WORKING", "DONE", "ERROR", "KILLED", "STOPPED", "RECOVER"
+START, WORKING, DONE, ERROR, KILLED, STOPPED, RECOVER = (
+    "START",
+    "WORKING",
+    "DONE",
+    "ERROR",
+    "KILLED",
+    "STOPPED",
+    "RECOVER",
+)
 
 #: objects of modular_furniture.launch (``/action_provider/objects_left|right``)
 OBJECTS_LEFT = {"table_top": 200, "leg_1": 150, "leg_2": 151, "leg_3": 152, "leg_4": 153}
@@ -152,7 +160,10 @@ class ArmController:
             self.objects.setdefault(int(oid), str(name))
         self.objects = dict(sorted(self.objects.items()))
         self.actions: dict[str, Callable[[], Action]] = {
-            "get": self._get, "get_pass": self._get_pass, "home": self._home, "pass": self._pass,
+            "get": self._get,
+            "get_pass": self._get_pass,
+            "home": self._home,
+            "pass": self._pass,
             "release": self._release,
         }
         if side == "right":
@@ -286,7 +297,9 @@ class ArmController:
         self.set_state(DONE if ok else ERROR)
         self.arm.killed = False
         if not ok:
-            self.robot.log(f"{self.side} {request.action} {request.objects}: {self.sub_state} (at step '{self.step}')")
+            self.robot.log(
+                f"{self.side} {request.action} {request.objects}: {self.sub_state} (at step '{self.step}')"
+            )
         self._pending_reply = (max(self.robot.time, t_request + REPLY_DELAY), request)
         if not ok and recovery and request.action not in (ACTION_HOME, ACTION_RELEASE):
             yield from self._recover(request.action)
@@ -319,8 +332,12 @@ class ArmController:
         """``waitForUserCuffUpperFb``: only a press after the wait starts counts."""
         presses = self._upper_presses
         self.step = f"wait for the upper cuff ({what})"
-        info = {"wait": what, "action": self.action, "object": self.objects.get(self.selected, ""),
-                "timeout": timeout}
+        info = {
+            "wait": what,
+            "action": self.action,
+            "object": self.objects.get(self.selected, ""),
+            "timeout": timeout,
+        }
         self.robot.notify_wait(self.side, info)
         try:
             for _ in range(max(1, round(timeout / DT))):
@@ -357,7 +374,9 @@ class ArmController:
         if not (yield from self.perception.wait_for_objs_found(self.ok)):
             self.sub_state = NO_OBJ
             return False
-        candidates = [oid for oid in self.object_ids if oid in self.objects and oid in self.perception.visible]
+        candidates = [
+            oid for oid in self.object_ids if oid in self.objects and oid in self.perception.visible
+        ]
         if not candidates:
             self.sub_state = NO_OBJ
             return False
@@ -534,8 +553,11 @@ class ArmController:
             self.gripper.detach()
         if not (yield from self.arm.home_pose_strict()):
             return False
-        drop = {"screwdriver": (0.20, -0.85, -0.30), "brackets_box": (0.00, -0.85, -0.25),
-                "screws_box": (-0.15, -0.85, -0.25)}.get(self._object_name())
+        drop = {
+            "screwdriver": (0.20, -0.85, -0.30),
+            "brackets_box": (0.00, -0.85, -0.25),
+            "screws_box": (-0.15, -0.85, -0.25),
+        }.get(self._object_name())
         if drop is not None and not (yield from self._go(drop, arm_mod.POOL_ORI["right"])):
             return False
         yield from self.arm.wait(0.25)
@@ -654,7 +676,12 @@ class Robot:
     # thread-safe entry points -------------------------------------------------------------------
 
     def request(
-        self, side: str, action: str, objects: list[int], *, recovery: bool | None = None,
+        self,
+        side: str,
+        action: str,
+        objects: list[int],
+        *,
+        recovery: bool | None = None,
         faults: Faults | None = None,
     ) -> Reply:
         """Submit a DoAction request from any thread; the listings are answered at once."""
@@ -723,7 +750,9 @@ class Robot:
                 return False
             q = arm.joints()
             v = self.world.robot.velocities(arm.joint_names)
-            if any(abs(a - b) > 2e-3 for a, b in zip(q, arm.goal, strict=True)) or any(abs(x) > 2e-3 for x in v):
+            if any(abs(a - b) > 2e-3 for a, b in zip(q, arm.goal, strict=True)) or any(
+                abs(x) > 2e-3 for x in v
+            ):
                 return False
         return all(self.world.at_rest(name) for name in self.world.objects)
 

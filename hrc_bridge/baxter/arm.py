@@ -61,7 +61,12 @@ MOTION_TIMEOUT = 20.0  # s (fix: the original had none)
 SPEED_RATIO = 0.3  # Baxter's default joint position speed ratio
 #: IR contact thresholds of the original (hasCollidedIR), metres past the gripper tip plane; our
 #: model's range sensor sits ``ir_offset`` above the tip, so thresholds are offset by it.
-IR_THRESHOLD = {("left", STRICT): 0.004, ("left", LOOSE): 0.021, ("right", STRICT): -0.015, ("right", LOOSE): 0.006}
+IR_THRESHOLD = {
+    ("left", STRICT): 0.004,
+    ("left", LOOSE): 0.021,
+    ("right", STRICT): -0.015,
+    ("right", LOOSE): 0.006,
+}
 IR_MIN, IR_MAX = 0.004, 0.4
 IR_NO_READING = 65.535  # what Baxter reports when nothing is in range
 
@@ -89,7 +94,11 @@ class IKSolver:
             p.resetJointState(self.robot.body, self.robot.joints[name], value, physicsClientId=self.client)
 
     def solve(
-        self, arm: str, pos: Sequence[float], quat: Sequence[float], seed: Sequence[float],
+        self,
+        arm: str,
+        pos: Sequence[float],
+        quat: Sequence[float],
+        seed: Sequence[float],
     ) -> list[float] | None:
         """7 joint angles reaching ``pos``/``quat``, or None if unreachable within the joint limits.
 
@@ -105,8 +114,14 @@ class IKSolver:
         return None
 
     def _descend(
-        self, arm: str, pos: Sequence[float], quat: Sequence[float], seed: Sequence[float],
-        iterations: int, pos_tol: float = 0.0005, ori_tol: float = 0.005,
+        self,
+        arm: str,
+        pos: Sequence[float],
+        quat: Sequence[float],
+        seed: Sequence[float],
+        iterations: int,
+        pos_tol: float = 0.0005,
+        ori_tol: float = 0.005,
     ) -> list[float] | None:
         # pybullet's limit-aware (null-space) IK stalls a few mm short of the target; its plain DLS
         # converges exactly. So: plain DLS from the seed; if that leaves the limits, a limit-aware
@@ -123,11 +138,21 @@ class IKSolver:
                     rest = [0.0] * len(self.robot.movable)
                     for i, v in zip(idx, seed, strict=True):
                         rest[i] = v
-                    kwargs = dict(lowerLimits=self._lower, upperLimits=self._upper, jointRanges=self._ranges,
-                                  restPoses=rest)
+                    kwargs = dict(
+                        lowerLimits=self._lower,
+                        upperLimits=self._upper,
+                        jointRanges=self._ranges,
+                        restPoses=rest,
+                    )
                 full = p.calculateInverseKinematics(
-                    self.robot.body, ee, list(pos), list(target_q), maxNumIterations=50,
-                    residualThreshold=1e-7, physicsClientId=self.client, **kwargs,
+                    self.robot.body,
+                    ee,
+                    list(pos),
+                    list(target_q),
+                    maxNumIterations=50,
+                    residualThreshold=1e-7,
+                    physicsClientId=self.client,
+                    **kwargs,
                 )
                 solution = [float(full[i]) for i in idx]
                 self._set(names, solution)
@@ -137,7 +162,8 @@ class IKSolver:
                 if perr < pos_tol and oerr < ori_tol:
                     break
             inside = all(
-                self._lower[i] - 1e-6 <= v <= self._upper[i] + 1e-6 for i, v in zip(idx, solution, strict=True)
+                self._lower[i] - 1e-6 <= v <= self._upper[i] + 1e-6
+                for i, v in zip(idx, solution, strict=True)
             )
             if inside and perr < pos_tol and oerr < ori_tol:
                 return solution
@@ -187,10 +213,17 @@ class Arm:
 
     def tick(self) -> None:
         """Apply the joint position command; called once per control period by the simulation."""
-        for joint, target, vmax, force in zip(self._joints, self.goal, self._max_vel, self._forces, strict=True):
+        for joint, target, vmax, force in zip(
+            self._joints, self.goal, self._max_vel, self._forces, strict=True
+        ):
             p.setJointMotorControl2(
-                self.world.robot.body, joint, p.POSITION_CONTROL, targetPosition=target, force=force,
-                maxVelocity=vmax, physicsClientId=self.world.client,
+                self.world.robot.body,
+                joint,
+                p.POSITION_CONTROL,
+                targetPosition=target,
+                force=force,
+                maxVelocity=vmax,
+                physicsClientId=self.world.client,
             )
 
     # sensors ------------------------------------------------------------------------------------
@@ -209,7 +242,9 @@ class Arm:
         """IR range [m] along the hand axis; ``IR_NO_READING`` when nothing is within 0.4 m."""
         origin, axis = self._range_ray()
         start = origin + IR_MIN * axis
-        hit = p.rayTest(start.tolist(), (origin + IR_MAX * axis).tolist(), physicsClientId=self.world.client)[0]
+        hit = p.rayTest(start.tolist(), (origin + IR_MAX * axis).tolist(), physicsClientId=self.world.client)[
+            0
+        ]
         if hit[0] < 0 or hit[0] == self.world.robot.body:
             return IR_NO_READING
         return IR_MIN + hit[2] * (IR_MAX - IR_MIN)
@@ -289,7 +324,14 @@ class Arm:
 
     def move_arm(self, direction: str, dist: float, mode: str = LOOSE) -> Motion:
         """``moveArm``: straight Cartesian move along +-x/y/z at the arm speed, orientation held."""
-        axes = {"forward": (0, 1), "backward": (0, -1), "left": (1, 1), "right": (1, -1), "up": (2, 1), "down": (2, -1)}
+        axes = {
+            "forward": (0, 1),
+            "backward": (0, -1),
+            "left": (1, 1),
+            "right": (1, -1),
+            "up": (2, 1),
+            "down": (2, -1),
+        }
         if direction not in axes:
             return False
         axis, sign = axes[direction]

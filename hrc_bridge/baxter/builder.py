@@ -18,7 +18,8 @@ Behaviour, all in simulated time (``/clock``) and seeded (``--seed``):
 - **Parts and tools.** At the start of a subtask the builder checks ``/sim/objects``. What is missing
   and not on its way (no arm is WORKING on a ``get_pass`` of it) it fetches itself: it takes
   ``--fetch-time`` seconds and its hand carries the object from the pool to the workspace
-  (``/sim/human``), never while the robot arm of that pool is picking there. It waits at most ``--patience`` seconds for something the robot is bringing.
+  (``/sim/human``), never while the robot arm of that pool is picking there. It waits at most
+  ``--patience`` seconds for something the robot is bringing.
 - **Taking what the robot passes.** When an arm waits at a ``pass`` (``/sim/<arm>/waiting``), the
   builder presses that arm's upper cuff after ``--reaction`` seconds: the robot's hand-over, "the
   human took it" (the robot's simulation moves the object to the workspace).
@@ -73,7 +74,9 @@ def live_htm() -> list[Subtask]:
     """The 8 subtasks of the supportive experiment, in order."""
     tasks = []
     for i in range(4):
-        tasks.append(Subtask(f"Assemble leg-{i}", ("brackets_box", "leg", "screwdriver", "screws_box"), "h", i))
+        tasks.append(
+            Subtask(f"Assemble leg-{i}", ("brackets_box", "leg", "screwdriver", "screws_box"), "h", i)
+        )
         top = ("table_top",) if i == 0 else ()
         tasks.append(Subtask(f"Assemble leg-{i} to top", (*top, "screwdriver", "screws_box"), "v", i))
     return tasks
@@ -134,18 +137,26 @@ class Builder:
         rospy.Subscriber("/clock", M("rosgraph_msgs/Clock"), self._on_clock, queue_size=1)
         rospy.Subscriber("/sim/objects", String, self._on_objects, queue_size=1)
         for arm in ("left", "right"):
-            rospy.Subscriber(f"/sim/{arm}/waiting", String, lambda m, a=arm: self._on_wait(a, m), queue_size=5)
-            rospy.Subscriber(f"/action_provider/{arm}/state", M("human_robot_collaboration_msgs/ArmState"),
-                             lambda m, a=arm: self._on_arm(a, m), queue_size=5)
+            rospy.Subscriber(
+                f"/sim/{arm}/waiting", String, lambda m, a=arm: self._on_wait(a, m), queue_size=5
+            )
+            rospy.Subscriber(
+                f"/action_provider/{arm}/state",
+                M("human_robot_collaboration_msgs/ArmState"),
+                lambda m, a=arm: self._on_arm(a, m),
+                queue_size=5,
+            )
         rospy.Subscriber("/svox_tts/speech_output", String, self._on_speech, queue_size=10)
         DIO = M("baxter_core_msgs/DigitalIOState")
         self.pub_button = {
             (a, b): rospy.Publisher(f"/sim/digital_io/{a}_{b}_button/state", DIO, queue_size=10)
-            for a in ("left", "right") for b in ("upper", "lower")
+            for a in ("left", "right")
+            for b in ("upper", "lower")
         }
         self.pub_human = rospy.Publisher("/sim/human", String, queue_size=10)
-        self.pub_transcript = rospy.Publisher("/speech_to_text/transcript", M("ros_speech2text/transcript"),
-                                              queue_size=10)
+        self.pub_transcript = rospy.Publisher(
+            "/speech_to_text/transcript", M("ros_speech2text/transcript"), queue_size=10
+        )
         self.pub_state = rospy.Publisher("/builder/state", String, latch=True, queue_size=1)
         self._received_since_wait: dict[str, float] = {}
 
@@ -195,8 +206,13 @@ class Builder:
         T = get_message_class("ros_speech2text/transcript")
         now = Time.from_sec(self.now())
         duration = 0.3 + 0.08 * len(text)
-        msg = T(start_time=Time.from_sec(max(0.0, self.now() - duration)), end_time=now,
-                received_time=now, transcript=text, confidence=0.95)
+        msg = T(
+            start_time=Time.from_sec(max(0.0, self.now() - duration)),
+            end_time=now,
+            received_time=now,
+            transcript=text,
+            confidence=0.95,
+        )
         msg.speech_duration = msg.end_time - msg.start_time
         self.pub_transcript.publish(msg)
 
@@ -209,10 +225,19 @@ class Builder:
     def publish_state(self) -> None:
         st = self.state
         task = self.tasks[st.subtask].name if st.subtask < len(self.tasks) else ""
-        data = {"subtask": st.subtask, "name": task, "phase": st.phase, "assembled": st.assembled,
-                "fetched": st.fetched, "taken": st.taken, "holds_accepted": st.holds_accepted,
-                "holds_refused": st.holds_refused, "done": st.done, "condition": self.s.condition,
-                "time": round(self.now(), 3)}
+        data = {
+            "subtask": st.subtask,
+            "name": task,
+            "phase": st.phase,
+            "assembled": st.assembled,
+            "fetched": st.fetched,
+            "taken": st.taken,
+            "holds_accepted": st.holds_accepted,
+            "holds_refused": st.holds_refused,
+            "done": st.done,
+            "condition": self.s.condition,
+            "time": round(self.now(), 3),
+        }
         self.pub_state.publish(get_message_class("std_msgs/String")(data=json.dumps(data, sort_keys=True)))
 
     # reflexes: passes, holds, questions ----------------------------------------------------------
@@ -262,8 +287,9 @@ class Builder:
                 self._queue_answer(now + self._jitter(self.s.answer_delay), answer)
             elif text.strip() == ASK_DONE:
                 self._pending_done = True
-        if self._pending_done and (self.task_done_flag or self.state.done
-                                                      or self.state.phase in ("starting",)):
+        if self._pending_done and (
+            self.task_done_flag or self.state.done or self.state.phase in ("starting",)
+        ):
             self._pending_done = False
             self._queue_answer(now + self._jitter(self.s.answer_delay), "I'm done")
         due = [a for a in self._answers if a[0] <= now]
@@ -304,8 +330,11 @@ class Builder:
         """The human gets ``need`` itself: ``fetch_time``, then its hand brings it to the workspace."""
         if need == "leg":
             with self._lock:
-                candidates = [leg for leg in LEGS if leg not in self.state.assembled
-                              and self.objects.get(leg) == "left_pool"]
+                candidates = [
+                    leg
+                    for leg in LEGS
+                    if leg not in self.state.assembled and self.objects.get(leg) == "left_pool"
+                ]
             if not candidates:
                 return False
             name = candidates[0]
@@ -383,7 +412,9 @@ class Builder:
     def run(self, exit_when_done: bool, timeout: float) -> int:
         """Run until done (with ``exit_when_done``) or shutdown; 1 if /clock never arrives."""
         if not self._clock_seen.wait(timeout):
-            print(f"hrc-bridge builder: no /clock within {timeout:g} s (is the robot running?)", file=sys.stderr)
+            print(
+                f"hrc-bridge builder: no /clock within {timeout:g} s (is the robot running?)", file=sys.stderr
+            )
             return 1
         self.publish_state()
         task = self._run_task()
@@ -411,19 +442,37 @@ def build_parser() -> argparse.ArgumentParser:
         prog="hrc-bridge builder",
         description="The simulated human builder of the supportive experiment (node /builder).",
     )
-    parser.add_argument("--condition", choices=("A", "B"), default=d.condition,
-                        help="A: wants the robot to hold; B: does not (presses the lower cuff on a hold)")
+    parser.add_argument(
+        "--condition",
+        choices=("A", "B"),
+        default=d.condition,
+        help="A: wants the robot to hold; B: does not (presses the lower cuff on a hold)",
+    )
     parser.add_argument("--seed", type=int, default=d.seed, help="seed of the duration jitter")
     parser.add_argument("--leg-time", type=float, default=d.leg_time, help="sim s to assemble a leg")
-    parser.add_argument("--top-time", type=float, default=d.top_time, help="sim s to assemble a leg to the top")
-    parser.add_argument("--fetch-time", type=float, default=d.fetch_time, help="sim s to fetch a missing object")
-    parser.add_argument("--reaction", type=float, default=d.reaction, help="sim s before pressing a cuff button")
+    parser.add_argument(
+        "--top-time", type=float, default=d.top_time, help="sim s to assemble a leg to the top"
+    )
+    parser.add_argument(
+        "--fetch-time", type=float, default=d.fetch_time, help="sim s to fetch a missing object"
+    )
+    parser.add_argument(
+        "--reaction", type=float, default=d.reaction, help="sim s before pressing a cuff button"
+    )
     parser.add_argument("--answer-delay", type=float, default=d.answer_delay, help="sim s before answering")
-    parser.add_argument("--patience", type=float, default=d.patience,
-                        help="sim s to wait for an object the robot is bringing before fetching it")
-    parser.add_argument("--jitter", type=float, default=d.jitter, help="relative random variation of durations")
+    parser.add_argument(
+        "--patience",
+        type=float,
+        default=d.patience,
+        help="sim s to wait for an object the robot is bringing before fetching it",
+    )
+    parser.add_argument(
+        "--jitter", type=float, default=d.jitter, help="relative random variation of durations"
+    )
     parser.add_argument("--repeat-answers", action="store_true", help="say every answer twice")
-    parser.add_argument("--repeat-gap", type=float, default=d.repeat_gap, help="sim s between the two answers")
+    parser.add_argument(
+        "--repeat-gap", type=float, default=d.repeat_gap, help="sim s between the two answers"
+    )
     parser.add_argument("--exit-when-done", action="store_true", help="exit after the last subtask")
     parser.add_argument("--clock-timeout", type=float, default=60.0, help="wall s to wait for /clock")
     return parser

@@ -59,9 +59,25 @@ class Display:
             lines = [arm.upper() + " ARM", state, action, obj]
             for i, text in enumerate(lines):
                 scale = 1.4 if i == 0 else 1.1
-                cv2.putText(img, text, (x0 + 30, 70 + i * 80), cv2.FONT_HERSHEY_SIMPLEX, scale,
-                            (255, 255, 255), 2, cv2.LINE_AA)
+                cv2.putText(
+                    img,
+                    text,
+                    (x0 + 30, 70 + i * 80),
+                    cv2.FONT_HERSHEY_SIMPLEX,
+                    scale,
+                    (255, 255, 255),
+                    2,
+                    cv2.LINE_AA,
+                )
         if self.speech and now - self.speech_time <= self.onscreen_duration:
-            cv2.putText(img, self.speech[:60], (20, HEIGHT - 45), cv2.FONT_HERSHEY_SIMPLEX, 1.1,
-                        (255, 255, 255), 2, cv2.LINE_AA)
+            cv2.putText(
+                img,
+                self.speech[:60],
+                (20, HEIGHT - 45),
+                cv2.FONT_HERSHEY_SIMPLEX,
+                1.1,
+                (255, 255, 255),
+                2,
+                cv2.LINE_AA,
+            )
         return img

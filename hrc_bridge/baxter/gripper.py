@@ -66,7 +66,11 @@ class Gripper:
             "l": [robot.links[f"{prefix}_gripper_l_finger"], robot.links[f"{prefix}_gripper_l_finger_tip"]],
             "r": [robot.links[f"{prefix}_gripper_r_finger"], robot.links[f"{prefix}_gripper_r_finger_tip"]],
         }
-        self.links = [robot.links[f"{arm}_gripper_base_link"], *self._finger_links["l"], *self._finger_links["r"]]
+        self.links = [
+            robot.links[f"{arm}_gripper_base_link"],
+            *self._finger_links["l"],
+            *self._finger_links["r"],
+        ]
         self.held: str | None = None
         self._constraint: int | None = None
         self.gripping = 0
@@ -148,8 +152,13 @@ class Gripper:
                 target = abs(self.world.robot.positions([self.world.robot.finger_joints(self.arm)[0]])[0])
             for joint, sign in zip(self._fingers, (1.0, -1.0), strict=True):
                 p.setJointMotorControl2(
-                    self._body, joint, p.POSITION_CONTROL, targetPosition=sign * target, force=40.0,
-                    maxVelocity=FINGER_SPEED, physicsClientId=self.world.client,
+                    self._body,
+                    joint,
+                    p.POSITION_CONTROL,
+                    targetPosition=sign * target,
+                    force=40.0,
+                    maxVelocity=FINGER_SPEED,
+                    physicsClientId=self.world.client,
                 )
             if self.closing and self.held is None:
                 obj = self._pinched_object()
@@ -194,8 +203,16 @@ class Gripper:
         inv_pos, inv_quat = p.invertTransform(ee_pos, ee_quat)
         rel_pos, rel_quat = p.multiplyTransforms(inv_pos, inv_quat, obj_pos, obj_quat)
         self._constraint = p.createConstraint(
-            self._body, self._ee, body, -1, p.JOINT_FIXED, [0, 0, 0], rel_pos, [0, 0, 0],
-            parentFrameOrientation=rel_quat, physicsClientId=client,
+            self._body,
+            self._ee,
+            body,
+            -1,
+            p.JOINT_FIXED,
+            [0, 0, 0],
+            rel_pos,
+            [0, 0, 0],
+            parentFrameOrientation=rel_quat,
+            physicsClientId=client,
         )
         p.changeConstraint(self._constraint, maxForce=CONSTRAINT_FORCE, physicsClientId=client)
         self.held = name
@@ -220,7 +237,9 @@ class Gripper:
         """Collision detection analog: any gripper link touches something that is not the held object."""
         held = self.world.objects.get(self.held) if self.held else None
         for link in self.links:
-            for contact in p.getContactPoints(bodyA=self._body, linkIndexA=link, physicsClientId=self.world.client):
+            for contact in p.getContactPoints(
+                bodyA=self._body, linkIndexA=link, physicsClientId=self.world.client
+            ):
                 # bullet reports contacts within its collision margin: count only touching ones
                 if contact[2] != self._body and contact[2] != held and contact[8] < 0.0005:
                     return True

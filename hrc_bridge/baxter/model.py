@@ -37,7 +37,9 @@ def description_dir() -> Path:
     try:
         files = importlib.metadata.files("example-robot-data") or []
     except importlib.metadata.PackageNotFoundError as exc:
-        raise ModelError("the 'example-robot-data' package is not installed (pip install example-robot-data)") from exc
+        raise ModelError(
+            "the 'example-robot-data' package is not installed (pip install example-robot-data)"
+        ) from exc
     for entry in files:
         if str(entry).endswith("baxter_description/urdf/baxter.urdf"):
             return Path(str(entry.locate())).parent.parent
@@ -119,9 +121,7 @@ def load(client: int, *, visuals: bool = False) -> BaxterModel:
     """Load Baxter at the world origin (the ``/base`` frame) with a fixed base into ``client``."""
     flags = 0 if visuals else getattr(p, "URDF_IGNORE_VISUAL_SHAPES", 0)
     try:
-        body = p.loadURDF(
-            str(resolved_urdf_path()), useFixedBase=True, flags=flags, physicsClientId=client
-        )
+        body = p.loadURDF(str(resolved_urdf_path()), useFixedBase=True, flags=flags, physicsClientId=client)
     except p.error as exc:
         raise ModelError(f"pybullet cannot load the Baxter URDF: {exc}") from exc
     model = BaxterModel(client=client, body=body)

@@ -35,8 +35,10 @@ HSV_AREA_THRESHOLD = 250
 def _touches_border(corners: np.ndarray, camera: PinholeCamera, margin: float = 2.0) -> bool:
     pts = np.asarray(corners, dtype=float)
     return bool(
-        (pts[:, 0] < margin).any() or (pts[:, 1] < margin).any()
-        or (pts[:, 0] > camera.width - 1 - margin).any() or (pts[:, 1] > camera.height - 1 - margin).any()
+        (pts[:, 0] < margin).any()
+        or (pts[:, 1] < margin).any()
+        or (pts[:, 0] > camera.width - 1 - margin).any()
+        or (pts[:, 1] > camera.height - 1 - margin).any()
     )
 
 
@@ -49,8 +51,13 @@ class PerceptionClient:
         full = world.cameras[arm]
         # the servoing camera: the same camera at half resolution (a quarter of the rendering cost)
         half = PinholeCamera(
-            full.width // 2, full.height // 2, full.fx / 2, full.fy / 2, (full.cx + 0.5) / 2 - 0.5,
-            (full.cy + 0.5) / 2 - 0.5, full.frame_id,
+            full.width // 2,
+            full.height // 2,
+            full.fx / 2,
+            full.fy / 2,
+            (full.cx + 0.5) / 2 - 0.5,
+            (full.cy + 0.5) / 2 - 0.5,
+            full.frame_id,
         )
         self.cameras = (half, full)
         if arm == "left":

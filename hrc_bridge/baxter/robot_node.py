@@ -44,33 +44,74 @@ class RobotNode:
         self._time_cond = threading.Condition()
         pub = rospy.Publisher
         M = _msg
-        self.pub_state = {a: pub(f"{ROOT}/{a}/state", M("human_robot_collaboration_msgs/ArmState"),
-                                 latch=True, queue_size=3) for a in ARMS}
+        self.pub_state = {
+            a: pub(
+                f"{ROOT}/{a}/state", M("human_robot_collaboration_msgs/ArmState"), latch=True, queue_size=3
+            )
+            for a in ARMS
+        }
         self.pub_clock = pub("/clock", M("rosgraph_msgs/Clock"), queue_size=1)
         self.pub_joints = pub("/robot/joint_states", M("sensor_msgs/JointState"), queue_size=1)
-        self.pub_endpoint = {a: pub(f"/robot/limb/{a}/endpoint_state", M("baxter_core_msgs/EndpointState"),
-                                    queue_size=1) for a in ARMS}
-        self.pub_command = {a: pub(f"/robot/limb/{a}/joint_command", M("baxter_core_msgs/JointCommand"),
-                                   queue_size=1) for a in ARMS}
-        self.pub_cd = {a: pub(f"/robot/limb/{a}/collision_detection_state",
-                              M("baxter_core_msgs/CollisionDetectionState"), queue_size=1) for a in ARMS}
-        self.pub_range = {a: pub(f"/robot/range/{a}_hand_range/state", M("sensor_msgs/Range"), queue_size=1)
-                          for a in ARMS}
-        self.pub_ee_state = {a: pub(f"/robot/end_effector/{a}_gripper/state", M("baxter_core_msgs/EndEffectorState"),
-                                    queue_size=1) for a in ARMS}
-        self.pub_ee_props = {a: pub(f"/robot/end_effector/{a}_gripper/properties",
-                                    M("baxter_core_msgs/EndEffectorProperties"), latch=True, queue_size=1)
-                             for a in ARMS}
-        self.pub_ee_cmd = {a: pub(f"/robot/end_effector/{a}_gripper/command",
-                                  M("baxter_core_msgs/EndEffectorCommand"), queue_size=10) for a in ARMS}
-        self.pub_button = {(a, b): pub(f"/robot/digital_io/{a}_{b}_button/state", M("baxter_core_msgs/DigitalIOState"),
-                                       queue_size=10) for a in ARMS for b in ("upper", "lower")}
-        self.pub_image = {a: pub(f"/cameras/{a}_hand_camera/image", M("sensor_msgs/Image"), queue_size=1)
-                          for a in ARMS}
-        self.pub_info = {a: pub(f"/cameras/{a}_hand_camera/camera_info", M("sensor_msgs/CameraInfo"),
-                                queue_size=1) for a in ARMS}
+        self.pub_endpoint = {
+            a: pub(f"/robot/limb/{a}/endpoint_state", M("baxter_core_msgs/EndpointState"), queue_size=1)
+            for a in ARMS
+        }
+        self.pub_command = {
+            a: pub(f"/robot/limb/{a}/joint_command", M("baxter_core_msgs/JointCommand"), queue_size=1)
+            for a in ARMS
+        }
+        self.pub_cd = {
+            a: pub(
+                f"/robot/limb/{a}/collision_detection_state",
+                M("baxter_core_msgs/CollisionDetectionState"),
+                queue_size=1,
+            )
+            for a in ARMS
+        }
+        self.pub_range = {
+            a: pub(f"/robot/range/{a}_hand_range/state", M("sensor_msgs/Range"), queue_size=1) for a in ARMS
+        }
+        self.pub_ee_state = {
+            a: pub(
+                f"/robot/end_effector/{a}_gripper/state", M("baxter_core_msgs/EndEffectorState"), queue_size=1
+            )
+            for a in ARMS
+        }
+        self.pub_ee_props = {
+            a: pub(
+                f"/robot/end_effector/{a}_gripper/properties",
+                M("baxter_core_msgs/EndEffectorProperties"),
+                latch=True,
+                queue_size=1,
+            )
+            for a in ARMS
+        }
+        self.pub_ee_cmd = {
+            a: pub(
+                f"/robot/end_effector/{a}_gripper/command",
+                M("baxter_core_msgs/EndEffectorCommand"),
+                queue_size=10,
+            )
+            for a in ARMS
+        }
+        self.pub_button = {
+            (a, b): pub(
+                f"/robot/digital_io/{a}_{b}_button/state", M("baxter_core_msgs/DigitalIOState"), queue_size=10
+            )
+            for a in ARMS
+            for b in ("upper", "lower")
+        }
+        self.pub_image = {
+            a: pub(f"/cameras/{a}_hand_camera/image", M("sensor_msgs/Image"), queue_size=1) for a in ARMS
+        }
+        self.pub_info = {
+            a: pub(f"/cameras/{a}_hand_camera/camera_info", M("sensor_msgs/CameraInfo"), queue_size=1)
+            for a in ARMS
+        }
         self.pub_tf = pub("/tf", M("tf2_msgs/TFMessage"), queue_size=10)
-        self.pub_wait = {a: pub(f"/sim/{a}/waiting", M("std_msgs/String"), latch=True, queue_size=3) for a in ARMS}
+        self.pub_wait = {
+            a: pub(f"/sim/{a}/waiting", M("std_msgs/String"), latch=True, queue_size=3) for a in ARMS
+        }
         self.pub_objects = pub("/sim/objects", M("std_msgs/String"), latch=True, queue_size=1)
         self.pub_xdisplay = pub("/robot/xdisplay", M("sensor_msgs/Image"), latch=True, queue_size=1)
         self.pub_speech = pub("/svox_tts/speech_output", M("std_msgs/String"), queue_size=10)
@@ -89,20 +130,29 @@ class RobotNode:
         # inputs
         DIO = M("baxter_core_msgs/DigitalIOState")
         self._subs = [
-            rospy.Subscriber(f"/sim/digital_io/{a}_{b}_button/state", DIO,
-                             lambda m, a=a, b=b: robot.press(a, b, int(m.state)), queue_size=10)
-            for a in ARMS for b in ("upper", "lower")
+            rospy.Subscriber(
+                f"/sim/digital_io/{a}_{b}_button/state",
+                DIO,
+                lambda m, a=a, b=b: robot.press(a, b, int(m.state)),
+                queue_size=10,
+            )
+            for a in ARMS
+            for b in ("upper", "lower")
         ]
         self._subs.append(rospy.Subscriber("/sim/human", M("std_msgs/String"), self._on_human, queue_size=10))
         # services
         DoAction = get_service_class("human_robot_collaboration_msgs/DoAction")
         AskFeedback = get_service_class("human_robot_collaboration_msgs/AskFeedback")
         self.services = [
-            rospy.Service(f"{ROOT}/service_{a}", DoAction, lambda req, a=a: self._do_action(a, req)) for a in ARMS
+            rospy.Service(f"{ROOT}/service_{a}", DoAction, lambda req, a=a: self._do_action(a, req))
+            for a in ARMS
         ]
         self.services += [
-            rospy.Service(f"{ROOT}/service_{a}_to_{o}", AskFeedback,
-                          lambda req: AskFeedback._response_class(success=False, reply="not implemented"))
+            rospy.Service(
+                f"{ROOT}/service_{a}_to_{o}",
+                AskFeedback,
+                lambda req: AskFeedback._response_class(success=False, reply="not implemented"),
+            )
             for a, o in (("left", "right"), ("right", "left"))
         ]
         self.speech = None
@@ -206,10 +256,15 @@ class RobotNode:
     def _publish_properties(self, arm: str) -> None:
         g = self.robot.grippers[arm]
         props = _msg("baxter_core_msgs/EndEffectorProperties")(
-            id=grip_mod.GRIPPER_IDS[g.kind], ui_type=grip_mod.UI_TYPE[g.kind], manufacturer="Rethink Research Robot",
+            id=grip_mod.GRIPPER_IDS[g.kind],
+            ui_type=grip_mod.UI_TYPE[g.kind],
+            manufacturer="Rethink Research Robot",
             product="Suction Cup Gripper" if g.kind == grip_mod.SUCTION else "Electric Parallel Gripper",
-            has_calibration=g.kind == grip_mod.ELECTRIC, controls_grip=True, senses_grip=True,
-            controls_position=g.kind == grip_mod.ELECTRIC, senses_position=True,
+            has_calibration=g.kind == grip_mod.ELECTRIC,
+            controls_grip=True,
+            senses_grip=True,
+            controls_position=g.kind == grip_mod.ELECTRIC,
+            senses_position=True,
         )
         self.pub_ee_props[arm].publish(props)
 
@@ -247,29 +302,50 @@ class RobotNode:
             ep.twist.angular.x, ep.twist.angular.y, ep.twist.angular.z = ang
             self.pub_endpoint[arm].publish(ep)
             if c.busy():
-                cmd = _msg("baxter_core_msgs/JointCommand")(mode=1, command=list(a.goal), names=list(a.joint_names))
+                cmd = _msg("baxter_core_msgs/JointCommand")(
+                    mode=1, command=list(a.goal), names=list(a.joint_names)
+                )
                 self.pub_command[arm].publish(cmd)
             cd = _msg("baxter_core_msgs/CollisionDetectionState")(collision_state=g.in_contact())
             cd.header.stamp = stamp
             self.pub_cd[arm].publish(cd)
-            rng = _msg("sensor_msgs/Range")(radiation_type=1, field_of_view=0.5, min_range=arm_mod.IR_MIN,
-                                            max_range=arm_mod.IR_MAX, range=a.range())
+            rng = _msg("sensor_msgs/Range")(
+                radiation_type=1,
+                field_of_view=0.5,
+                min_range=arm_mod.IR_MIN,
+                max_range=arm_mod.IR_MAX,
+                range=a.range(),
+            )
             rng.header.stamp = stamp
             rng.header.frame_id = f"{arm}_hand_range"
             self.pub_range[arm].publish(rng)
             st = _msg("baxter_core_msgs/EndEffectorState")(
-                timestamp=stamp, id=grip_mod.GRIPPER_IDS[g.kind], enabled=1, calibrated=g.calibrated, ready=1,
-                moving=int(g.moving()), gripping=g.gripping, missed=0, error=0, reverse=0,
-                position=g.position(), force=30.0 if g.gripping else 0.0, state="{}",
+                timestamp=stamp,
+                id=grip_mod.GRIPPER_IDS[g.kind],
+                enabled=1,
+                calibrated=g.calibrated,
+                ready=1,
+                moving=int(g.moving()),
+                gripping=g.gripping,
+                missed=0,
+                error=0,
+                reverse=0,
+                position=g.position(),
+                force=30.0 if g.gripping else 0.0,
+                state="{}",
             )
             if g.commands:
                 last = g.commands[-1]
                 st.command, st.command_sender, st.command_sequence = last.command, last.sender, last.sequence
             self.pub_ee_state[arm].publish(st)
-            for link, frame in ((f"{arm}_hand_camera_link", f"{arm}_hand_camera"),
-                                (f"{arm}_gripper", f"{arm}_gripper"),
-                                (f"{arm}_hand_range_link", f"{arm}_hand_range")):
-                transforms.append(transform_stamped(pose_matrix(*model.link_pose(link)), "base", frame, stamp))
+            for link, frame in (
+                (f"{arm}_hand_camera_link", f"{arm}_hand_camera"),
+                (f"{arm}_gripper", f"{arm}_gripper"),
+                (f"{arm}_hand_range_link", f"{arm}_hand_range"),
+            ):
+                transforms.append(
+                    transform_stamped(pose_matrix(*model.link_pose(link)), "base", frame, stamp)
+                )
         self.pub_tf.publish(tf_message(transforms))
 
     def publish_commands(self) -> None:
@@ -278,9 +354,15 @@ class RobotNode:
             while self._sent_commands[arm] < len(g.commands):
                 c = g.commands[self._sent_commands[arm]]
                 self._sent_commands[arm] += 1
-                self.pub_ee_cmd[arm].publish(_msg("baxter_core_msgs/EndEffectorCommand")(
-                    id=grip_mod.GRIPPER_IDS[g.kind], command=c.command, args=c.args, sender=c.sender,
-                    sequence=c.sequence))
+                self.pub_ee_cmd[arm].publish(
+                    _msg("baxter_core_msgs/EndEffectorCommand")(
+                        id=grip_mod.GRIPPER_IDS[g.kind],
+                        command=c.command,
+                        args=c.args,
+                        sender=c.sender,
+                        sequence=c.sequence,
+                    )
+                )
 
     def publish_buttons(self) -> None:
         for (arm, button), state in self.robot.buttons.items():
@@ -295,13 +377,18 @@ class RobotNode:
 
     def publish_cameras(self) -> None:
         for arm in ARMS:
-            if self.pub_image[arm].get_num_connections() == 0 and self.pub_info[arm].get_num_connections() == 0:
+            if (
+                self.pub_image[arm].get_num_connections() == 0
+                and self.pub_info[arm].get_num_connections() == 0
+            ):
                 continue
             stamp = self.stamp()
             camera = self.robot.world.cameras[arm]
             frame = f"{arm}_hand_camera"
             rgb = self.robot.world.camera_image(arm)
-            self.pub_image[arm].publish(array_to_image(cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), "bgr8", stamp, frame))
+            self.pub_image[arm].publish(
+                array_to_image(cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), "bgr8", stamp, frame)
+            )
             self.pub_info[arm].publish(camera_info_message(camera, stamp, frame))
 
     def publish_display(self) -> None:

@@ -1,4 +1,4 @@
-"""The ``svox_tts`` node's interface: ``/svox_tts/speech`` (``svox_tts/Speech``) and ``/svox_tts/speech_output``.
+"""The ``svox_tts`` node: ``/svox_tts/speech`` (``svox_tts/Speech``) and ``/svox_tts/speech_output``.
 
 Like ScazLab/svox_tts (original_system.md 1.10): ``SAY`` publishes the text on
 ``/svox_tts/speech_output`` just before "playback" and the call returns when playback is over.
@@ -83,5 +83,6 @@ class Speech:
         speed_wpm = int(175 * self.settings["speed"] / 100)
         subprocess.Popen(  # background: the simulated playback time is what the caller waits for
             [exe, "-s", str(speed_wpm), "-p", str(self.settings["pitch"]), text],
-            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
         )

@@ -27,6 +27,7 @@ Nothing is ever teleported after the scene is built.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 
@@ -137,7 +138,9 @@ def _box_parts(obj: ObjectSpec) -> list[tuple[list[float], list[float], tuple]]:
         wall = 0.004
         parts = [([sx / 2, sy / 2, wall / 2], [0, 0, -sz / 2 + wall / 2], obj.rgba)]
         parts += [([wall / 2, sy / 2, sz / 2], [s * (sx / 2 - wall / 2), 0, 0], obj.rgba) for s in (-1, 1)]
-        parts += [([sx / 2 - wall, wall / 2, sz / 2], [0, s * (sy / 2 - wall / 2), 0], obj.rgba) for s in (-1, 1)]
+        parts += [
+            ([sx / 2 - wall, wall / 2, sz / 2], [0, s * (sy / 2 - wall / 2), 0], obj.rgba) for s in (-1, 1)
+        ]
         return parts
     if obj.kind == "tool":
         # the red handle (what the HSV detector sees) plus a steel shaft along +y
@@ -153,11 +156,16 @@ def _multi_shape(client: int, obj: ObjectSpec, visual: bool) -> int:
     if visual:
         # one visual per part keeps each part's own colour
         return p.createVisualShapeArray(
-            shapeTypes=[p.GEOM_BOX] * len(parts), halfExtents=halves, visualFramePositions=offsets,
-            rgbaColors=[list(c) for _, _, c in parts], physicsClientId=client,
+            shapeTypes=[p.GEOM_BOX] * len(parts),
+            halfExtents=halves,
+            visualFramePositions=offsets,
+            rgbaColors=[list(c) for _, _, c in parts],
+            physicsClientId=client,
         )
     return p.createCollisionShapeArray(
-        shapeTypes=[p.GEOM_BOX] * len(parts), halfExtents=halves, collisionFramePositions=offsets,
+        shapeTypes=[p.GEOM_BOX] * len(parts),
+        halfExtents=halves,
+        collisionFramePositions=offsets,
         physicsClientId=client,
     )
 
@@ -199,14 +207,20 @@ class Renderer:
         # tables the cameras see the (white) background, which no detector mistakes for an object
         for table in TABLES:
             vis = p.createVisualShape(
-                p.GEOM_BOX, halfExtents=[table.size[0] / 2, table.size[1] / 2, table.thickness / 2],
-                rgbaColor=list(table.rgba), specularColor=[0, 0, 0], physicsClientId=self.client,
-            )
-            p.createMultiBody(
-                0, -1, vis, basePosition=[*table.center, table.top_z - table.thickness / 2],
+                p.GEOM_BOX,
+                halfExtents=[table.size[0] / 2, table.size[1] / 2, table.thickness / 2],
+                rgbaColor=list(table.rgba),
+                specularColor=[0, 0, 0],
                 physicsClientId=self.client,
             )
-        for name, body in objects.items():
+            p.createMultiBody(
+                0,
+                -1,
+                vis,
+                basePosition=[*table.center, table.top_z - table.thickness / 2],
+                physicsClientId=self.client,
+            )
+        for name in objects:
             obj = spec(name)
             vis = _multi_shape(self.client, obj, visual=True)
             self._bodies[name] = p.createMultiBody(0, -1, vis, physicsClientId=self.client)
@@ -254,11 +268,15 @@ class World:
         self.tables: dict[str, int] = {}
         for table in TABLES:
             col = p.createCollisionShape(
-                p.GEOM_BOX, halfExtents=[table.size[0] / 2, table.size[1] / 2, table.thickness / 2],
+                p.GEOM_BOX,
+                halfExtents=[table.size[0] / 2, table.size[1] / 2, table.thickness / 2],
                 physicsClientId=self.client,
             )
             self.tables[table.name] = p.createMultiBody(
-                0, col, -1, basePosition=[*table.center, table.top_z - table.thickness / 2],
+                0,
+                col,
+                -1,
+                basePosition=[*table.center, table.top_z - table.thickness / 2],
                 physicsClientId=self.client,
             )
         self.objects: dict[str, int] = {}
@@ -272,10 +290,16 @@ class World:
                 x, y = x + rng.uniform(-0.015, 0.015), y + rng.uniform(-0.015, 0.015)
                 yaw += rng.uniform(-0.14, 0.14)
             body = p.createMultiBody(
-                obj.mass, col, -1, basePosition=[x, y, top + obj.size[2] / 2 + 0.0005],
-                baseOrientation=_quat_yaw(yaw), physicsClientId=self.client,
+                obj.mass,
+                col,
+                -1,
+                basePosition=[x, y, top + obj.size[2] / 2 + 0.0005],
+                baseOrientation=_quat_yaw(yaw),
+                physicsClientId=self.client,
             )
-            p.changeDynamics(body, -1, lateralFriction=0.8, spinningFriction=0.001, physicsClientId=self.client)
+            p.changeDynamics(
+                body, -1, lateralFriction=0.8, spinningFriction=0.001, physicsClientId=self.client
+            )
             self.objects[obj.name] = body
             self.body_names[body] = obj.name
         self.hands: dict[str, HumanHand] = {}
@@ -320,7 +344,10 @@ class World:
             return self.holders[name]
         (x, y, _z), _ = self.object_pose(name)
         for table in TABLES:
-            if abs(x - table.center[0]) <= table.size[0] / 2 and abs(y - table.center[1]) <= table.size[1] / 2:
+            if (
+                abs(x - table.center[0]) <= table.size[0] / 2
+                and abs(y - table.center[1]) <= table.size[1] / 2
+            ):
                 return table.name
         return "floor"
 
@@ -337,7 +364,15 @@ class World:
         body = self.objects[name]
         pos, quat = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
         constraint = p.createConstraint(
-            body, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], list(pos), childFrameOrientation=quat,
+            body,
+            -1,
+            -1,
+            -1,
+            p.JOINT_FIXED,
+            [0, 0, 0],
+            [0, 0, 0],
+            list(pos),
+            childFrameOrientation=quat,
             physicsClientId=self.client,
         )
         p.changeConstraint(constraint, maxForce=200, physicsClientId=self.client)
@@ -349,7 +384,7 @@ class World:
         end_quat = _quat_yaw(target[2])
         path = []
         step = speed * DT
-        for a, b in zip(waypoints, waypoints[1:], strict=False):
+        for a, b in itertools.pairwise(waypoints):
             n = max(1, int(np.linalg.norm(b - a) / step))
             path.extend((a + (b - a) * (i + 1) / n, None) for i in range(n))
         # the orientation turns to the target's over the path
@@ -377,14 +412,17 @@ class World:
             return
         pos, quat = hand.path.pop(0)
         p.changeConstraint(
-            hand.constraint, jointChildPivot=list(pos), jointChildFrameOrientation=list(quat), maxForce=200,
+            hand.constraint,
+            jointChildPivot=list(pos),
+            jointChildFrameOrientation=list(quat),
+            maxForce=200,
             physicsClientId=self.client,
         )
 
     # cameras ------------------------------------------------------------------------------------
 
     def camera_pose(self, arm: str) -> np.ndarray:
-        """``T_world_camera`` of an arm's hand camera (URDF link ``<arm>_hand_camera_link``, TF ``/<arm>_hand_camera``)."""
+        """``T_world_camera`` of an arm's hand camera (TF ``/<arm>_hand_camera``)."""
         return pose_matrix(*self.robot.link_pose(f"{arm}_hand_camera_link"))
 
     def camera_image(self, arm: str, camera: PinholeCamera | None = None) -> np.ndarray:

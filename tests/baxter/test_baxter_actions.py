@@ -70,11 +70,17 @@ def harness():
 def test_listings_are_the_originals(harness):
     r = harness.robot
     assert r.request("left", "list_actions", []).response == "get, get_pass, home, pass, release"
-    assert (r.request("right", "list_actions", []).response
-            == "cleanup, get, get_pass, hold_leg, hold_top, home, pass, release")
-    assert (r.request("left", "list_objects", []).response
-            == "[150] leg_1, [151] leg_2, [152] leg_3, [153] leg_4, [200] table_top")
-    assert r.request("right", "list_objects", []).response == "[1] screwdriver, [2] screws_box, [3] brackets_box"
+    assert (
+        r.request("right", "list_actions", []).response
+        == "cleanup, get, get_pass, hold_leg, hold_top, home, pass, release"
+    )
+    assert (
+        r.request("left", "list_objects", []).response
+        == "[150] leg_1, [151] leg_2, [152] leg_3, [153] leg_4, [200] table_top"
+    )
+    assert (
+        r.request("right", "list_objects", []).response == "[1] screwdriver, [2] screws_box, [3] brackets_box"
+    )
     empty = act.Robot(objects={"left": {}, "right": {}})
     try:
         assert empty.request("left", "list_objects", []).response == ""
@@ -93,7 +99,10 @@ def test_object_gate_and_unknown_action(harness):
     reply = harness.do("right", "fly", [1])
     assert (reply.success, reply.response) == (False, act.ACT_NOT_IN_DB)
     assert [s[1:] for s in harness.states] == [
-        (harness.states[0][1], "fly", ""), ("WORKING", "fly", "screwdriver"), ("ERROR", "fly", "screwdriver")]
+        (harness.states[0][1], "fly", ""),
+        ("WORKING", "fly", "screwdriver"),
+        ("ERROR", "fly", "screwdriver"),
+    ]
     # hold actions skip the gate, but the left arm has none
     reply = harness.do("left", "hold_leg", [60, 180])
     assert (reply.success, reply.response) == (False, act.ACT_NOT_IN_DB)
@@ -109,7 +118,10 @@ def test_get_pass_left_state_timeline_and_no_teleport(harness):
     assert (reply.success, reply.response) == (True, "")
     left = [s for s in harness.states if s[0] == "left"]
     assert left[0][2:] == ("get_pass", "")
-    assert left[1:] == [("left", "WORKING", "get_pass", "table_top"), ("left", "DONE", "get_pass", "table_top")]
+    assert left[1:] == [
+        ("left", "WORKING", "get_pass", "table_top"),
+        ("left", "DONE", "get_pass", "table_top"),
+    ]
     assert harness.region("table_top") == "workspace"
     # 10 ms steps: a jump of more than 3 cm between two steps (3 m/s) would be a teleport
     assert 0.0 < harness.max_jump < 0.03

@@ -11,15 +11,32 @@ import pytest
 
 from hrc_bridge.testing.graph import RosGraph
 
-FAST = ["--leg-time", "6", "--top-time", "4", "--fetch-time", "3", "--reaction", "0.5", "--answer-delay", "0.5",
-        "--exit-when-done", "--seed", "2"]
+FAST = [
+    "--leg-time",
+    "6",
+    "--top-time",
+    "4",
+    "--fetch-time",
+    "3",
+    "--reaction",
+    "0.5",
+    "--answer-delay",
+    "0.5",
+    "--exit-when-done",
+    "--seed",
+    "2",
+]
 
 
 class Session:
     def __init__(self, tmp, condition: str) -> None:
         self.graph = RosGraph(tmp, core=True)
-        self.robot = self.graph.spawn(["hrc-bridge", "action-provider", "--real-time-factor", "40"], name="robot")
-        self.builder = self.graph.spawn(["hrc-bridge", "builder", "--condition", condition, *FAST], name="builder")
+        self.robot = self.graph.spawn(
+            ["hrc-bridge", "action-provider", "--real-time-factor", "40"], name="robot"
+        )
+        self.builder = self.graph.spawn(
+            ["hrc-bridge", "builder", "--condition", condition, *FAST], name="builder"
+        )
         from hrc_bridge import rospy
         from hrc_bridge.msg import get_message_class, get_service_class
 
@@ -27,10 +44,16 @@ class Session:
         rospy.init_node("builder_test", argv=[], disable_signals=True)
         self.state: dict = {}
         self.heard: list[str] = []
-        rospy.Subscriber("/builder/state", get_message_class("std_msgs/String"),
-                         lambda m: self.state.update(json.loads(m.data)))
-        rospy.Subscriber("/speech_to_text/transcript", get_message_class("ros_speech2text/transcript"),
-                         lambda m: self.heard.append(m.transcript))
+        rospy.Subscriber(
+            "/builder/state",
+            get_message_class("std_msgs/String"),
+            lambda m: self.state.update(json.loads(m.data)),
+        )
+        rospy.Subscriber(
+            "/speech_to_text/transcript",
+            get_message_class("ros_speech2text/transcript"),
+            lambda m: self.heard.append(m.transcript),
+        )
         rospy.wait_for_service("/action_provider/service_right", timeout=60)
         rospy.wait_for_service("/svox_tts/speech", timeout=60)
         DoAction = get_service_class("human_robot_collaboration_msgs/DoAction")
@@ -95,6 +118,10 @@ def test_condition_b_refuses_holds_with_the_lower_cuff(session_b):
 
 
 def test_builder_bad_arguments():
-    res = subprocess.run([sys.executable, "-m", "hrc_bridge", "builder", "--leg-time", "-3"],
-                         capture_output=True, text=True, timeout=60)
+    res = subprocess.run(
+        [sys.executable, "-m", "hrc_bridge", "builder", "--leg-time", "-3"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert res.returncode == 2 and "--leg-time" in res.stderr

@@ -32,26 +32,43 @@ class Client:
         rospy.init_node("baxter_test", argv=[], disable_signals=True)
         DoAction = get_service_class("human_robot_collaboration_msgs/DoAction")
         rospy.wait_for_service("/action_provider/service_right", timeout=60)
-        self.srv = {a: rospy.ServiceProxy(f"/action_provider/service_{a}", DoAction) for a in ("left", "right")}
+        self.srv = {
+            a: rospy.ServiceProxy(f"/action_provider/service_{a}", DoAction) for a in ("left", "right")
+        }
         self.states: dict[str, list[tuple[str, str, str]]] = {"left": [], "right": []}
         self.auto: dict[str, str | None] = {"left": "upper", "right": "upper"}
         self.clock = 0.0
         self.lock = threading.Lock()
         DIO = self.M("baxter_core_msgs/DigitalIOState")
-        self.press_pub = {(a, b): rospy.Publisher(f"/sim/digital_io/{a}_{b}_button/state", DIO, queue_size=10)
-                          for a in ("left", "right") for b in ("upper", "lower")}
+        self.press_pub = {
+            (a, b): rospy.Publisher(f"/sim/digital_io/{a}_{b}_button/state", DIO, queue_size=10)
+            for a in ("left", "right")
+            for b in ("upper", "lower")
+        }
         self.buttons: list[tuple[str, int]] = []
         self.subs = [
             rospy.Subscriber("/clock", self.M("rosgraph_msgs/Clock"), self._on_clock, queue_size=1),
         ]
         for arm in ("left", "right"):
-            self.subs.append(rospy.Subscriber(f"/action_provider/{arm}/state",
-                                              self.M("human_robot_collaboration_msgs/ArmState"),
-                                              lambda m, a=arm: self.states[a].append((m.state, m.action, m.object))))
-            self.subs.append(rospy.Subscriber(f"/sim/{arm}/waiting", self.M("std_msgs/String"),
-                                              lambda m, a=arm: self._on_wait(a, m)))
-            self.subs.append(rospy.Subscriber(f"/robot/digital_io/{arm}_upper_button/state", DIO,
-                                              lambda m, a=arm: self.buttons.append((a, m.state))))
+            self.subs.append(
+                rospy.Subscriber(
+                    f"/action_provider/{arm}/state",
+                    self.M("human_robot_collaboration_msgs/ArmState"),
+                    lambda m, a=arm: self.states[a].append((m.state, m.action, m.object)),
+                )
+            )
+            self.subs.append(
+                rospy.Subscriber(
+                    f"/sim/{arm}/waiting", self.M("std_msgs/String"), lambda m, a=arm: self._on_wait(a, m)
+                )
+            )
+            self.subs.append(
+                rospy.Subscriber(
+                    f"/robot/digital_io/{arm}_upper_button/state",
+                    DIO,
+                    lambda m, a=arm: self.buttons.append((a, m.state)),
+                )
+            )
         self.waits: dict[str, dict] = {"left": {}, "right": {}}
         deadline = time.monotonic() + 30
         while not (self.states["left"] and self.states["right"]) and time.monotonic() < deadline:
@@ -107,8 +124,11 @@ def test_listings_byte_identical(robot):
     for (arm, action), text in expected.items():
         r = c.call(arm, action, [])
         assert r.success is True and r.response.encode() == text.encode()
-    assert c.rospy.get_param("/action_provider/objects_right") == {"screwdriver": 1, "screws_box": 2,
-                                                                   "brackets_box": 3}
+    assert c.rospy.get_param("/action_provider/objects_right") == {
+        "screwdriver": 1,
+        "screws_box": 2,
+        "brackets_box": 3,
+    }
 
 
 def test_get_pass_arm_state_sequence_and_take(robot):
@@ -128,9 +148,17 @@ def test_get_pass_arm_state_sequence_and_take(robot):
 
 def test_every_right_action(robot):
     _, c = robot
-    for action, objects in (("get", [2]), ("pass", [2]), ("get_pass", [1]), ("cleanup", [1]),
-                            ("cleanup", [2]), ("hold_leg", [60, 180]), ("hold_top", [60, 180]),
-                            ("home", []), ("release", [])):
+    for action, objects in (
+        ("get", [2]),
+        ("pass", [2]),
+        ("get_pass", [1]),
+        ("cleanup", [1]),
+        ("cleanup", [2]),
+        ("hold_leg", [60, 180]),
+        ("hold_top", [60, 180]),
+        ("home", []),
+        ("release", []),
+    ):
         r = c.call("right", action, objects)
         assert (action, r.success, r.response) == (action, True, "")
 
@@ -138,7 +166,9 @@ def test_every_right_action(robot):
 def test_every_left_action_and_failures(robot):
     _, c = robot
     for action, objects, expected in (
-        ("get", [200], (True, "")), ("pass", [200], (True, "")), ("home", [], (True, "")),
+        ("get", [200], (True, "")),
+        ("pass", [200], (True, "")),
+        ("home", [], (True, "")),
         ("release", [], (False, "Action failed")),  # empty vacuum gripper
         ("pass", [200], (False, "Action failed")),  # no get before
         ("get", [999], (False, "Requested object not available in DB")),
@@ -151,9 +181,14 @@ def test_every_left_action_and_failures(robot):
         assert (action, r.success, r.response) == (action, *expected)
 
 
-@pytest.mark.parametrize(("fault", "response"), [("ik", "Inverse Kinematics failed"),
-                                                 ("no_ir", "No callback from the IR sensor"),
-                                                 ("not_found", "No object detected")])
+@pytest.mark.parametrize(
+    ("fault", "response"),
+    [
+        ("ik", "Inverse Kinematics failed"),
+        ("no_ir", "No callback from the IR sensor"),
+        ("not_found", "No object detected"),
+    ],
+)
 def test_injected_faults(robot, fault, response):
     _, c = robot
     c.rospy.set_param("/action_provider/sim/faults", {fault: 1.0})
@@ -165,8 +200,9 @@ def test_injected_faults(robot, fault, response):
 
 
 def _endpoint(c):
-    m = c.rospy.wait_for_message("/robot/limb/right/endpoint_state", c.M("baxter_core_msgs/EndpointState"),
-                                 timeout=10)
+    m = c.rospy.wait_for_message(
+        "/robot/limb/right/endpoint_state", c.M("baxter_core_msgs/EndpointState"), timeout=10
+    )
     return m.pose.position
 
 
@@ -231,8 +267,9 @@ def test_cameras_speech_display_topics(robot):
     M = c.M
     img = c.rospy.wait_for_message("/cameras/left_hand_camera/image", M("sensor_msgs/Image"), timeout=20)
     assert (img.width, img.height, img.encoding, len(img.data)) == (640, 400, "bgr8", 640 * 400 * 3)
-    info = c.rospy.wait_for_message("/cameras/right_hand_camera/camera_info", M("sensor_msgs/CameraInfo"),
-                                    timeout=20)
+    info = c.rospy.wait_for_message(
+        "/cameras/right_hand_camera/camera_info", M("sensor_msgs/CameraInfo"), timeout=20
+    )
     assert info.header.frame_id == "right_hand_camera" and info.P[0] > 0
     js = c.rospy.wait_for_message("/robot/joint_states", M("sensor_msgs/JointState"), timeout=10)
     assert "left_s0" in js.name and "r_gripper_l_finger_joint" in js.name and len(js.name) == 19
@@ -259,7 +296,11 @@ def test_cameras_speech_display_topics(robot):
 
 def test_bad_command_line():
     for argv in (["--fault-ik", "2"], ["--real-time-factor", "-1"]):
-        res = subprocess.run([sys.executable, "-m", "hrc_bridge", "action-provider", *argv],
-                             capture_output=True, text=True, timeout=60)
+        res = subprocess.run(
+            [sys.executable, "-m", "hrc_bridge", "action-provider", *argv],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
         assert res.returncode == 2
         assert len(res.stderr.strip().splitlines()) == 1 and "action-provider" in res.stderr
