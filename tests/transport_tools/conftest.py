@@ -64,6 +64,23 @@ class Cli:
     def run(self, *argv: str, timeout: float = 40.0) -> Result:
         return self.run_many(list(argv), timeout=timeout)[0]
 
+    def inproc(self, argv: list[str]) -> Result:
+        """Run one tool in the test process: it joins the test's graph (and leaves its session open)."""
+        import contextlib
+        import io
+
+        from hrc_bridge.transport import tools
+
+        main = {"topic": tools.topic_main, "service": tools.service_main, "param": tools.param_main,
+                "node": tools.node_main}[argv[0]]
+        out, err = io.StringIO(), io.StringIO()
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                rc = main(argv[1:])
+            except SystemExit as exc:  # argparse usage errors
+                rc = exc.code
+        return Result(list(argv), rc, out.getvalue(), err.getvalue())
+
     def exec_script(self, script: str, *args: str, name: str | None = None, package_path: bool = False):
         """Spawn ``hrc-bridge exec -- python DATA/script ARGS`` on the graph (killed at teardown)."""
         extra = ["--package-path", str(DATA)] if package_path else []

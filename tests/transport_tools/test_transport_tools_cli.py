@@ -6,7 +6,7 @@ from __future__ import annotations
 import re
 import signal
 
-from hrc_bridge.transport import graph, tools
+from hrc_bridge.transport import graph
 
 # rostopic echo prints "field: " (with a trailing blank) before a nested message
 POSE_ECHO = "".join(line + "\n" for line in [
@@ -39,19 +39,18 @@ def _start_talker(cli, ros_graph):
 
 def test_topic_and_node_tools(cli, ros_graph):
     _start_talker(cli, ros_graph)
-    (listing, verbose, info, echo2, pose, field, filtered, type_, find, nodes, node_info) = cli.run_many(
-        ["topic", "list"],
-        ["topic", "list", "-v"],
+    listing, verbose, echo2, node_info = cli.run_many(
+        ["topic", "list"], ["topic", "list", "-v"], ["topic", "echo", "-n", "2", "/chatter"],
+        ["node", "info", "/talker"])
+    info, pose, field, filtered, type_, find, nodes = (cli.inproc(argv) for argv in (
         ["topic", "info", "/chatter"],
-        ["topic", "echo", "-n", "2", "/chatter"],
         ["topic", "echo", "-n", "1", "/pose"],
         ["topic", "echo", "-n", "1", "/pose/header/frame_id"],
         ["topic", "echo", "-n", "1", "--nostr", "--noarr", "/pose"],
         ["topic", "type", "/pose"],
         ["topic", "find", "std_msgs/String"],
         ["node", "list"],
-        ["node", "info", "/talker"],
-    )
+    ))
     for r in (listing, verbose, info, echo2, pose, field, filtered, type_, find, nodes, node_info):
         assert r.rc == 0 and r.err == "", r
     assert {"/chatter", "/pose", "/rosout"} <= set(listing.out.split())
@@ -100,17 +99,16 @@ def test_service_tools(cli):
     server = cli.exec_script("doaction_server.py")
     server.wait_output("ready", 20)
     srv = "/action_provider/service_left"
-    listing, nodes, type_, args, info, call_dict, call_pos, call_waiting, bad_args = cli.run_many(
-        ["service", "list"],
+    call_dict, listing = cli.run_many(["service", "call", srv, "{action: list_objects}"], ["service", "list"])
+    nodes, type_, args, info, call_pos, call_waiting, bad_args = (cli.inproc(argv) for argv in (
         ["service", "list", "-n"],
         ["service", "type", srv],
         ["service", "args", srv],
         ["service", "info", srv],
-        ["service", "call", srv, "{action: list_objects}"],
         ["service", "call", srv, "get_pass", "[1]"],
         ["service", "call", "--wait", srv, "{action: get_pass, objects: [9]}"],
         ["service", "call", srv, "{act: home}"],
-    )
+    ))
     assert listing.out.split() == [srv], listing
     assert nodes.out == f"{srv} /action_provider\n"
     assert type_.out == "human_robot_collaboration_msgs/DoAction\n"
@@ -132,9 +130,10 @@ def test_param_tools(cli, ros_graph):
                         ["param", "set", "/e", "{f: 1, g: {h: true}}"],
                         ["param", "load", str(tree), "/ns"])
     assert all(r.rc == 0 and r.out == r.err == "" for r in sets), sets
-    listing, scalar, nested, pretty, dumped, subtree = cli.run_many(
-        ["param", "list", "/"], ["param", "get", "/a"], ["param", "get", "/b"], ["param", "get", "-p", "/e"],
-        ["param", "dump", "-", "/ns"], ["param", "list", "/ns/robot"])
+    listing, scalar = cli.run_many(["param", "list", "/"], ["param", "get", "/a"])
+    nested, pretty, dumped, subtree = (cli.inproc(argv) for argv in (
+        ["param", "get", "/b"], ["param", "get", "-p", "/e"], ["param", "dump", "-", "/ns"],
+        ["param", "list", "/ns/robot"]))
     assert {"/a", "/b/c", "/b/d", "/e/f", "/e/g/h", "/ns/name", "/ns/robot/arms"} <= set(listing.out.split())
     assert scalar.out == "1\n"
     assert nested.out == "c: hello\nd:\n- 1\n- 2.5\n- x\n\n"  # rosparam's yaml.dump + newline
@@ -142,26 +141,14 @@ def test_param_tools(cli, ros_graph):
     assert dumped.out == "name: baxter\nrobot:\n  arms:\n  - left\n  - right\n  speed: 0.5\n"
     assert subtree.out.split() == ["/ns/robot/arms", "/ns/robot/speed"]
     # a dict value updates key by key (rosparam), delete removes
-    upd, dele = cli.run_many(["param", "set", "/e", "{g: {i: 2}}"], ["param", "delete", "/a"])
+    upd, dele = cli.inproc(["param", "set", "/e", "{g: {i: 2}}"]), cli.inproc(["param", "delete", "/a"])
     assert upd.rc == dele.rc == 0
-    after, gone = cli.run_many(["param", "get", "/e"], ["param", "get", "/a"])
+    after, gone = cli.inproc(["param", "get", "/e"]), cli.inproc(["param", "get", "/a"])
     assert after.out == "f: 1\ng:\n  h: true\n  i: 2\n\n"
     assert gone.rc == 1 and gone.err.strip() == "hrc-bridge param: Parameter [/a] is not set"
 
 
-def _in_process(argv: list[str], capsys) -> tuple[int, str, str]:
-    """Run one tool in this process (it joins the test's graph and leaves its session open)."""
-    main = {"topic": tools.topic_main, "service": tools.service_main, "param": tools.param_main,
-            "node": tools.node_main}[argv[0]]
-    try:
-        rc = main(argv[1:])
-    except SystemExit as exc:  # argparse usage errors
-        rc = exc.code
-    out, err = capsys.readouterr()
-    return rc, out, err
-
-
-def test_every_subcommand_fails_in_one_line(cli, ros_graph, capsys):
+def test_every_subcommand_fails_in_one_line(cli, ros_graph):
     bad_yaml = ros_graph.tmp_path / "bad.yaml"
     bad_yaml.write_text("x: [1\n")
     cases = [
@@ -187,12 +174,12 @@ def test_every_subcommand_fails_in_one_line(cli, ros_graph, capsys):
         (["service", "call"], "required"),
     ]
     for argv, needle in cases:
-        rc, out, err = _in_process(argv, capsys)
-        assert rc != 0, (argv, rc, out, err)
-        lines = err.strip().splitlines()
-        assert len(lines) == 1 and "Traceback" not in err, (argv, err)
-        assert lines[0].startswith("hrc-bridge "), (argv, err)
-        assert needle in lines[0], (argv, err)
+        r = cli.inproc(argv)
+        assert r.rc != 0, r
+        lines = r.err.strip().splitlines()
+        assert len(lines) == 1 and "Traceback" not in r.err, r
+        assert lines[0].startswith("hrc-bridge "), r
+        assert needle in lines[0], r
     # and end to end, as a fresh process that has to discover the graph first
     echo, = cli.run_many(["topic", "echo", "/nonexistent"])
     assert echo.rc == 1 and echo.err == ("hrc-bridge topic: topic [/nonexistent] is not published "

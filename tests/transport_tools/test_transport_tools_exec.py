@@ -3,8 +3,12 @@ client using DoAction.srv's constants) run as real processes on hrc_bridge."""
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 import shutil
+
+from hrc_bridge.transport import execute
 
 
 def test_exec_talker_listener(cli, ros_graph):
@@ -52,23 +56,35 @@ def test_exec_forms_and_bad_commands(cli, ros_graph):
     inner = "import rospy; print(\"via sitecustomize\", rospy.__name__)"
     shell.write_text(f"#!/bin/sh\nexec /usr/bin/env python3 -c '{inner}'\n")
     os.chmod(shell, 0o755)
-    ok_c, ok_shebang, ok_shell, missing, nocmd, empty, badpath = cli.run_many(
+    ok_c, ok_shebang, ok_shell = cli.run_many(
         ["exec", "--package-path", str(cli.data), "--", "python3", "-u", "-c", code, "a", "b"],
         ["exec", "--", str(script)],
         ["exec", "--", str(shell)],
-        ["exec", "--", "python", "no_such_script.py"],
-        ["exec", "--", "no-such-command-xyz"],
-        ["exec"],
-        ["exec", "--package-path", str(ros_graph.tmp_path / "nowhere"), "--", "python", "-c", "pass"],
     )
+    # refused before anything is started: checked in this process (exec never returns on success)
+    missing, nocmd, empty, badpath, badopt = (_exec_inproc(argv) for argv in (
+        ["--", "python", "no_such_script.py"],
+        ["--", "no-such-command-xyz"],
+        [],
+        ["--package-path", str(ros_graph.tmp_path / "nowhere"), "--", "python", "-c", "pass"],
+        ["--", "python", "--frobnicate", "x.py"],
+    ))
     assert ok_c.rc == 0, ok_c
     assert ok_c.out.split() == ["hrc_bridge.rospy", "actionlib", "6d1aa538c4bd6183a2dfb7fcac41ee50",
                                 "hrc_test_actions/CountdownAction", "['a',", "'b']"]
     assert ok_shebang.rc == 0 and ok_shebang.out.strip() == "via shebang hrc_bridge.rospy", ok_shebang
     # a non-Python program: Pythons it starts get the hook through sitecustomize (if it is ours)
     assert ok_shell.rc == 0 and ok_shell.out.strip() == "via sitecustomize hrc_bridge.rospy", ok_shell
-    for bad, code_ in ((missing, 127), (nocmd, 127), (empty, 2), (badpath, 2)):
-        assert bad.rc == code_, bad
-        lines = bad.err.strip().splitlines()
-        assert len(lines) == 1 and lines[0].startswith("hrc-bridge exec: "), bad
-    assert "no_such_script.py" in missing.err and "no-such-command-xyz" in nocmd.err
+    for (rc, err), code_ in ((missing, 127), (nocmd, 127), (empty, 2), (badpath, 2), (badopt, 2)):
+        assert rc == code_, err
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("hrc-bridge exec: "), err
+    assert "no_such_script.py" in missing[1] and "no-such-command-xyz" in nocmd[1]
+    assert "--frobnicate" in badopt[1]
+
+
+def _exec_inproc(argv: list[str]) -> tuple[int, str]:
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        rc = execute.main(argv)
+    return rc, err.getvalue()
