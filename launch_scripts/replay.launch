@@ -24,7 +24,8 @@
         "brackets_box" : 3
     </rosparam>
 
-    <node pkg="hrc_bridge" type="replay-peer" name="replay_peer" output="screen"
+    <!-- required: it exits (code 1) as soon as the planner departs from the recording -->
+    <node pkg="hrc_bridge" type="replay-peer" name="replay_peer" output="screen" required="true"
           args="$(arg bag) --speed $(arg speed)"/>
 
     <node pkg="hrc_bridge" type="supportive-controller" name="supportive_controller" output="screen"

@@ -178,6 +178,7 @@ def regress(
 SESSION_TOPICS = (
     CONFIG_TOPIC,
     DECISION_TOPIC,
+    "/supportive_controller/calls",
     *(
         f"/action_provider/service_{arm}/{kind}"
         for arm in ("left", "right")

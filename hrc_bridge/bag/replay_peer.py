@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import bisect
 import heapq
+import json
 import sys
 import threading
 import time
@@ -35,6 +36,7 @@ DOACTION = {f"/action_provider/service_{arm}": arm for arm in ARMS}
 SPEECH = "/svox_tts/speech"
 BUTTONS = [f"/robot/digital_io/{arm}_{cuff}_button/state" for arm in ARMS for cuff in ("upper", "lower")]
 TRANSCRIPT = "/speech_to_text/transcript"
+CALLS = "/supportive_controller/calls"
 
 
 @dataclass
@@ -66,7 +68,12 @@ def _request_key(service: str, msg: Any) -> tuple[Any, ...]:
 
 
 def load_recording(path: str | Path) -> Recording:
-    """Read the calls, responses and human events of a session bag (sim times via ``/clock``)."""
+    """Read the calls, responses and human events of a session bag (sim times via ``/clock``).
+
+    A call starts when the planner sent it: ``/supportive_controller/calls`` (our controller logs
+    each call as it sends it); without that topic, the transport's request mirrors are used, which
+    are published when the call is over (so recorded calls then take no time).
+    """
     from hrc_bridge.bag import Bag
 
     services = [*DOACTION, SPEECH]
@@ -75,7 +82,7 @@ def load_recording(path: str | Path) -> Recording:
     clock_sim: list[float] = []
     raw: list[tuple[float, str, Any]] = []
     with Bag(path) as bag:
-        for topic, msg, t in bag.read_messages(topics=[*topics, "/clock"]):
+        for topic, msg, t in bag.read_messages(topics=[*topics, CALLS, "/clock"]):
             if topic == "/clock":
                 clock_bag.append(t.to_sec())
                 clock_sim.append(msg.clock.to_sec())
@@ -90,19 +97,37 @@ def load_recording(path: str | Path) -> Recording:
             return clock_sim[0]
         return clock_sim[i] + min(bag_time - clock_bag[i], 0.05)  # between ticks: little sim time passes
 
-    events = [(sim(t), topic, msg) for t, topic, msg in raw]
-    events.sort(key=lambda e: e[0])
+    logged = any(topic == CALLS for _, topic, _ in raw)
+    request_source = CALLS if logged else None
+    # a response and its request mirror share a time: requests sort first
+    events = sorted(
+        ((sim(t), topic, msg) for t, topic, msg in raw), key=lambda e: (e[0], e[1].endswith("/response"))
+    )
     rec = Recording(str(path), events[0][0] if events else 0.0, anchors={s: [] for s in services})
     pending: dict[str, list[Anchor]] = {s: [] for s in services}
     last: Anchor | None = None
     last_button: dict[str, int] = {}
     for t, topic, msg in events:
         service, _, kind = topic.rpartition("/")
-        if kind == "request" and service in rec.anchors:
-            anchor = Anchor(service, _request_key(service, msg), t)
+        if topic == CALLS or (kind == "request" and service in rec.anchors and request_source is None):
+            if topic == CALLS:
+                call = json.loads(msg.data)
+                service = call["service"]
+                if service not in rec.anchors:
+                    continue
+                key: tuple[Any, ...] = (
+                    (int(call["mode"]), str(call["string"]))
+                    if service == SPEECH
+                    else (str(call["action"]), tuple(int(o) for o in call["objects"]))
+                )
+            else:
+                key = _request_key(service, msg)
+            anchor = Anchor(service, key, t)
             rec.anchors[service].append(anchor)
             pending[service].append(anchor)
             last = anchor
+        elif kind == "request" and service in rec.anchors:
+            continue  # the call log gives the requests
         elif kind == "response" and service in rec.anchors:
             if pending[service]:
                 anchor = pending[service].pop(0)
@@ -129,6 +154,7 @@ class ReplayPeer:
         from hrc_bridge.msg import get_message_class
 
         self.rec, self.rospy, self.speed, self.log = recording, rospy, speed, log
+        self.keep_going = keep_going
         self.next_call = {service: 0 for service in recording.anchors}
         self.mismatches: list[str] = []
         self.calls = 0
@@ -195,6 +221,9 @@ class ReplayPeer:
                 if idle_exit is not None and time.monotonic() - last_call_wall >= idle_exit:
                     break
             if deadline is not None and time.monotonic() >= deadline:
+                break
+            if self.mismatches and not self.keep_going:
+                time.sleep(0.2)  # let the failure reply reach the planner
                 break
             time.sleep(0.01)
         return 0 if not self.mismatches and self.finished() else 1
@@ -265,6 +294,11 @@ def main(argv: list[str] | None = None) -> int:
         help="exit S wall seconds after the last recorded call was served",
     )
     parser.add_argument("--duration", type=float, default=None, metavar="S", help="exit after S wall seconds")
+    parser.add_argument(
+        "--keep-going",
+        action="store_true",
+        help="keep serving after the planner departed from the recording (default: exit 1)",
+    )
     argv = list(sys.argv[1:] if argv is None else argv)
     ros_args = [a for a in argv if ":=" in a]
     opts = parser.parse_args([a for a in argv if ":=" not in a])
@@ -288,7 +322,9 @@ def main(argv: list[str] | None = None) -> int:
     from hrc_bridge import rospy
 
     rospy.init_node("replay_peer", argv=["replay_peer", *ros_args], disable_signals=True)
-    peer = ReplayPeer(recording, rospy, opts.speed, log=lambda s: print(s, flush=True))
+    peer = ReplayPeer(
+        recording, rospy, opts.speed, log=lambda s: print(s, flush=True), keep_going=opts.keep_going
+    )
     import signal
 
     signal.signal(signal.SIGINT, lambda *_: peer.stop())

@@ -71,6 +71,10 @@ NODE_NAME = "supportive_controller"
 DECISION_TOPIC = "/supportive_controller/decision"
 CONFIG_TOPIC = "/supportive_controller/config"
 DECISION_TYPE = "hrc_bridge_msgs/SupportiveDecision"
+#: Each service call of the planner, published (std_msgs/String, JSON) when it is *sent*: the service
+#: mirrors of the transport carry request and reply only once the call is over, and replay-peer needs
+#: the moment the planner asked.
+CALLS_TOPIC = "/supportive_controller/calls"
 
 #: Planner object -> robot object name (``OBJECTS_RENAME`` of supportive.py).
 RENAMES = {"top": "table_top", "screws": "screws_box", "joints": "brackets_box"}
@@ -393,6 +397,13 @@ class RobotLink:
             rospy.Subscriber("/speech_to_text/transcript", transcript, self._on_transcript, queue_size=10)
         )
         self._last_state = {"left": 0, "right": 0}
+        from hrc_bridge.msgs.std_msgs.msg import String
+
+        self._string = String
+        self.calls = rospy.Publisher(CALLS_TOPIC, String, queue_size=100)
+
+    def log_call(self, service: str, **fields: Any) -> None:
+        self.calls.publish(self._string(data=json.dumps({"service": service, **fields}, sort_keys=True)))
 
     # --- inputs --------------------------------------------------------------------------------
 
@@ -464,6 +475,7 @@ class RobotLink:
                 )
             except Exception:
                 self.log(f"/action_provider/service_{call.arm} is not back yet")
+        self.log_call(f"/action_provider/service_{call.arm}", action=call.action, objects=list(call.objects))
         request = _Request(call, self.proxy(call.arm), self.options.call_timeout, self._notify)
         self.pending[call.arm] = request
         return request
@@ -490,6 +502,7 @@ class RobotLink:
     def say(self, sentence: str, wait: bool = True) -> None:
         def speak() -> None:
             try:
+                self.log_call("/svox_tts/speech", mode=5, string=sentence)
                 proxy = self.rospy.ServiceProxy(
                     "/svox_tts/speech", self.speech_type, timeout=self.options.speech_timeout
                 )
