@@ -149,7 +149,12 @@ class ReplayPeer:
     """Serve a :class:`Recording` on the graph (see the module docstring)."""
 
     def __init__(
-        self, recording: Recording, rospy: Any, speed: float = 10.0, log: Callable[[str], None] = print
+        self,
+        recording: Recording,
+        rospy: Any,
+        speed: float = 10.0,
+        log: Callable[[str], None] = print,
+        keep_going: bool = False,
     ):
         from hrc_bridge.msg import get_message_class
 
