@@ -340,8 +340,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--realtime",
         type=float,
-        default=0.0,
-        help="real-time factor of the simulation (1 = real time; 0 = as fast as possible)",
+        default=20.0,
+        help="real-time factor of the robot simulation (default 20; 1 = real time; 0 = as fast as possible)",
     )
     parser.add_argument("--json", action="store_true", help="print the results as JSON instead of tables")
     parser.add_argument(
