@@ -31,6 +31,14 @@ def _msg(name: str) -> type:
     return get_message_class(name)
 
 
+def _param(rospy: Any, name: str, default: Any) -> Any:
+    """A parameter, or ``default`` when it is unset or no parameter server answers."""
+    try:
+        return rospy.get_param(name, default)
+    except Exception:
+        return default
+
+
 class RobotNode:
     """The transport side of the robot process: publishers, services and the simulation loop."""
 
@@ -38,7 +46,9 @@ class RobotNode:
         self.rospy = rospy
         self.robot = robot
         self.args = args
-        self.display = Display()
+        self.display = Display(
+            onscreen_duration=float(_param(rospy, "/baxter_display/onscreen_duration", 16.0))
+        )
         self._display_dirty = True
         self._lock = threading.Lock()
         self._time_cond = threading.Condition()
@@ -159,6 +169,11 @@ class RobotNode:
         if not args.no_tts:
             Speech_srv = get_service_class("svox_tts/Speech")
             self.speech = Speech(publish=self._say, wait=self.wait_sim, espeak=args.espeak)
+            # the svox_tts launch file's parameters, when set
+            for key in ("pitch", "speed", "language"):
+                value = _param(rospy, f"/svox_tts/{key}", None)
+                if value is not None:
+                    self.speech.settings[key] = value if key == "language" else int(value)
             self.services.append(rospy.Service("/svox_tts/speech", Speech_srv, self._on_speech))
 
     # helpers --------------------------------------------------------------------------------------
