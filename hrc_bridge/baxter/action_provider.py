@@ -7,8 +7,9 @@ at ``/action_provider/``) on a simulated Baxter (``actions.Robot``), plus the ro
 - ``/action_provider/service_left_to_right|right_to_left`` (AskFeedback): "not implemented";
 - ``/action_provider/left|right/state`` (ArmState, latched): each state change;
 - ``/clock`` (rosgraph_msgs/Clock): every 10 ms of sim time, at least 2 ms of wall time apart;
-- at ``--robot-rate`` (20 sim Hz): ``/robot/joint_states``, ``/robot/limb/<arm>/endpoint_state``,
-  ``/robot/limb/<arm>/joint_command`` (while busy), ``/robot/limb/<arm>/collision_detection_state``,
+- at ``--robot-rate`` (20 sim Hz; 1 Hz while nothing moves): ``/robot/joint_states``,
+  ``/robot/limb/<arm>/endpoint_state``, ``/robot/limb/<arm>/joint_command`` (while busy),
+  ``/robot/limb/<arm>/collision_detection_state``,
   ``/robot/range/<arm>_hand_range/state``, ``/robot/end_effector/<arm>_gripper/state``, ``/tf``
   (base -> ``<arm>_hand_camera``, ``<arm>_gripper``, ``<arm>_hand_range``);
 - ``/robot/end_effector/<arm>_gripper/properties`` (latched, once), ``.../command`` (each command);

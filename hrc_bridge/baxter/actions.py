@@ -646,6 +646,11 @@ class Robot:
     def time(self) -> float:
         return self.world.time
 
+    @property
+    def asleep(self) -> bool:
+        """True while nothing moves and no request is pending (steps only advance the clock)."""
+        return self._asleep
+
     def internal_recovery(self) -> bool:
         """The ``/action_provider/internal_recovery`` parameter, read at the start of every action."""
         try:

@@ -441,7 +441,9 @@ class RobotNode:
                 self.publish_clock()
                 last_clock = now
             self.publish_commands()
-            if tick % every["robot"] == 0:
+            # robot states: at --robot-rate while anything moves, 1 Hz (sim) while the robot sleeps
+            asleep = self.robot.asleep
+            if tick % (every["slow"] if asleep else every["robot"]) == 0:
                 self.publish_robot()
             if tick % every["camera"] == 0:
                 self.publish_cameras()
