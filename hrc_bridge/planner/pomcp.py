@@ -72,7 +72,7 @@ from hrc_bridge.planner.belief import (
     particle_successor,
     rejection_successor,
 )
-from hrc_bridge.planner.htm import HTM, load_task
+from hrc_bridge.planner.htm import CONSUMES, HTM, load_task
 from hrc_bridge.planner.supportive import (
     A_ASK,
     A_HOLD_H,
@@ -106,6 +106,7 @@ class PlannerConfig:
     belief: str = "exact"  # default mode's real belief: 'exact' or 'particles'
     backup: str = "mean"  # default mode: 'mean' (POMCP) or 'max'
     prune: float = 0.03  # default mode: drop actions that are pointless with this probability
+    tie_margin: float = 0.5  # default mode: value difference below which the task script decides
     step_cost: float = 2.0  # default mode: search-only cost per step (time pressure; see POMCP)
     search_noise: bool = False  # default mode: simulate the exogenous flips inside the search too
     warmup: int = 0
@@ -287,7 +288,16 @@ class POMCP:
         if node.n == 0:
             return self._rollout_action_for_belief()
         acts = node.acts or range(len(na))
-        return max(acts, key=lambda a: (na[a], node.qa[a] if na[a] else -math.inf, -a))
+        best = max(acts, key=lambda a: (na[a], node.qa[a] if na[a] else -math.inf, -a))
+        # Ties: actions whose values differ by less than tie_margin (e.g. the order in which the
+        # tools are brought, all worth the same in the noise-free search) are decided by the task
+        # script - tools first, in the original script's order, then parts - so that equal plans
+        # come out the same way every time (and like the scripted baselines).
+        scripted = self._rollout_action_for_belief()
+        if (scripted != best and scripted in acts and na[scripted] >= 0.2 * na[best]
+                and node.qa[scripted] >= node.qa[best] - self.config.tie_margin):
+            return scripted
+        return best
 
     def _rollout_action_for_belief(self) -> int:
         """With no search at all, the task heuristic's action in the most likely state."""
@@ -719,7 +729,10 @@ def _task_rollout_table(model: SupportivePOMDP) -> list[int]:
         if q >= model.n_leaves:
             continue
         a = -1
-        for _, i in model.leaf_conditions[q]:
+        conds = model.leaf_conditions[q]
+        # tools (used) first, last listed first as the original scripts bring them, then parts
+        order = [i for k, i in reversed(conds) if k != CONSUMES] + [i for k, i in conds if k == CONSUMES]
+        for i in order:
             if not (s >> i) & 1:
                 a = model.bring_action[i]
                 break

@@ -486,7 +486,11 @@ class SupportivePOMDP:
     # ------------------------------------------------------- the original's RNG calls (world side)
     def world_start(self, rs: np.random.RandomState) -> int:
         """``sample_start`` with the original's legacy-numpy calls: choice, prefs, object vector."""
-        q = int(rs.choice(self.htm_init))
+        probs = self.htm_init_probs
+        if self.faithful or max(probs) - min(probs) < 1e-12:
+            q = int(rs.choice(self.htm_init))  # the original's call (uniform)
+        else:
+            q = int(rs.choice(self.htm_init, p=probs))
         s = q << self.shift_htm
         for i, pp in enumerate(self.params.p_preferences):
             if rs.random_sample() < pp:
@@ -530,10 +534,11 @@ class SupportivePOMDP:
             elif a != A_WAIT and rs.random_sample() < p.p_hold_fail:
                 return s, O_FAIL, r
             succ = self.leaf_successors[q]
-            if self.faithful:
-                nxt = int(rs.choice(succ))
+            probs = self.leaf_successor_probs[q]
+            if self.faithful or max(probs) - min(probs) < 1e-12:
+                nxt = int(rs.choice(succ))  # the original's call (uniform)
             else:
-                nxt = int(rs.choice(succ, p=self.leaf_successor_probs[q]))
+                nxt = int(rs.choice(succ, p=probs))
             s2 = s & ((1 << self.shift_htm) - 1)
             for kind, i in self.leaf_conditions[q]:
                 if not (s2 >> i) & 1:
