@@ -9,13 +9,33 @@ import time
 
 import oracle
 import pytest
+from hrc_bridge.msgs.actionlib_msgs.msg import GoalID
+from hrc_bridge.msgs.std_msgs.msg import Header
 
 from hrc_bridge import rospy
-from hrc_bridge.msg import get_message_class, md5sum
+from hrc_bridge.msg import Time, get_message_class, md5sum, serialize
 from hrc_bridge.transport import actionlib, graph
 from hrc_bridge.transport.actionlib import CommState, GoalStatus
 
 TWO_INTS_ACTION = "int64 a\nint64 b\n---\nint64 sum\n---\n"
+
+#: run by Debian's python: the actionlib/TwoInts* types and the bytes of a goal and a result
+ROS1_TWO_INTS = """
+import io, json, genpy
+from actionlib.msg import CLASSES
+from actionlib_msgs.msg import GoalID, GoalStatus
+from std_msgs.msg import Header
+gid = GoalID(genpy.Time(4, 5), "g-1")
+goal = TwoIntsActionGoal(Header(3, genpy.Time(1, 2), "f"), gid, TwoIntsGoal(7, -9))
+result = TwoIntsActionResult(Header(4, genpy.Time(6, 7), ""), GoalStatus(gid, GoalStatus.SUCCEEDED, "ok"),
+                             TwoIntsResult(-2))
+wire = {}
+for m in (goal, result):
+    b = io.BytesIO()
+    m.serialize(b)
+    wire[m._type] = b.getvalue().hex()
+print(json.dumps({"types": {c._type: [c._md5sum, c._full_text] for c in [CLASSES]}, "wire": wire}))
+"""
 
 
 def _countdown_types(cli):
@@ -143,12 +163,19 @@ def test_action_definitions_match_genaction():
 @oracle.requires_ros1
 def test_action_types_match_ros1_actionlib():
     classes = ", ".join(f"TwoInts{s}" for s in actionlib.ACTION_SUFFIXES)
-    code = (f"import json\nfrom actionlib.msg import {classes}\n"
-            f"print(json.dumps({{c._type: [c._md5sum, c._full_text] for c in [{classes}]}}))\n")
+    code = ROS1_TWO_INTS.replace("CLASSES", classes)
     proc = oracle.run_py(code)
     assert proc.returncode == 0, proc.stderr
     ros1 = json.loads(proc.stdout)
     full = actionlib.action_full_texts("actionlib/TwoInts", TWO_INTS_ACTION)
-    for name, (md5, text) in ros1.items():
+    for name, (md5, text) in ros1["types"].items():
         assert md5sum(name) == md5, name
         assert full[name] == text, name  # genaction + genmsg full text, byte for byte
+    # what our action server and client put on the wire is what ROS 1 actionlib sends
+    cls = {s: get_message_class(f"actionlib/TwoInts{s}") for s in ("ActionGoal", "Goal", "ActionResult")}
+    cls["Result"] = get_message_class("actionlib/TwoIntsResult")
+    goal = cls["ActionGoal"](Header(3, Time(1, 2), "f"), GoalID(Time(4, 5), "g-1"), cls["Goal"](7, -9))
+    result = cls["ActionResult"](Header(4, Time(6, 7), ""), GoalStatus(GoalID(Time(4, 5), "g-1"),
+                                 GoalStatus.SUCCEEDED, "ok"), cls["Result"](-2))
+    assert serialize(goal).hex() == ros1["wire"]["actionlib/TwoIntsActionGoal"]
+    assert serialize(result).hex() == ros1["wire"]["actionlib/TwoIntsActionResult"]
