@@ -18,30 +18,52 @@ Public API (what the planner process uses)::
     again = pomcp.PolicyRunner.from_dict(doc) # same seed + same observations => same decisions
     again.replay(doc["history"])              # None when identical, else the first differing step
 
-``make_runner(task, faithful=..., seed=..., **overrides)`` builds the model with the live script's
-parameters when the task is ``live`` (override with ``params=SupportiveParams(...)``) and the
-planner with :meth:`PlannerConfig.live` (20 iterations, c = 50, 200 particles, HTM horizon 3, 100
-warm-up calls in faithful mode; the default mode's own settings otherwise).
+``make_runner(task, faithful=False, seed=0, params=None, **overrides)`` is shorthand for::
+
+    from hrc_bridge.planner.htm import load_task
+    from hrc_bridge.planner.supportive import SupportivePOMDP, live_params
+    model = SupportivePOMDP(load_task("live"), live_params(), faithful=False)
+    runner = pomcp.PolicyRunner(model, pomcp.PlannerConfig.live(faithful=False, seed=0))
+
+``PlannerConfig.live(faithful=True)`` is the original script (20 iterations per decision, c = 50,
+200 particles, HTM horizon 3, warm-up 2000 simulations = its 100 ``get_action`` calls);
+``PlannerConfig.live()`` the default (500 iterations, warm-up 1000, 500 background simulations per
+executed action). Any field of :class:`PlannerConfig` can be overridden by keyword. Observations
+other than the five names raise ``ValueError``; :meth:`PolicyRunner.update` takes ``action=`` to
+attach an observation to an action the planner did not choose.
 
 Two modes (``PlannerConfig.faithful``):
 
 * **faithful** - the original ``POMCPPolicyRunner`` (``planner.md`` 3): each new observation node
   gets a particle belief built from its parent's particles by rejection sampling (drawn from its
-  exact law, see :mod:`hrc_bridge.planner.belief`); a simulation that reaches the horizon returns
+  exact law, see :mod:`hrc_bridge.planner.belief`; ``successor='rejection'`` runs the literal
+  sampler); a simulation that reaches the horizon returns
   the stored value of the node (bootstrapping); rollouts start from a state re-sampled from the new
   node and use uniformly random actions; values are the original's recency-weighted averages
   (alpha = 0.001); the decision is argmax Q, a random untried action if some is untried; an
   observation no particle explains raises :class:`~hrc_bridge.planner.belief.MaxSamplesReached`.
-* **default** (improved; each point fixes a weakness of ``planner.md`` 7.2): standard POMCP -
-  the simulated state flows down the tree and each visited node accumulates its particles; the
-  real belief is the exact Bayes filter (:class:`~hrc_bridge.planner.belief.ExactFilter`) and the
-  root samples from it, so an unexpected observation never crashes (with ``belief='particles'``
-  the root instead re-invigorates its particle set by rejection from the previous root and, when
-  nothing matches, by prediction without the observation); the horizon returns 0 and every
-  simulation stops in the final state; rollouts follow the task (bring the missing objects of the
-  current subtask, hold when that helps, wait; clear the workspace at the end), with a step cap;
-  plain running means; the decision is the most visited action; the tree is re-rooted (pruned)
-  at every real step.
+* **default** (improved; each point answers a weakness of ``planner.md`` 7.2):
+
+  - standard POMCP: the simulated state flows down the tree (no per-node rejection sampling), each
+    visited node accumulates its particles, values are plain running means, and the decision is
+    the most visited action; the tree is re-rooted at every real step (the start node is kept
+    for ``reset``);
+  - the real belief is the exact Bayes filter (:class:`~hrc_bridge.planner.belief.ExactFilter`):
+    the root samples its states from it, p_H and the HTM belief are exact, and an observation the
+    model cannot produce leaves the prediction instead of crashing. With ``belief='particles'``
+    the root keeps particles and re-invigorates them (rejection from the previous root, then
+    prediction without the observation);
+  - simulations run to the end of the task (horizon 100 transitions, ``max_steps`` cap) instead
+    of a 20-step window that rewards rushing, and return 0 at the cap (no bootstrapping);
+  - the search plans on the model without the exogenous flips (``search_noise=False``; the paper
+    suggests removing such randomness from the planning model) while the exact belief keeps them,
+    and charges ``step_cost`` per simulated step so that undiscounted plans do not procrastinate;
+  - the rollout is a belief-free task script (bring the current subtask's missing objects, hold
+    in a fraction p_H of the rollouts with a guessed type, switching after a ``fail``, wait; clear
+    the workspace at the end), so rollouts neither wander nor know the hidden preference;
+  - pointless actions are not searched (``prune``): a bring of an object that is present, a clear
+    of one that is absent, holds when the preference is almost surely absent, ``ask hold`` when it
+    is known; ties (``tie_margin``) are decided by the task script's order.
 
 Both are seeded (``PlannerConfig.seed``) and make no other random calls, so a run is reproducible.
 Background planning (:class:`PolicyRunner`): while the robot executes an action the runner's

@@ -126,3 +126,27 @@ def test_preference_planner_beats_both_scripts_at_extremes_and_middle():
         cells = {job.policy: ev.run_job(job, 6, jobs=1) for job in ev.preference_jobs(False, cfg, [p_h])}
         best = max(cells["never-hold"]["mean"], cells["always-hold"]["mean"])
         assert cells["pomcp"]["mean"] >= best - 1e-9, (p_h, {k: v["mean"] for k, v in cells.items()})
+
+
+def test_particle_belief_mode_reinvigorates_instead_of_crashing():
+    m = sp.SupportivePOMDP(htm.load_task("preference"), sp.preference_params(0.5))
+    cfg = pomcp.PlannerConfig(belief="particles", iterations=200, n_particles=100, seed=4)
+    r = pomcp.PolicyRunner(m, cfg)
+    r.get_action()
+    r.update("yes", action="bring leg")  # no particle can explain it
+    assert len(r.planner.node.particles) == 100
+    assert abs(r.belief.sum() - 1) < 1e-9
+    assert r.get_action() in m.actions
+
+
+def test_runner_api_names():
+    r = pomcp.make_runner("live", seed=0, iterations=50, warmup=0, background_iterations=0)
+    a = r.get_action()
+    assert a in r.model.actions
+    r.update("none")
+    info = r.decision_info()
+    assert set(info) >= {"step", "history", "p_preference", "p_finished", "htm_belief", "planning_cpu_s"}
+    assert abs(sum(r.htm_belief.values()) - 1) < 1e-9
+    with pytest.raises(ValueError):
+        r.update("maybe")
+    assert issubclass(htm.HTMError, ValueError)
