@@ -25,7 +25,7 @@ from hrc_bridge.planner.htm import HTMError
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="hrc-bridge evaluate", description=__doc__.split("\n\n")[0],
+    p = argparse.ArgumentParser(prog="hrc-bridge evaluate", description=__doc__.replace("``", ""),
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("experiment", choices=["multitask", "preference", "live"])
     p.add_argument("--episodes", type=int, default=None,
@@ -33,7 +33,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--iterations", type=int, default=None, help="POMCP simulations per decision")
     p.add_argument("--particles", type=int, default=None, help="particles per belief")
     p.add_argument("--exploration", type=float, default=None, help="UCB exploration constant c")
-    p.add_argument("--horizon", type=int, default=None, help="search horizon (transitions)")
+    p.add_argument("--horizon", type=int, default=None,
+                   help="search horizon (default mode: 100 transitions; faithful: 20 transitions, "
+                   "live faithful: 3 subtasks)")
     p.add_argument("--warmup", type=int, default=None, help="simulations at the root before the episodes")
     p.add_argument("--faithful", action="store_true", help="the original model and POMCP semantics")
     p.add_argument("--seed", type=int, default=1, help="planner seed (default 1, as the spec)")
