@@ -7,6 +7,7 @@ import contextlib
 import io
 import os
 import shutil
+import sys
 
 from hrc_bridge.transport import execute
 
@@ -54,7 +55,7 @@ def test_exec_forms_and_bad_commands(cli, ros_graph):
     os.chmod(script, 0o755)
     shell = ros_graph.tmp_path / "run.sh"
     inner = "import rospy; print(\"via sitecustomize\", rospy.__name__)"
-    shell.write_text(f"#!/bin/sh\nexec /usr/bin/env python3 -c '{inner}'\n")
+    shell.write_text(f"#!/bin/sh\nexec {sys.executable} -c '{inner}'\n")
     os.chmod(shell, 0o755)
     ok_c, ok_shebang, ok_shell = cli.run_many(
         ["exec", "--package-path", str(cli.data), "--", "python3", "-u", "-c", code, "a", "b"],
