@@ -147,6 +147,12 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+def _cpu_seconds(pid: int) -> float:
+    """User + system CPU seconds of a process (Linux /proc)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def part_rtf(window: float) -> None:
     port = _free_port()
     env = dict(os.environ, HRC_BRIDGE_ZENOH_PORT=str(port), PYTHONUNBUFFERED="1")
@@ -167,7 +173,7 @@ def part_rtf(window: float) -> None:
 
     core = Core().start()
     try:
-        spawn("robot", ["action-provider", "--real-time-factor", "0"])
+        robot_proc = spawn("robot", ["action-provider", "--real-time-factor", "0"])
         from hrc_bridge import rospy
         from hrc_bridge.msg import get_message_class, get_service_class
 
@@ -199,7 +205,7 @@ def part_rtf(window: float) -> None:
         counts = {"aruco": 0, "hsv": 0}
 
         def measure(label: str, busy: bool) -> float:
-            s0, w0 = clock[0], time.monotonic()
+            s0, w0, c0 = clock[0], time.monotonic(), _cpu_seconds(robot_proc.pid)
             if busy:
                 jobs = [("left", [150, 151, 152, 153]), ("right", [2])]
                 threads = [threading.Thread(target=lambda a=a, o=o: srv[a]("get_pass", o)) for a, o in jobs]
@@ -212,10 +218,16 @@ def part_rtf(window: float) -> None:
             else:
                 time.sleep(window)
             ratio = (clock[0] - s0) / (time.monotonic() - w0)
-            print(f"{label:48} {ratio:8.1f} x real time  ({clock[0] - s0:.1f} sim s)", flush=True)
+            cpu = _cpu_seconds(robot_proc.pid) - c0
+            print(
+                f"{label:52} {ratio:8.1f} x real time, {(clock[0] - s0) / max(cpu, 1e-6):8.1f} sim s per "
+                f"robot CPU s ({clock[0] - s0:.1f} sim s)",
+                flush=True,
+            )
             return ratio
 
         print("\n== real-time factor of the robot process (as fast as it can) ==")
+        print("(wall ratios depend on the machine's load; sim s per CPU s of the robot process do not)")
         base_idle = measure("idle, no camera subscriber (baseline)", False)
         base_busy = measure("both arms get_pass, no camera subscriber (baseline)", True)
         spawn("aruco", ["aruco-detector", "--arm", "left"])
