@@ -36,6 +36,7 @@ import cv2
 import numpy as np
 
 from hrc_bridge.vision.camera import PinholeCamera
+from hrc_bridge.vision.geometry import fit_lines, intersect_consecutive
 
 #: The original's marker family (aruco 1.x ``FiducidalMarkers``): 5x5 bits, ids 0-1023.
 DICTIONARY_ID: int = cv2.aruco.DICT_ARUCO_ORIGINAL
@@ -110,43 +111,6 @@ class MarkerDetection:
         return np.asarray(T_reference_camera, dtype=np.float64) @ self.pose_ros
 
 
-def _fit_lines(points: np.ndarray, group: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray] | None:
-    """Total-least-squares lines of ``n`` point groups at once: (means (n, 2), unit directions).
-
-    One pass of outlier rejection (residual over max(0.75 px, 3 RMS)); None when a group has fewer
-    than 4 points.
-    """
-    x, y = points[:, 0], points[:, 1]
-    w = np.ones(len(points))
-    for _ in range(2):
-        W = np.bincount(group, w, n)
-        if (W < 4).any():
-            return None
-        mx, my = np.bincount(group, w * x, n) / W, np.bincount(group, w * y, n) / W
-        dx, dy = x - mx[group], y - my[group]
-        sxx = np.bincount(group, w * dx * dx, n)
-        syy = np.bincount(group, w * dy * dy, n)
-        sxy = np.bincount(group, w * dx * dy, n)
-        theta = 0.5 * np.arctan2(2.0 * sxy, sxx - syy)  # principal axis of each group
-        cos, sin = np.cos(theta), np.sin(theta)
-        resid = np.abs(dy * cos[group] - dx * sin[group])
-        rms = np.sqrt(np.bincount(group, w * resid * resid, n) / W)
-        keep = (resid <= np.maximum(0.75, 3.0 * rms)[group]).astype(np.float64)
-        if np.array_equal(keep, w):
-            break
-        w = keep
-    return np.stack([mx, my], axis=1), np.stack([cos, sin], axis=1)
-
-
-def _intersect(l1: tuple[np.ndarray, np.ndarray], l2: tuple[np.ndarray, np.ndarray]) -> np.ndarray | None:
-    (p1, d1), (p2, d2) = l1, l2
-    A = np.array([d1, -d2]).T
-    if abs(np.linalg.det(A)) < 1e-6:
-        return None
-    s = np.linalg.solve(A, p2 - p1)
-    return p1 + s[0] * d1
-
-
 def refine_corners_lines(gray: np.ndarray, corners: np.ndarray, cells: int = MARKER_CELLS) -> np.ndarray:
     """Corners as intersections of lines fitted to the marker's four outer edges (sub-pixel).
 
@@ -197,16 +161,15 @@ def refine_corners_lines(gray: np.ndarray, corners: np.ndarray, cells: int = MAR
     p0, p1 = p[rows, j], p[rows, j + 1]
     off = offsets[j] + p0 / (p0 - p1) * (offsets[j + 1] - offsets[j])
     points = base[rows] + off[:, None] * normal[rows]
-    fitted = _fit_lines(points, side[rows], 4)
+    fitted = fit_lines(points, side[rows], 4)
     if fitted is None:
         return c
-    lines = list(zip(*fitted, strict=True))
-    out = c.copy()
-    for k in range(4):
-        p = _intersect(lines[(k - 1) % 4], lines[k])
-        if p is not None and np.linalg.norm(p - c[k]) <= max(1.0, cell / 3.0):
-            out[k] = p
-    return out
+    corners_new = intersect_consecutive(*fitted)
+    if corners_new is None:
+        return c
+    # a corner the lines moved implausibly far (a wrong edge) keeps its input value
+    moved = np.linalg.norm(corners_new - c, axis=1) <= max(1.0, cell / 3.0)
+    return np.where(moved[:, None], corners_new, c)
 
 
 def _transform(rvec: np.ndarray, tvec: np.ndarray) -> np.ndarray:

@@ -65,6 +65,7 @@ import cv2
 import numpy as np
 
 from hrc_bridge.vision.camera import DEFAULT_LIGHT, PinholeCamera
+from hrc_bridge.vision.geometry import fit_lines, intersect_consecutive
 
 #: The original's post-rotation of the PnP orientation (``object2Tf``); its own transpose.
 ORIGINAL_AXES: np.ndarray = np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
@@ -274,38 +275,19 @@ def refine_quad(boundary: np.ndarray, quad: np.ndarray) -> np.ndarray | None:
     dists = pts @ outs.T - np.sum(q * outs, axis=1)  # (N, 4) signed distance to each side line
     alongs = pts @ dirs.T - np.sum(q * dirs, axis=1)
     nearest = np.argmin(np.abs(dists), axis=1)
-    lines = []
-    for k in range(4):
-        sel = (
-            (nearest == k)
-            & (np.abs(dists[:, k]) < band)
-            & (alongs[:, k] > 0.15 * sides[k])
-            & (alongs[:, k] < 0.85 * sides[k])
-        )
-        p = pts[sel]
-        if len(p) < 5:
-            return None
-        for _ in range(2):  # one pass of outlier rejection (occluders, merged blobs)
-            mean = p.mean(axis=0)
-            cov = np.cov((p - mean).T)
-            direction = np.linalg.eigh(cov)[1][:, 1]  # principal axis
-            normal = np.array([-direction[1], direction[0]])
-            resid = np.abs((p - mean) @ normal)
-            keep = resid <= max(1.0, 3.0 * float(np.median(resid)))
-            if keep.all() or keep.sum() < 5:
-                break
-            p = p[keep]
-        if direction @ dirs[k] < 0:
-            direction = -direction
-        outward = np.array([direction[1], -direction[0]])
-        lines.append((mean + 0.5 * outward, direction))
-    out = np.empty_like(q)
-    for k in range(4):
-        (p1, d1), (p2, d2) = lines[(k - 1) % 4], lines[k]
-        A = np.array([d1, -d2]).T
-        if abs(np.linalg.det(A)) < 1e-6:
-            return None
-        out[k] = p1 + np.linalg.solve(A, p2 - p1)[0] * d1
+    idx = np.arange(len(pts))
+    d_near, a_near = dists[idx, nearest], alongs[idx, nearest]
+    sel = (np.abs(d_near) < band) & (a_near > 0.15 * sides[nearest]) & (a_near < 0.85 * sides[nearest])
+    fitted = fit_lines(pts[sel], nearest[sel], 4, min_points=5, outlier_px=1.0, passes=3)
+    if fitted is None:
+        return None
+    means, directions = fitted
+    # orient each line like its side, then push it half a pixel outwards
+    directions = directions * np.sign(np.sum(directions * dirs, axis=1))[:, None]
+    outward = np.stack([directions[:, 1], -directions[:, 0]], axis=1)
+    out = intersect_consecutive(means + 0.5 * outward, directions)
+    if out is None:
+        return None
     if np.max(np.linalg.norm(out - q, axis=1)) > 0.35 * short + 2.0:
         return None
     if not cv2.isContourConvex(out.astype(np.float32).reshape(-1, 1, 2)):
