@@ -18,10 +18,15 @@ Differences from the original, by measurement (tests/vision, bench/vision.py):
 
 - **Corners** (``corner_method="polygon"``, the default): the original takes ``minAreaRect``
   corners, which forces an image-plane rectangle and loses the perspective (ecosystem.md E.4: 14 deg
-  plane-normal error against 4 deg for polygon corners). We fit a quadrilateral to the convex hull of
-  the merged points (``approxPolyDP``), then refine each side with a line fitted to the blob's
-  boundary points (shifted half a pixel outwards: mask contours run through the centres of the
-  boundary pixels). ``corner_method="rect"`` keeps the original's corners.
+  plane-normal error against 4 deg for polygon corners). We start from the ``minAreaRect`` box
+  (always the right topology, even for thin objects, where ``approxPolyDP`` picked wrong corners
+  3-6 px off) and replace each side by a line fitted to the blob's outer boundary pixels near it
+  (``refine_quad``; shifted half a pixel outwards: mask contours run through the centres of the
+  boundary pixels). Measured on pybullet renders up to 35 cm and 40 deg of tilt: position error
+  max 2.6 mm against 19 mm with minAreaRect corners, plane normal max 5 deg against 77 deg.
+  ``corner_method="rect"`` keeps the original's corners.
+- **PnP start**: the original's ITERATIVE solution plus IPPE's two planar candidates, each refined
+  by Levenberg-Marquardt, the best reprojection kept (``HSVDetector._solve_pnp``).
 - **Rectangle swap** (a bug, fixed): the original swaps width and height when height > width
   without changing the angle, which rotates the fitted rectangle 90 deg off the blob, so the yaw of a
   non-square object was 90 deg wrong for half of the orientations. We order the corners so the
