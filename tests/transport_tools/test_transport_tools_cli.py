@@ -5,6 +5,9 @@ from __future__ import annotations
 
 import re
 import signal
+import subprocess
+
+import oracle
 
 from hrc_bridge.transport import graph
 
@@ -196,3 +199,32 @@ def test_param_tools_without_parameter_server(cli_nocore, ros_graph_nocore):
         assert r.rc == 1 and r.out == "", r
         lines = r.err.strip().splitlines()
         assert len(lines) == 1 and "no parameter server" in lines[0], r
+
+
+PARAM_SETS = [["/t/a", "1"], ["/t/b/c", "hello"], ["/t/b/d", "[1, 2.5, x]"], ["/t/e", "{f: 1, g: {h: true}}"],
+              ["/t/s", "two\nlines"], ["/t/z", "-3.25"]]
+PARAM_READS = [["get", "/t/a"], ["get", "/t/b"], ["get", "/t"], ["get", "-p", "/t"], ["get", "/t/s"],
+               ["list", "/t"], ["get", "/t/z"]]
+
+
+@oracle.requires_ros1
+def test_param_output_matches_rosparam(cli, ros_graph):
+    """Same values through Debian's rosparam (on a private rosmaster) and ours: same text out."""
+    with oracle.roscore(ros_graph.tmp_path) as env:
+
+        def rosparam(*argvs: list[str]) -> list[subprocess.CompletedProcess]:
+            procs = [subprocess.Popen(["/usr/bin/rosparam", *a], env=env, stdout=subprocess.PIPE,
+                                      stderr=subprocess.PIPE, text=True) for a in argvs]
+            return [subprocess.CompletedProcess(p.args, p.wait(30), *p.communicate()) for p in procs]
+
+        assert all(p.returncode == 0 for p in rosparam(*(["set", *kv] for kv in PARAM_SETS)))
+        real = rosparam(*PARAM_READS, ["dump", str(ros_graph.tmp_path / "real.yaml"), "/t"])
+    for kv in PARAM_SETS:
+        assert cli.inproc(["param", "set", *kv]).rc == 0
+    ours = [cli.inproc(["param", *argv]) for argv in PARAM_READS]
+    assert cli.inproc(["param", "dump", str(ros_graph.tmp_path / "ours.yaml"), "/t"]).rc == 0
+    for argv, theirs, mine in zip(PARAM_READS, real, ours, strict=False):
+        assert theirs.returncode == 0 == mine.rc, (argv, theirs.stderr, mine.err)
+        assert mine.out == theirs.stdout, argv
+    assert ours[2].out.startswith("a: 1\nb:\n  c: hello\n") and ours[5].out.split()[0] == "/t/a"
+    assert (ros_graph.tmp_path / "ours.yaml").read_text() == (ros_graph.tmp_path / "real.yaml").read_text()
