@@ -228,3 +228,38 @@ def test_param_output_matches_rosparam(cli, ros_graph):
         assert mine.out == theirs.stdout, argv
     assert ours[2].out.startswith("a: 1\nb:\n  c: hello\n") and ours[5].out.split()[0] == "/t/a"
     assert (ros_graph.tmp_path / "ours.yaml").read_text() == (ros_graph.tmp_path / "real.yaml").read_text()
+
+
+ROS1_ECHO = """
+import json, genpy, rostopic
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
+m = JointState(Header(5, genpy.Time(3, 4), "j"), ["a", "b"], [1.0, 2.5], [], [0.5])
+out = {}
+for nostr in (False, True):
+    for noarr in (False, True):
+        f = rostopic.create_field_filter(nostr, noarr)
+        out[f"{nostr} {noarr}"] = genpy.message.strify_message(m, field_filter=f)
+print(json.dumps(out))
+"""
+
+
+@oracle.requires_ros1
+def test_echo_field_filters_match_rostopic():
+    """``--nostr``/``--noarr`` leave out the same fields as rostopic's filter."""
+    import json
+
+    from hrc_bridge.msgs.sensor_msgs.msg import JointState
+    from hrc_bridge.msgs.std_msgs.msg import Header
+
+    from hrc_bridge.msg import Time
+    from hrc_bridge.transport import tools
+
+    proc = oracle.run_py(ROS1_ECHO)
+    assert proc.returncode == 0, proc.stderr
+    real = json.loads(proc.stdout)
+    m = JointState(Header(5, Time(3, 4), "j"), ["a", "b"], [1.0, 2.5], [], [0.5])
+    for key, text in real.items():
+        nostr, noarr = (flag == "True" for flag in key.split())
+        assert tools.strify(m, "", None, tools._field_filter(nostr, noarr)) == text, key
+    assert "frame_id" not in real["True False"] and "position" not in real["False True"]
