@@ -170,7 +170,10 @@ class Bridge:
     def run(self, stop: threading.Event) -> None:
         """Poll and reconcile every ``interval`` seconds (sooner on hrc_bridge graph changes)."""
         while not stop.is_set():
-            self.step()
+            try:
+                self.step()
+            except Exception as exc:  # one bad topic or a transient failure must not end the bridge
+                print(f"[ros1-bridge] error (continuing): {type(exc).__name__}: {exc}", file=sys.stderr)
             self._wake.wait(self.config.interval)
             self._wake.clear()
 
@@ -207,12 +210,15 @@ class Bridge:
                 self.log(f"ROS master lost ({exc}); mirrors kept, waiting for it")
             return None
         if self._master_down or (self._master_pid and state.pid != self._master_pid):
-            self.restarts += 1
             self.log(f"ROS master is back (pid {state.pid}): re-registering the bridge")
-            self._reregister()
+            if not self._reregister():
+                self._master_down = True
+                return None
+            self.restarts += 1
             try:
                 state = self.master.poll()
             except MasterError:
+                self._master_down = True
                 return None
         self._master_down = False
         self._master_pid = state.pid
@@ -224,26 +230,35 @@ class Bridge:
             self._reconcile_hrc_services(state)
         return state
 
-    def _reregister(self) -> None:
+    def _reregister(self) -> bool:
+        """Register every endpoint of the bridge's rospy node with a (new) master; False if it fails.
+
+        rospy registers once and never again, and its own retry loop blocks without a bound, so
+        the bridge calls the master itself (bounded) and hands the publishers of each subscription
+        to rospy's registration manager, which connects to them as after any ``publisherUpdate``.
+        """
         from rospy.impl.registration import (
-            Registration,
             RegManager,
             get_registration_listeners,
             get_service_manager,
             get_topic_manager,
         )
 
+        api = self.rospy.core.get_node_uri()
         managers = [rl for rl in get_registration_listeners().listeners if isinstance(rl, RegManager)]
-        if not managers:
-            return
-        reg = managers[0]
-        tm, sm = get_topic_manager(), get_service_manager()
-        for name, type_name in tm.get_publications():
-            reg.reg_added(name, type_name, Registration.PUB)
-        for name, type_name in tm.get_subscriptions():
-            reg.reg_added(name, type_name, Registration.SUB)
-        for name, uri in sm.get_services():
-            reg.reg_added(name, uri, Registration.SRV)
+        try:
+            for name, type_name in get_topic_manager().get_publications():
+                self.master.call("registerPublisher", name, type_name, api)
+            for name, type_name in get_topic_manager().get_subscriptions():
+                uris = self.master.call("registerSubscriber", name, type_name, api)
+                for reg in managers:
+                    reg.publisher_update(name, list(uris))
+            for name, uri in get_service_manager().get_services():
+                self.master.call("registerService", name, uri, api)
+        except MasterError as exc:
+            self.log(f"re-registration failed ({exc}); retrying")
+            return False
+        return True
 
     def _others(self, nodes: list[str]) -> list[str]:
         return [n for n in nodes if n != self.ros_name]

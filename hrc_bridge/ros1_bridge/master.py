@@ -48,6 +48,10 @@ class Master:
         self.caller_id = caller_id
         self.timeout = timeout
 
+    def call(self, method: str, *args: Any) -> Any:
+        """``method(caller_id, *args)`` on the master; its value (``MasterError`` on failure)."""
+        return self._call(method, *args)
+
     def _call(self, method: str, *args: Any) -> Any:
         proxy = xmlrpc.client.ServerProxy(self.uri, transport=_TimeoutTransport(self.timeout))
         try:
