@@ -93,20 +93,24 @@ class Node:
         self._meta = self.session.declare_queryable(keys.meta_key(self.name), direct(self._on_meta))
         self._node_token = self.session.liveliness().declare_token(keys.node_token(self.name, os.getpid()))
 
+        # A process that has just joined may not see the parameter server's queryable for a few
+        # milliseconds: look once more before concluding there is none.
+        server = self.params.available() or (time.sleep(0.1) is None and self.params.available())
         for key, value in names.load_private_params(argv).items():
             full = names.resolve_name("~" + key, self.name)
             self._local_params[full] = value
-            try:
-                self.params.request("set", full, value=value)
-            except ROSException:  # no parameter server: the local copy serves get_param
-                pass
+            if server:
+                try:
+                    self.params.request("set", full, value=value)
+                except ROSException:  # the server went away: the local copy serves get_param
+                    pass
 
         from hrc_bridge.transport.clock import Clock
         from hrc_bridge.transport.rosout import Rosout
 
         use_sim = False
-        if not disable_rostime:
-            use_sim = bool(self.get_param("/use_sim_time", False, quiet=True))
+        if not disable_rostime and server:
+            use_sim = bool(self.get_param("/use_sim_time", False))
         self.clock = Clock(self, use_sim_time=use_sim)
         self.log = Rosout(self, level=log_level, publish=not disable_rosout)
 
@@ -163,7 +167,7 @@ class Node:
         query.reply(query.key_expr, json.dumps(doc).encode())
 
     # --- parameters -----------------------------------------------------------------------------
-    def get_param(self, name: str, default: Any = _UNSET, *, quiet: bool = False) -> Any:
+    def get_param(self, name: str, default: Any = _UNSET) -> Any:
         """``rospy.get_param``: ``KeyError`` when unset and no default; ``ROSException`` with no server
         and no default (with a default and no server, the local ``_param:=`` copy or the default)."""
         key = self.resolve_name(name)
