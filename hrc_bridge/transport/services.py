@@ -34,6 +34,7 @@ from hrc_bridge import msg as _msg
 from hrc_bridge.transport import graph, keys
 from hrc_bridge.transport.exceptions import ROSException, ROSInterruptException, ServiceException
 from hrc_bridge.transport.node import Node, get_node
+from hrc_bridge.transport.session import direct
 from hrc_bridge.transport.topics import Publisher, build_message
 
 ENV_TIMEOUT = "HRC_BRIDGE_SERVICE_TIMEOUT"
@@ -245,7 +246,15 @@ def wait_for_service(service: str, timeout: float | None = None, *, node: Node |
     name = node.resolve_name(service)
     if graph.tokens("srv", name, session=node.session, timeout=0.5):
         return
-    ok = node.graph.wait_for(lambda: bool(node.graph.find("srv", name)), timeout, node.is_shutdown)
+    # a ROS 1 service behind zenoh-bridge-ros1 has no token, only the bridge's ALOHA beacons
+    beacon = threading.Event()
+    sel = f"{keys.DISCOVERY_PREFIX}/*/srv/*/*/*/{keys.strip_name(name)}"
+    watch = node.session.declare_subscriber(sel, direct(lambda _sample: beacon.set()))
+    try:
+        ok = node.graph.wait_for(lambda: beacon.is_set() or bool(node.graph.find("srv", name)), timeout,
+                                 node.is_shutdown)
+    finally:
+        watch.undeclare()
     if ok:
         return
     if node.is_shutdown():

@@ -146,3 +146,41 @@ time.sleep(20)
 """, name="far_talker", env=env)
     assert listener.wait(25) == 0, listener.stderr()
     assert "got through the router" in listener.stdout()
+
+
+def test_wait_for_service_sees_a_bridged_ros1_service(ros_graph):
+    """A ROS 1 service behind zenoh-bridge-ros1 shows only as ALOHA beacons and a queryable."""
+    import threading
+
+    sess = get_session()
+    name = "/ros1/add"
+    key = keys.data_key(DoAction._type, DoAction._md5sum, name)
+    # the bridge answers with the raw response body (and ROS 1 errors as plain text replies)
+    def answer(q):
+        req = DoActionRequest().deserialize(q.payload.to_bytes())
+        ok = serialize(DoActionResponse(True, "ros1:" + req.action))
+        body = b"ROS 1 error" if req.action == "bad" else ok
+        q.reply(q.key_expr, body)
+
+    queryable = sess.declare_queryable(key, answer)
+    stop = threading.Event()
+
+    def beacons():
+        while not stop.wait(0.2):
+            sess.put(keys.discovery_key("srv", DoAction._type, DoAction._md5sum, name), b"")
+
+    threading.Thread(target=beacons, daemon=True).start()
+    try:
+        rospy.init_node("bridge_user", anonymous=True)
+        rospy.wait_for_service(name, timeout=5)
+        proxy = rospy.ServiceProxy(name, DoAction)
+        assert proxy("go", []).response == "ros1:go"
+        try:
+            proxy("bad", [])
+        except rospy.ServiceException as exc:
+            assert "ROS 1 error" in str(exc)
+        else:
+            raise AssertionError("an error text reply was accepted as a response")
+    finally:
+        stop.set()
+        queryable.undeclare()
