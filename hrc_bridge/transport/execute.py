@@ -160,8 +160,17 @@ def command_argv(command: Sequence[str]) -> tuple[list[str], bool]:
 
 
 def _site_dir() -> str:
-    path = Path(tempfile.mkdtemp(prefix="hrc-bridge-exec-"))
-    (path / "sitecustomize.py").write_text(SITECUSTOMIZE)
+    """A directory holding our ``sitecustomize.py``: one per user and content, reused by every exec."""
+    import hashlib
+
+    digest = hashlib.sha1(SITECUSTOMIZE.encode()).hexdigest()[:12]
+    path = Path(tempfile.gettempdir()) / f"hrc-bridge-exec-{os.getuid()}-{digest}"
+    target = path / "sitecustomize.py"
+    if not target.is_file() or target.read_text() != SITECUSTOMIZE:
+        path.mkdir(mode=0o700, exist_ok=True)
+        tmp = path / f".sitecustomize.{os.getpid()}"
+        tmp.write_text(SITECUSTOMIZE)
+        os.replace(tmp, target)  # atomic: a concurrent exec sees the old file or the new one
     return str(path)
 
 
