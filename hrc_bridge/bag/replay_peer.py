@@ -99,10 +99,15 @@ def load_recording(path: str | Path) -> Recording:
 
     logged = any(topic == CALLS for _, topic, _ in raw)
     request_source = CALLS if logged else None
-    # a response and its request mirror share a time: requests sort first
-    events = sorted(
-        ((sim(t), topic, msg) for t, topic, msg in raw), key=lambda e: (e[0], e[1].endswith("/response"))
-    )
+
+    # Ties (one clock tick) are ordered causally: what the human did comes before the call it caused
+    # (hearing "I'm done" makes the planner say "OK"), calls before the replies that end them.
+    def rank(topic: str) -> int:
+        if topic.endswith("/response"):
+            return 2
+        return 1 if topic == CALLS or topic.endswith("/request") else 0
+
+    events = sorted(((sim(t), topic, msg) for t, topic, msg in raw), key=lambda e: (e[0], rank(e[1])))
     rec = Recording(str(path), events[0][0] if events else 0.0, anchors={s: [] for s in services})
     pending: dict[str, list[Anchor]] = {s: [] for s in services}
     last: Anchor | None = None
