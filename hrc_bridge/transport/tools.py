@@ -2,10 +2,10 @@
 
 Same verbs, arguments and output as the ROS 1 tools (compared with Debian's ros-core 1.15):
 
-- ``topic list [-v] [-p] [-s] [NS]``, ``echo [-n N] [--noarr] [--nostr] [--offset] [--filter EXPR]
-  /topic[/field...]``, ``pub [-1] [-r HZ] [-l] [-f FILE] /topic TYPE [ARGS...]`` (YAML arguments,
-  ``now``/``auto`` stamps), ``hz [-w N] [--wall-time] /topic...``, ``info /topic``, ``type /topic``,
-  ``find TYPE``;
+- ``topic list [-v] [-p] [-s] [NS]``, ``echo [-n N] [-p] [--noarr] [--nostr] [--offset]
+  [--filter EXPR] /topic[/field...]``, ``pub [-1] [-r HZ] [-l] [-f FILE] /topic TYPE [ARGS...]``
+  (YAML arguments, ``now``/``auto`` stamps), ``hz [-w N] [--wall-time] /topic...``, ``info /topic``,
+  ``type /topic``, ``find TYPE``;
 - ``service list [-n] [NS]``, ``call [--wait] /srv [ARGS...]``, ``type /srv``, ``info /srv``,
   ``args /srv``;
 - ``param get [-p] NAME``, ``set [-t FILE] NAME VALUE``, ``list [NS]``, ``load FILE [NS]``,
@@ -43,6 +43,9 @@ from hrc_bridge.transport.exceptions import ROSException, ServiceException
 DISCOVERY_WAIT = 2.0
 #: the same, for a tool run inside a process that was already on the graph (its view is current)
 WARM_DISCOVERY_WAIT = 0.5
+
+#: rostopic's field filter: the names of the fields of a message to print
+FieldFilter = Callable[[Any], Iterator[str]] | None
 
 
 class ToolError(Exception):
@@ -240,7 +243,7 @@ def strify(
     val: Any,
     indent: str = "",
     time_offset: Any = None,
-    field_filter: Callable[[Any], Iterator[str]] | None = None,
+    field_filter: FieldFilter = None,
 ) -> str:
     """genpy's ``strify_message`` with rostopic's field filter (``--nostr``/``--noarr``)."""
     if field_filter is None or not isinstance(val, _msg.Message):
@@ -256,6 +259,74 @@ def strify(
         lines.append(f"{indent}{name}: {text}")
     body = "\n".join(lines)
     return "\n" + body if indent else body
+
+
+def _plain(val: Any) -> Any:
+    """uint8[]/char[] (``bytes``) and numpy arrays as lists, as rostopic's ``_convert_getattr``."""
+    if isinstance(val, (bytes, bytearray)):
+        return list(val)
+    if hasattr(val, "tolist") and not isinstance(val, _msg.Message):
+        return val.tolist()
+    return val
+
+
+def _fields_of(val: Any, field_filter: FieldFilter) -> list[str]:
+    wanted = set(field_filter(val)) if field_filter is not None else None
+    return [f for f in val.__slots__ if wanted is None or f in wanted]
+
+
+def _plot_labels(val: Any, label: str, field_filter: FieldFilter) -> str | None:
+    val = _plain(val)
+    if isinstance(val, (bool, int, float, str, _msg.TVal)):
+        return label
+    if isinstance(val, _msg.Message):
+        fields = _fields_of(val, field_filter)
+        subs = [_plot_labels(getattr(val, f), f"{label}.{f}", field_filter) for f in fields]
+        subs = [x for x in subs if x is not None]
+        return ",".join(subs) if subs else None
+    if isinstance(val, (list, tuple)) and val:
+        if isinstance(val[0], _msg.Message):
+            subs = [_plot_labels(v, f"{label}{i}", field_filter) for i, v in enumerate(val)]
+            subs = [x for x in subs if x]
+            return ",".join(subs) if subs else None
+        return ",".join(f"{label}{i}" for i in range(len(val)))
+    return None
+
+
+def plot_header(val: Any, field_filter: FieldFilter = None) -> str:
+    """rostopic echo -p's first line (without the leading ``%``): ``time,field.a,field.b0,...``."""
+    return "time," + (_plot_labels(val, "field", field_filter) or "")
+
+
+def _plot_values(val: Any, time_offset: Any, field_filter: FieldFilter) -> str | None:
+    val = _plain(val)
+    if isinstance(val, bool):
+        return "1" if val else "0"
+    if isinstance(val, (int, float, _msg.TVal)):
+        if time_offset is not None and isinstance(val, _msg.Time):
+            return str(val - time_offset)
+        return str(val)
+    if isinstance(val, str):
+        return val
+    if isinstance(val, _msg.Message):
+        fields = _fields_of(val, field_filter)
+        subs = [_plot_values(getattr(val, f), time_offset, field_filter) for f in fields]
+        subs = [x for x in subs if x is not None]
+        return ",".join(subs) if subs else None
+    if isinstance(val, (list, tuple)) and val:
+        if isinstance(val[0], _msg.Message):
+            subs = [x for x in (_plot_values(v, time_offset, field_filter) for v in val) if x is not None]
+            return ",".join(subs) if subs else None
+        return ",".join(("1" if v else "0") if isinstance(v, bool) else str(v) for v in val)
+    return None
+
+
+def plot_row(val: Any, now: Any, time_offset: Any = None,
+             field_filter: FieldFilter = None) -> str:
+    """rostopic echo -p's line for one message: receipt (or header) time in ns, then the values."""
+    stamp = val.header.stamp if getattr(val, "_has_header", False) else now
+    offset = time_offset.to_nsec() if time_offset is not None else 0
+    return f"{stamp.to_nsec() - offset},{_plot_values(val, time_offset, field_filter) or ''}"
 
 
 class _Decoder:
@@ -434,11 +505,17 @@ def _topic_echo(tool: _Tool, args: argparse.Namespace) -> int:
             errors.append(_one_line(exc))
             done.set()
             return
-        offset = tool.node.clock.now() if args.offset else None
+        now = tool.node.clock.now()
+        offset = now if args.offset else None
         with lock:
             if done.is_set():
                 return
-            sys.stdout.write(strify(value, "", offset, filt) + "\n---\n")
+            if args.plot:
+                if printed == 0:
+                    sys.stdout.write("%" + plot_header(value, filt) + "\n")
+                sys.stdout.write(plot_row(value, now, offset, filt) + "\n")
+            else:
+                sys.stdout.write(strify(value, "", offset, filt) + "\n---\n")
             sys.stdout.flush()
             printed += 1
             if args.count is not None and printed >= args.count:
@@ -604,6 +681,7 @@ def topic_main(argv: Sequence[str]) -> int:
     p.add_argument("--nostr", action="store_true", help="exclude string fields")
     p.add_argument("--offset", action="store_true", help="display time as offsets from current time")
     p.add_argument("--filter", metavar="EXPR", help="Python expression over m (message) and topic")
+    p.add_argument("-p", dest="plot", action="store_true", help="echo in a plotting friendly format (CSV)")
     p.add_argument("--wait", action="store_true", help="wait for a publisher instead of failing")
     p = verbs.add_parser("pub", help="publish data to topic")
     p.add_argument("topic")

@@ -239,14 +239,16 @@ out = {}
 for nostr in (False, True):
     for noarr in (False, True):
         f = rostopic.create_field_filter(nostr, noarr)
-        out[f"{nostr} {noarr}"] = genpy.message.strify_message(m, field_filter=f)
+        text = genpy.message.strify_message(m, field_filter=f)
+        out[f"{nostr} {noarr}"] = [text, rostopic._str_plot_fields(m, "field", f),
+                                   rostopic._str_plot(m, field_filter=f)]
 print(json.dumps(out))
 """
 
 
 @oracle.requires_ros1
-def test_echo_field_filters_match_rostopic():
-    """``--nostr``/``--noarr`` leave out the same fields as rostopic's filter."""
+def test_echo_field_filters_and_plot_match_rostopic():
+    """``--nostr``/``--noarr`` leave out the same fields as rostopic's filter; ``-p`` gives its CSV."""
     import json
 
     from hrc_bridge.msgs.sensor_msgs.msg import JointState
@@ -259,7 +261,10 @@ def test_echo_field_filters_match_rostopic():
     assert proc.returncode == 0, proc.stderr
     real = json.loads(proc.stdout)
     m = JointState(Header(5, Time(3, 4), "j"), ["a", "b"], [1.0, 2.5], [], [0.5])
-    for key, text in real.items():
+    for key, (text, plot_header, plot_row) in real.items():
         nostr, noarr = (flag == "True" for flag in key.split())
-        assert tools.strify(m, "", None, tools._field_filter(nostr, noarr)) == text, key
-    assert "frame_id" not in real["True False"] and "position" not in real["False True"]
+        filt = tools._field_filter(nostr, noarr)
+        assert tools.strify(m, "", None, filt) == text, key
+        assert tools.plot_header(m, filt) == plot_header, key  # echo -p
+        assert tools.plot_row(m, Time(99, 0), None, filt) == plot_row, key
+    assert "frame_id" not in real["True False"][0] and "position" not in real["False True"][0]
