@@ -99,13 +99,8 @@ def test_robot_dies_and_respawns_then_planner_dies(tmp_path):
     )
     out = Output(proc)
     try:
-        pids = {}
-        for _ in range(4):
-            _, m = out.wait_for(PID.search, 60)
-        for line in out.lines:
-            m = PID.search(line)
-            if m:
-                pids[m.group(1)] = int(m.group(2))
+        out.wait_for(lambda s: "started /supportive_controller" in s, 60)
+        pids = {m.group(1): int(m.group(2)) for m in map(PID.search, list(out.lines)) if m}
         # a first robot action succeeds
         i, m = out.wait_for(
             lambda s: (m := STEP.search(s)) and m.group(4) and m.group(3) != "fail" and m, 240
@@ -121,8 +116,7 @@ def test_robot_dies_and_respawns_then_planner_dies(tmp_path):
         )
         assert int(m.group(1)) > int(failed.group(1))
         # the planner dies: the robot finishes or aborts its action and stays responsive
-        pid = next(int(PID.search(s).group(2)) for s in out.lines if "started /supportive_controller" in s)
-        os.killpg(pid, signal.SIGKILL)
+        os.killpg(pids["supportive_controller"], signal.SIGKILL)
         probe = _call_list_actions(env)
         assert probe.returncode == 0, probe.stderr
         assert "get_pass" in probe.stdout
