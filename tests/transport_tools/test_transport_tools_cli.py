@@ -45,7 +45,7 @@ def test_topic_and_node_tools(cli, ros_graph):
     listing, verbose, echo2, node_info = cli.run_many(
         ["topic", "list"], ["topic", "list", "-v"], ["topic", "echo", "-n", "2", "/chatter"],
         ["node", "info", "/talker"])
-    info, pose, field, filtered, type_, find, nodes = (cli.inproc(argv) for argv in (
+    info, pose, field, filtered, type_, find, nodes, plot = (cli.inproc(argv) for argv in (
         ["topic", "info", "/chatter"],
         ["topic", "echo", "-n", "1", "/pose"],
         ["topic", "echo", "-n", "1", "/pose/header/frame_id"],
@@ -53,8 +53,9 @@ def test_topic_and_node_tools(cli, ros_graph):
         ["topic", "type", "/pose"],
         ["topic", "find", "std_msgs/String"],
         ["node", "list"],
+        ["topic", "echo", "-n", "1", "-p", "/pose"],
     ))
-    for r in (listing, verbose, info, echo2, pose, field, filtered, type_, find, nodes, node_info):
+    for r in (listing, verbose, info, echo2, pose, field, filtered, type_, find, nodes, node_info, plot):
         assert r.rc == 0 and r.err == "", r
     assert {"/chatter", "/pose", "/rosout"} <= set(listing.out.split())
     assert "\nPublished topics:\n" in verbose.out
@@ -69,6 +70,11 @@ def test_topic_and_node_tools(cli, ros_graph):
     assert field.out == '"base"\n---\n'
     assert "frame_id" not in filtered.out and "orientation" in filtered.out
     assert type_.out == "geometry_msgs/PoseStamped\n"
+    assert plot.out.splitlines() == [
+        "%time,field.header.seq,field.header.stamp,field.header.frame_id,field.pose.position.x,"
+        "field.pose.position.y,field.pose.position.z,field.pose.orientation.x,field.pose.orientation.y,"
+        "field.pose.orientation.z,field.pose.orientation.w",
+        "0,1,0,base,1.5,0.0,0.0,0.0,0.0,0.0,1.0"]
     assert find.out.split() == ["/chatter"]
     assert "/talker" in nodes.out.split()
     assert node_info.out.startswith("-" * 80 + "\nNode [/talker]\nPublications: \n")
