@@ -179,3 +179,67 @@ def test_action_types_match_ros1_actionlib():
                                  GoalStatus.SUCCEEDED, "ok"), cls["Result"](-2))
     assert serialize(goal).hex() == ros1["wire"]["actionlib/TwoIntsActionGoal"]
     assert serialize(result).hex() == ros1["wire"]["actionlib/TwoIntsActionResult"]
+
+
+def test_action_server_goal_handles_reject_recall_and_forget(ros_graph):
+    """ActionServer/ActionClient (no Simple wrappers) in one node: GoalStatus transitions by hand."""
+    ros_graph.core.params.set("/two/status_list_timeout", 0.5)
+    rospy.init_node("handles", anonymous=True)
+    action = get_message_class("actionlib/TwoIntsAction")
+    goal_cls = get_message_class("actionlib/TwoIntsGoal")
+    result_cls = get_message_class("actionlib/TwoIntsResult")
+    handles: dict[int, actionlib.ServerGoalHandle] = {}
+    cancelled: list[int] = []
+
+    def on_goal(gh):
+        goal = gh.get_goal()
+        if goal.a < 0:
+            gh.set_rejected(result_cls(sum=-1), "negative")
+        elif goal.a == 0:
+            gh.set_accepted()
+            gh.set_succeeded(result_cls(sum=goal.a + goal.b), "sum")
+        else:
+            handles[goal.a] = gh  # left PENDING: the test decides
+
+    server = actionlib.ActionServer("two", action, on_goal, lambda gh: cancelled.append(gh.get_goal().a),
+                                    auto_start=False)
+    server.start()
+    client = actionlib.ActionClient("two", action)
+    assert client.wait_for_server(rospy.Duration(10))
+    transitions: list[int] = []
+    done = client.send_goal(goal_cls(0, 5), transition_cb=lambda gh: transitions.append(gh.get_comm_state()))
+    rejected = client.send_goal(goal_cls(-1, 0))
+    pending = client.send_goal(goal_cls(1, 0))
+    old = client.send_goal(goal_cls(2, 0))
+    wait = ros_graph.wait_for
+    wait(lambda: done.get_comm_state() == CommState.DONE, 10, "goal done")
+    assert done.get_terminal_state() == GoalStatus.SUCCEEDED and done.get_result().sum == 5
+    assert transitions[-1] == CommState.DONE and CommState.ACTIVE in transitions
+    wait(lambda: rejected.get_comm_state() == CommState.DONE, 10, "goal rejected")
+    assert rejected.get_terminal_state() == GoalStatus.REJECTED
+    assert rejected.get_goal_status_text() == "negative"
+    # a cancel of a goal that is still PENDING: RECALLING, the user's cancel callback, then RECALLED
+    wait(lambda: 1 in handles and pending.get_comm_state() == CommState.PENDING, 10, "goal pending")
+    pending.cancel()
+    wait(lambda: cancelled == [1], 10, "cancel callback")
+    assert handles[1].get_goal_status().status == GoalStatus.RECALLING
+    handles[1].set_canceled()
+    wait(lambda: pending.get_comm_state() == CommState.DONE, 10, "goal recalled")
+    assert pending.get_terminal_state() == GoalStatus.RECALLED
+    # accepted, then preempted by a cancel of everything stamped up to now
+    wait(lambda: 2 in handles, 10, "second pending goal")
+    handles[2].set_accepted()
+    wait(lambda: old.get_comm_state() == CommState.ACTIVE, 10, "goal active")
+    client.cancel_goals_at_and_before_time(rospy.Time.now())
+    wait(lambda: cancelled == [1, 2], 10, "cancel by stamp")
+    assert handles[2].get_goal_status().status == GoalStatus.PREEMPTING
+    handles[2].set_canceled(result_cls(sum=7))
+    wait(lambda: old.get_comm_state() == CommState.DONE, 10, "goal preempted")
+    assert old.get_terminal_state() == GoalStatus.PREEMPTED and old.get_result().sum == 7
+    # illegal transitions are refused (logged), the status stays terminal
+    handles[2].set_succeeded()
+    assert handles[2].get_goal_status().status == GoalStatus.PREEMPTED
+    # terminal goals leave the status list after status_list_timeout (0.5 s here)
+    wait(lambda: not server.status_list, 10, "status list emptied")
+    server.stop()
+    client.stop()
