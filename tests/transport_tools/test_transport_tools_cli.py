@@ -86,15 +86,23 @@ def test_topic_and_node_tools(cli, ros_graph):
 def test_topic_pub_and_hz(cli, ros_graph):
     _start_talker(cli, ros_graph)
     echo = ros_graph.spawn(cli.argv("topic", "echo", "--wait", "-n", "1", "/cmd"), name="echo")
+    echo_seq = ros_graph.spawn(cli.argv("topic", "echo", "--wait", "-n", "3", "/seq"), name="echo_seq")
     hz = ros_graph.spawn(cli.argv("topic", "hz", "/chatter"), name="hz")
-    ros_graph.wait_for(lambda: any(t.name == "/cmd" for t in graph.subscriptions()), 30, "echo subscribed")
-    pub, pub_dict = cli.run_many(
+    subscribed = {"/cmd", "/seq"}
+    ros_graph.wait_for(lambda: subscribed <= {t.name for t in graph.subscriptions()}, 30, "echoes subscribed")
+    docs = ros_graph.tmp_path / "headers.yaml"
+    docs.write_text("".join(f"---\n{{stamp: now, frame_id: {f}}}\n" for f in "abc"))
+    pub, pub_file = cli.run_many(
         ["topic", "pub", "-1", "/cmd", "geometry_msgs/Point", "1", "2", "3"],
-        ["topic", "pub", "-1", "/cmd2", "std_msgs/Header", "{stamp: now, frame_id: f}"])
+        ["topic", "pub", "-r", "20", "-f", str(docs), "/seq", "std_msgs/Header"])
     assert pub.rc == 0 and pub.out == "publishing and latching message for 3.0 seconds\n", pub
-    assert pub_dict.rc == 0, pub_dict
+    assert pub_file.rc == 0 and pub_file.out == "", pub_file
     assert echo.wait(20) == 0, echo.stderr()
     assert echo.stdout() == "x: 1.0\ny: 2.0\nz: 3.0\n---\n"
+    assert echo_seq.wait(20) == 0, echo_seq.stderr()
+    frames = re.findall(r'frame_id: "(\w)"', echo_seq.stdout())
+    secs = [int(x) for x in re.findall(r"^  secs: (\d+)$", echo_seq.stdout(), re.MULTILINE)]
+    assert frames == ["a", "b", "c"] and len(secs) == 3 and min(secs) > 1_000_000_000, echo_seq.stdout()
     out = hz.wait_output("window:", 20)
     hz.signal(signal.SIGINT)
     assert hz.wait(10) == 0, hz.stderr()
