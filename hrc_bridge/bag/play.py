@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from .reader import Connection, Reader
-from .records import BagError
+from .records import BagError, exit_now
 
 SPIN = 0.001  # the last stretch before a message is due is spun, not slept
 Publish = Callable[[bytes], None]
@@ -396,4 +396,4 @@ def main(argv: list[str]) -> int:
                 time.sleep(3600)
     finally:
         sink.close()
-    return 0
+    return exit_now(0)

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .records import BagError
+from .records import BagError, exit_now
 from .writer import Writer
 
 
@@ -301,6 +301,10 @@ class Recorder:
 
 
 def main(argv: list[str]) -> int:
+    # take over SIGINT/SIGTERM at once (a shell's background job even inherits SIGINT ignored)
+    stop_requested: list[int] = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, frame: stop_requested.append(signum))
     parser = argparse.ArgumentParser(
         prog="hrc-bridge bag record",
         description="Record topics of the graph (and service calls, mirrored on <service>/request and "
@@ -364,19 +368,17 @@ def main(argv: list[str]) -> int:
     if args.limit is not None and args.limit <= 0:
         parser.error("--limit must be positive")
     recorder = Recorder(opts)
-
-    def _signal(signum: int, frame: Any) -> None:
-        recorder.stop()
-
-    signal.signal(signal.SIGINT, _signal)
-    signal.signal(signal.SIGTERM, _signal)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        if stop_requested:  # a signal came while we were parsing arguments
+            recorder.stop()
+        signal.signal(sig, lambda signum, frame: recorder.stop())
     n = recorder.run()
     if recorder.error:
         raise BagError(f"recording stopped: {recorder.error}")
     if not args.quiet:
         files = ", ".join(str(f) for f in recorder.files) or "no bag (nothing received)"
         print(f"Recorded {n} messages to {files}; dropped {recorder.dropped}.", file=sys.stderr)
-    return 1 if recorder.dropped else 0
+    return exit_now(1 if recorder.dropped else 0)
 
 
 def _parse_duration(parser: argparse.ArgumentParser, text: str) -> float:
