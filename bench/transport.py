@@ -1,6 +1,6 @@
 """Transport benchmark: hrc_bridge vs raw Zenoh (same payloads) vs Debian rospy (TCPROS), one run.
 
-    python bench/transport.py [--small N] [--images N] [--calls N] [--no-rospy]
+    python bench/transport.py [--small N] [--images N] [--calls N] [--repeat N] [--no-rospy]
 
 Every figure is measured between two separate processes on loopback, started by this script:
 pub/sub throughput of 100-byte messages (std_msgs/String, msgs/s at the subscriber, deserialized
@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -304,6 +305,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--small", type=int, default=100_000, help="100-byte messages per run")
     parser.add_argument("--images", type=int, default=300, help="640x400 rgb8 images per run")
     parser.add_argument("--calls", type=int, default=2000, help="service calls per run")
+    parser.add_argument("--repeat", type=int, default=3, help="runs per figure; the median is reported")
     parser.add_argument("--no-rospy", action="store_true", help="skip the Debian rospy baseline")
     parser.add_argument("--only", choices=["small", "image", "service"], action="append",
                         help="run only these sections (repeatable; default: all)")
@@ -329,42 +331,56 @@ def main(argv: list[str] | None = None) -> int:
         results.setdefault(metric, {})[impl] = value
         print(f"  {impl:<14} {metric:<28} {value:12.3f}", flush=True)
 
-    def pubsub(impl: str, recv: list[str], send: list[str], env: dict[str, str], kind: str, n: int) -> None:
-        res = _pair(recv, send, env, tmp, f"{impl}-{kind}")
-        rate, mbps = _throughput(res)
-        secs = res["last"] - res.get("start", res["last"])
-        print(f"  {impl:<14} {kind}: received {res['count']} of {n} in {secs:.2f} s", flush=True)
+    def pubsub(impl: str, recv: list[str], send: list[str], env_of, kind: str, n: int) -> None:
+        rates, mbs = [], []
+        for rep in range(args.repeat):
+            res = _pair(recv, send, env_of(), tmp, f"{impl}-{kind}-{rep}")
+            rate, mbps = _throughput(res)
+            secs = res["last"] - res.get("start", res["last"])
+            print(f"  {impl:<14} {kind}: received {res['count']} of {n} in {secs:.2f} s", flush=True)
+            rates.append(rate)
+            mbs.append(mbps)
         if kind == "small":
-            record(impl, "small msgs/s", rate)
+            record(impl, "small msgs/s", statistics.median(rates))
         else:
-            record(impl, "image MB/s", mbps)
+            record(impl, "image MB/s", statistics.median(mbs))
 
-    def service(impl: str, srv: list[str], cli: list[str], env: dict[str, str], label: str = "") -> None:
-        res = _pair(srv, cli, env, tmp, f"{impl}-srv{label}", result_from_second=True)
-        p50, p99 = _percentiles(res["lat"])
+    def service(impl: str, srv: list[str], cli: list[str], env_of, label: str = "") -> None:
+        p50s, p99s = [], []
+        for rep in range(args.repeat):
+            res = _pair(srv, cli, env_of(), tmp, f"{impl}-srv{label}-{rep}", result_from_second=True)
+            p50, p99 = _percentiles(res["lat"])
+            p50s.append(p50)
+            p99s.append(p99)
+        p50, p99 = statistics.median(p50s), statistics.median(p99s)
         record(impl, f"service{label} p50 ms", p50)
         record(impl, f"service{label} p99 ms", p99)
         if impl == "hrc_bridge":  # one code path for persistent and default proxies: no connection set-up
             for metric, value in ((" (new conn) p50 ms", p50), (" (new conn) p99 ms", p99)):
                 results.setdefault(f"service{metric}", {})[impl] = value
 
-    print(f"transport bench: {args.small} small msgs, {args.images} images, {args.calls} calls", flush=True)
+    print(f"transport bench: {args.small} small msgs, {args.images} images, {args.calls} calls, "
+          f"median of {args.repeat} runs each", flush=True)
     only = set(args.only or ["small", "image", "service"])
     for impl, prefix in (("hrc_bridge", "hrc"), ("raw zenoh", "raw")):
         if "small" in only:
             pubsub(impl, _own(f"{prefix}-sub-small", args.small), _own(f"{prefix}-pub-small", args.small),
-                   zenv(), "small", args.small)
+                   zenv, "small", args.small)
         if "image" in only:
             pubsub(impl, _own(f"{prefix}-sub-image", args.images), _own(f"{prefix}-pub-image", args.images),
-                   zenv(), "image", args.images)
+                   zenv, "image", args.images)
         if "service" in only:
-            service(impl, _own(f"{prefix}-srv", 0), _own(f"{prefix}-cli", args.calls), zenv())
+            service(impl, _own(f"{prefix}-srv", 0), _own(f"{prefix}-cli", args.calls), zenv)
 
     if not args.no_rospy and _rospy_available():
         sys.path.insert(0, str(ROOT / "tests"))
         import oracle
 
-        with oracle.roscore(tmp) as env:
+        with oracle.roscore(tmp) as ros_env:
+
+            def env() -> dict[str, str]:
+                return ros_env
+
             small = min(args.small, 50_000)
             if "small" in only:
                 pubsub("rospy", _ros("sub-small", small), _ros("pub-small", small), env, "small", small)

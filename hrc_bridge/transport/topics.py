@@ -128,7 +128,7 @@ class Publisher:
         """Publish a message instance, or build one from constructor ``args``/``kwds``."""
         if self._closed:
             raise ROSException(f"publish() to an unregistered() handle of [{self.name}]")
-        if self._raw:
+        if self._raw or (len(args) == 1 and isinstance(args[0], _msg.AnyMsg)):
             data = self._raw_bytes(args, kwds)
         else:
             if len(args) == 1 and not kwds and args[0].__class__ is self.data_class:
