@@ -31,19 +31,23 @@ from hrc_bridge.vision.sim import Scene, camera_pose, pose_error
 
 
 def _time_ms(fn, frames: list[np.ndarray], repeat: int) -> float:
+    """Best-of-``repeat`` CPU milliseconds per frame of this process (OpenCV on one thread), which
+    is what "both hand cameras at 30 Hz on one core" needs, and less disturbed than wall time by
+    the other processes sharing the machine."""
     for f in frames[:2]:
         fn(f)
     best = math.inf
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         for f in frames:
             fn(f)
-        best = min(best, (time.perf_counter() - t0) / len(frames))
+        best = min(best, (time.process_time() - t0) / len(frames))
     return best * 1000.0
 
 
 def bench_timing(repeat: int) -> None:
-    print(f"== time per 640x400 frame (best of {repeat} runs; 2 cores shared, noisy) ==")
+    cv2.setNumThreads(1)
+    print(f"== CPU time per 640x400 frame, one thread (best of {repeat} runs) ==")
     with Scene() as scene:
         places = ((-0.1, -0.06), (0.1, -0.06), (-0.1, 0.06), (0.1, 0.06), (0, 0))
         for marker_id, (x, y) in zip((150, 151, 152, 153, 200), places, strict=True):
