@@ -192,6 +192,16 @@ class Gripper:
         for name, sides in touching.items():
             if sides == {"l", "r"}:
                 return name
+        if touching:
+            # one finger touches and the object lies between the finger tips (the other finger is
+            # about to squeeze it): a pushed light box would otherwise slide ahead of the fingers
+            prefix = self.arm[0]
+            a = self.world.robot.link_pose(f"{prefix}_gripper_l_finger_tip")[0]
+            b = self.world.robot.link_pose(f"{prefix}_gripper_r_finger_tip")[0]
+            hit = p.rayTest(list(a), list(b), physicsClientId=self.world.client)[0]
+            name = self.world.body_names.get(hit[0])
+            if name in touching:
+                return name
         return None
 
     def attach(self, name: str) -> None:
