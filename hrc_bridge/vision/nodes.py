@@ -322,10 +322,6 @@ def hsv_main(argv: list[str]) -> int:
             "hsv_detector/camera_info": f"/cameras/{arm}_hand_camera/camera_info",
         }
     _init(rospy, "hsv_detector", argv, remaps)
-    from hrc_bridge.msgs.aruco_msgs.msg import MarkerArray
-    from hrc_bridge.msgs.sensor_msgs.msg import Image
-    from hrc_bridge.msgs.tf2_msgs.msg import TFMessage
-
     camera_frame = str(_param(rospy, "~camera_frame", f"/{arm}_hand_camera" if arm else ""))
     reference_frame = str(_param(rospy, "~reference_frame", "/base" if arm else ""))
     try:
@@ -341,50 +337,10 @@ def hsv_main(argv: list[str]) -> int:
         rospy.logwarn("~camera_frame is not set: using the frame_id of camera_info")
     specs = _objects(rospy)
 
-    cam_in = CameraInput(rospy, "~image", "~camera_info", True)
-    pub_objects = rospy.Publisher("~objects", MarkerArray, queue_size=1)
-    pub_result = rospy.Publisher("~image_result", Image, queue_size=1)
-    pub_thres = rospy.Publisher("~image_result_thres", Image, queue_size=1)
-    pub_tf = rospy.Publisher("/tf", TFMessage, queue_size=10)
-    rospy.loginfo(
-        f"HSV detector: {cam_in.image_topic}, objects {[s.name for s in specs]}, "
-        f"area_threshold {area_threshold}, corners '{corner_method}'"
-    )
-    detector: HSVDetector | None = None
-    found: list = []
-    last_bgr: np.ndarray | None = None
-    last_msg: Any = None
+    node = HsvNode(rospy, specs, area_threshold, corner_method, camera_frame, reference_frame)
     rate = rospy.Rate(args.rate)
     while not rospy.is_shutdown():
-        wanted = (
-            pub_objects.get_num_connections()
-            or pub_result.get_num_connections()
-            or pub_thres.get_num_connections()
-        )
-        msg, fresh = cam_in.latest_image() if wanted else (None, False)
-        if msg is not None:
-            if fresh:
-                bgr = cam_in.to_array(msg, messages.image_to_bgr)
-                if bgr is not None:
-                    if detector is None or detector.camera != cam_in.camera:
-                        detector = HSVDetector(cam_in.camera, specs, area_threshold, corner_method)
-                    found = detector.detect(bgr)
-                    last_bgr, last_msg = bgr, msg
-            if last_bgr is not None and detector is not None:
-                _publish_hsv(
-                    rospy,
-                    cam_in,
-                    detector,
-                    found,
-                    last_bgr,
-                    last_msg,
-                    camera_frame,
-                    reference_frame,
-                    pub_objects,
-                    pub_result,
-                    pub_thres,
-                    pub_tf,
-                )
+        node.step()
         try:
             rate.sleep()
         except rospy.ROSInterruptException:
@@ -392,41 +348,88 @@ def hsv_main(argv: list[str]) -> int:
     return 0
 
 
-def _publish_hsv(
-    rospy,
-    cam_in,
-    detector,
-    found,
-    bgr,
-    msg,
-    camera_frame,
-    reference_frame,
-    pub_objects,
-    pub_result,
-    pub_thres,
-    pub_tf,
-) -> None:
-    cam_frame = camera_frame or cam_in.camera_frame_from_info
-    ref_frame = reference_frame or cam_frame
-    now = rospy.Time.now()
-    if pub_objects.get_num_connections():
-        T_ref_cam = cam_in.reference_pose(ref_frame, cam_frame, msg)
-        if T_ref_cam is not None:
-            # as the original: the array header carries frame and stamp, the markers' own headers
-            # and confidence stay empty
-            markers = [
-                messages.marker_message(d.object_id, d.pose_in(T_ref_cam), d.corners, d.center) for d in found
-            ]
-            pub_objects.publish(messages.marker_array(markers, now, ref_frame))
-            if found:
-                pub_tf.publish(
-                    messages.tf_message(
-                        messages.transform_stamped(d.pose_in(T_ref_cam), ref_frame, d.name, now)
-                        for d in found
+class HsvNode:
+    """The HSV node's state: its input, outputs and the latest frame's detections."""
+
+    def __init__(
+        self,
+        rospy: Any,
+        specs: list,
+        area_threshold: int,
+        corner_method: str,
+        camera_frame: str,
+        reference_frame: str,
+    ) -> None:
+        from hrc_bridge.msgs.aruco_msgs.msg import MarkerArray
+        from hrc_bridge.msgs.sensor_msgs.msg import Image
+        from hrc_bridge.msgs.tf2_msgs.msg import TFMessage
+
+        self.rospy = rospy
+        self.specs, self.area_threshold, self.corner_method = specs, area_threshold, corner_method
+        self.camera_frame, self.reference_frame = camera_frame, reference_frame
+        self.input = CameraInput(rospy, "~image", "~camera_info", True)
+        self.pub_objects = rospy.Publisher("~objects", MarkerArray, queue_size=1)
+        self.pub_result = rospy.Publisher("~image_result", Image, queue_size=1)
+        self.pub_thres = rospy.Publisher("~image_result_thres", Image, queue_size=1)
+        self.pub_tf = rospy.Publisher("/tf", TFMessage, queue_size=10)
+        self.detector: HSVDetector | None = None
+        self.found: list = []
+        self.frame: tuple[np.ndarray, Any] | None = None  # (bgr, message) of the latest good image
+        rospy.loginfo(
+            f"HSV detector: {self.input.image_topic}, objects {[o.name for o in specs]}, "
+            f"area_threshold {area_threshold}, corners '{corner_method}'"
+        )
+
+    def step(self) -> None:
+        """One loop tick: detect on a new frame, publish the latest result, only while subscribed."""
+        wanted = (
+            self.pub_objects.get_num_connections()
+            or self.pub_result.get_num_connections()
+            or self.pub_thres.get_num_connections()
+        )
+        if not wanted:
+            return
+        msg, fresh = self.input.latest_image()
+        if msg is not None and fresh:
+            bgr = self.input.to_array(msg, messages.image_to_bgr)
+            if bgr is not None:
+                if self.detector is None or self.detector.camera != self.input.camera:
+                    self.detector = HSVDetector(
+                        self.input.camera, self.specs, self.area_threshold, self.corner_method
                     )
+                self.found = self.detector.detect(bgr)
+                self.frame = (bgr, msg)
+        if self.frame is not None:
+            self.publish(*self.frame)
+
+    def publish(self, bgr: np.ndarray, msg: Any) -> None:
+        """Publish the latest detections (every tick, as the original's 50 Hz loop)."""
+        cam_frame = self.camera_frame or self.input.camera_frame_from_info
+        ref_frame = self.reference_frame or cam_frame
+        now = self.rospy.Time.now()
+        if self.pub_objects.get_num_connections():
+            T_ref_cam = self.input.reference_pose(ref_frame, cam_frame, msg)
+            if T_ref_cam is not None:
+                # as the original: the array header carries frame and stamp, the markers' own
+                # headers and confidence stay empty
+                poses = [d.pose_in(T_ref_cam) for d in self.found]
+                markers = [
+                    messages.marker_message(d.object_id, T, d.corners, d.center)
+                    for d, T in zip(self.found, poses, strict=True)
+                ]
+                self.pub_objects.publish(messages.marker_array(markers, now, ref_frame))
+                if self.found:
+                    tfs = [
+                        messages.transform_stamped(T, ref_frame, d.name, now)
+                        for d, T in zip(self.found, poses, strict=True)
+                    ]
+                    self.pub_tf.publish(messages.tf_message(tfs))
+        stamp = self.input.stamp(msg)
+        if self.pub_result.get_num_connections() and self.detector is not None:
+            out = self.detector.draw(bgr, self.found)
+            self.pub_result.publish(messages.array_to_image(out, "bgr8", stamp, cam_frame))
+        if self.pub_thres.get_num_connections() and self.detector is not None:
+            if self.detector.last_mask is not None:
+                self.pub_thres.publish(
+                    messages.array_to_image(self.detector.last_mask, "mono8", stamp, cam_frame)
                 )
-    stamp = cam_in.stamp(msg)
-    if pub_result.get_num_connections():
-        pub_result.publish(messages.array_to_image(detector.draw(bgr, found), "bgr8", stamp, cam_frame))
-    if pub_thres.get_num_connections() and detector.last_mask is not None:
-        pub_thres.publish(messages.array_to_image(detector.last_mask, "mono8", stamp, cam_frame))
