@@ -179,3 +179,17 @@ def test_bad_images_are_rejected_with_a_message(detector):
         detector.detect(np.zeros((200, 320, 3), np.uint8))
     with pytest.raises(ValueError, match="uint8"):
         detector.detect(np.zeros((400, 640, 3), np.float32))
+
+
+def test_occluded_quiet_zone_keeps_the_pose():
+    """A dark bar over half of one side's white margin: the side-line fit rejects those samples."""
+    with Scene() as scene:
+        truth_w = scene.add_marker(200, [0.0, 0.0, 0.0], yaw_deg=10)
+        scene.add_occluder([0.0285, 0.012, 0.004], [0.003, 0.012, 0.001])
+        detector = ArucoDetector(scene.camera)
+        for distance, tilt, roll in ((0.25, 0, 20), (0.35, 20, 30)):
+            T = camera_pose(truth_w[:3, 3], distance, tilt, 30, roll)
+            found = detector.detect(scene.render(T))
+            assert [d.marker_id for d in found] == [200]
+            dt, dr = pose_error(found[0].T_camera_marker, np.linalg.inv(T) @ truth_w)
+            assert dt < 5.0 and dr < 2.0
