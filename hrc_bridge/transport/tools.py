@@ -179,6 +179,21 @@ def _one_line(exc: BaseException) -> str:
     return text or type(exc).__name__
 
 
+def _write(text: str) -> bool:
+    """Write and flush stdout; False once the reader has gone (``| head``): the tool then ends quietly."""
+    try:
+        sys.stdout.write(text)
+        sys.stdout.flush()
+        return True
+    except (BrokenPipeError, ValueError):
+        try:  # keep the interpreter's final flush from failing on the closed pipe
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        except (OSError, ValueError):
+            pass
+        return False
+
+
 class _Interrupt:
     """Turn SIGINT/SIGTERM into an event (a tool's loop ends cleanly, like rostopic on Ctrl-C)."""
 
@@ -511,12 +526,13 @@ def _topic_echo(tool: _Tool, args: argparse.Namespace) -> int:
             if done.is_set():
                 return
             if args.plot:
-                if printed == 0:
-                    sys.stdout.write("%" + plot_header(value, filt) + "\n")
-                sys.stdout.write(plot_row(value, now, offset, filt) + "\n")
+                text = ("%" + plot_header(value, filt) + "\n" if printed == 0 else "")
+                text += plot_row(value, now, offset, filt) + "\n"
             else:
-                sys.stdout.write(strify(value, "", offset, filt) + "\n---\n")
-            sys.stdout.flush()
+                text = strify(value, "", offset, filt) + "\n---\n"
+            if not _write(text):
+                done.set()
+                return
             printed += 1
             if args.count is not None and printed >= args.count:
                 done.set()
@@ -565,10 +581,11 @@ def _topic_hz(tool: _Tool, args: argparse.Namespace) -> int:
         try:
             while not interrupted.wait(1.0):
                 with lock:
+                    lines = [_hz_report(stats[topic], topic if len(topics) > 1 else None) for topic in topics]
                     for topic in topics:
-                        print(_hz_report(stats[topic], topic if len(topics) > 1 else None))
                         stats[topic]["new"] = False
-                sys.stdout.flush()
+                if not _write("".join(line + "\n" for line in lines)):
+                    break
         finally:
             for sub in subs:
                 sub.unregister()
