@@ -43,7 +43,7 @@ import cv2
 import numpy as np
 
 from hrc_bridge.vision import messages
-from hrc_bridge.vision.aruco import DEFAULT_MARKER_SIZE, ArucoDetector
+from hrc_bridge.vision.aruco import DEFAULT_MARKER_SIZE, ArucoDetector, to_gray
 from hrc_bridge.vision.camera import PinholeCamera
 from hrc_bridge.vision.hsv import DEFAULT_OBJECTS_DB, HSVDetector, parse_objects_db
 from hrc_bridge.vision.tf import TransformBuffer, strip_frame
@@ -234,7 +234,8 @@ def aruco_main(argv: list[str]) -> int:
         msg = cam_in.next_image(0.1)
         if msg is None:
             continue
-        img = cam_in.to_array(msg, messages.image_to_rgb)
+        # detection runs on grey levels: the image's own channel order will do (no conversion)
+        img = cam_in.to_array(msg, messages.image_to_array)
         if img is None:
             continue
         if detector is None or detector.camera != cam_in.camera:
@@ -259,9 +260,10 @@ def aruco_main(argv: list[str]) -> int:
         if pub_list.get_num_connections():
             pub_list.publish(UInt32MultiArray(data=[d.marker_id for d in found]))
         if pub_result.get_num_connections():
-            pub_result.publish(messages.array_to_image(detector.draw(img, found), "rgb8", stamp, cam_frame))
+            rgb = messages.image_to_rgb(msg)
+            pub_result.publish(messages.array_to_image(detector.draw(rgb, found), "rgb8", stamp, cam_frame))
         if pub_debug.get_num_connections():
-            gray = cv2.cvtColor(img, cv2.COLOR_RGB2GRAY)
+            gray = to_gray(img)
             thres = cv2.adaptiveThreshold(gray, 255, cv2.ADAPTIVE_THRESH_MEAN_C, cv2.THRESH_BINARY_INV, 7, 7)
             pub_debug.publish(messages.array_to_image(thres, "mono8", stamp, cam_frame))
     return 0
