@@ -109,13 +109,15 @@ def part_durations() -> None:
     )
 
 
-def part_trials(trials: int) -> dict[str, float]:
+def part_trials(trials: int, only: list[str] | None = None) -> dict[str, float]:
     from hrc_bridge.baxter.actions import Robot
 
     print(f"\n== get_pass success over {trials} seeded scenes per object (no injected faults) ==")
     rates = {}
     for side, objs in OBJECTS.items():
         for name, oid in objs:
+            if only and name not in only:
+                continue
             ok = 0
             failures: dict[str, int] = {}
             wall = time.monotonic()
@@ -124,6 +126,10 @@ def part_trials(trials: int) -> dict[str, float]:
                 reply, _ = run_action(robot, side, "get_pass", [oid])
                 done = reply.success and robot.world.region(name) in ("workspace", "human")
                 ok += done
+                print(
+                    f"  {name} seed {seed}: {'ok' if done else reply.response or 'not in the workspace'}",
+                    flush=True,
+                )
                 if not done:
                     failures[reply.response or "not in the workspace"] = failures.get(reply.response, 0) + 1
                 robot.close()
@@ -133,7 +139,7 @@ def part_trials(trials: int) -> dict[str, float]:
                 f"({(time.monotonic() - wall) / trials:.1f} wall s per trial) {failures or ''}",
                 flush=True,
             )
-    total = sum(rates.values()) / len(rates)
+    total = sum(rates.values()) / max(1, len(rates))
     print(f"overall {100 * total:.1f} %  (goal: >= 95 % per object)")
     return rates
 
@@ -273,13 +279,14 @@ def main() -> int:
     parser.add_argument("--part", choices=("rtf", "durations", "trials", "all"), default="all")
     parser.add_argument("--trials", type=int, default=20, help="seeded scenes per object (default 20)")
     parser.add_argument("--window", type=float, default=10.0, help="wall seconds of each idle measurement")
+    parser.add_argument("--objects", nargs="*", help="trials: only these objects (default: all eight)")
     args = parser.parse_args()
     if args.part in ("rtf", "all"):
         part_rtf(args.window)
     if args.part in ("durations", "all"):
         part_durations()
     if args.part in ("trials", "all"):
-        part_trials(args.trials)
+        part_trials(args.trials, args.objects)
     return 0
 
 
