@@ -42,7 +42,7 @@ Time: the process owns the simulated clock. Physics runs at ``--real-time-factor
 (0 = as fast as it can); every duration of the robot (motions, sleeps, cuff timeouts, speech) is in
 simulated time. It sets ``/use_sim_time`` to true if nobody has set it, so nodes started after it
 follow ``/clock``. The ``objects_left|right`` parameters are read at start-up and set to the
-original launch file's values if missing.
+original launch file's values if missing; ``/robot_description`` is set to the model's URDF if missing.
 """
 
 from __future__ import annotations
@@ -145,6 +145,13 @@ def main(argv: list[str] | None = None) -> int:
             rospy.set_param("/use_sim_time", True)
     except rospy.ROSException as exc:  # no parameter server: run with the defaults
         rospy.logwarn(f"no parameter server ({exc}); using the default object databases")
+    try:  # as Baxter's robot_state_publisher does; the original provider reads it for TRAC-IK
+        if not rospy.has_param("/robot_description"):
+            from hrc_bridge.baxter.model import robot_description
+
+            rospy.set_param("/robot_description", robot_description())
+    except rospy.ROSException:
+        pass
     objects: dict[str, dict[str, int]] = {}
     for arm in ARMS:
         db = rospy.get_param(f"{ROOT}/objects_{arm}", None)
