@@ -244,6 +244,25 @@ class PinholeCamera:
         """Render an RGB image (H, W, 3) uint8 of the pybullet world; see module-level ``render``."""
         return render(client_id, T_world_camera, self, **kwargs)
 
+    def scaled(self, factor: float) -> PinholeCamera:
+        """The same camera at another resolution (e.g. 0.5: half width and height).
+
+        Pixel centres map as u' = (u + 0.5) * factor - 0.5, which is what area-averaging a render
+        down (or rendering directly at the smaller size) gives.
+        """
+        if not factor > 0:
+            raise ValueError(f"scale factor must be positive, got {factor}")
+        return PinholeCamera(
+            max(1, round(self.width * factor)),
+            max(1, round(self.height * factor)),
+            self.fx * factor,
+            self.fy * factor,
+            (self.cx + 0.5) * factor - 0.5,
+            (self.cy + 0.5) * factor - 0.5,
+            self.frame_id,
+            self.distortion,
+        )
+
     def with_frame(self, frame_id: str) -> PinholeCamera:
         """The same camera with another TF frame name."""
         return PinholeCamera(

@@ -156,3 +156,20 @@ def test_camera_info_round_trip_uses_p_when_rectified():
     msg.width = 0
     with pytest.raises(ValueError, match="no image size"):
         PinholeCamera.from_camera_info(msg)
+
+
+def test_scaled_camera_matches_a_downsampled_render(square_world):
+    """``scaled(0.5)`` renders what a full-size render averaged down 2x2 shows."""
+    client, body, _ = square_world
+    pb.resetBasePositionAndOrientation(body, [0.004, -0.003, 0], [0, 0, 0, 1], physicsClientId=client)
+    full = PinholeCamera(192, 120, 150.0, 152.0, 97.3, 57.8)
+    half = full.scaled(0.5)
+    assert (half.width, half.height) == (96, 60)
+    T = look_at([0.01, 0.0, 0.2], [0, 0, 0], up=(0.3, 1, 0))
+    cover = (255 - render(client, T, full)[:, :, 1].astype(float)) / 255
+    ys, xs = np.mgrid[0:120, 0:192]
+    centroid_full = np.array([(xs * cover).sum(), (ys * cover).sum()]) / cover.sum()
+    small = (255 - render(client, T, half)[:, :, 1].astype(float)) / 255
+    ys, xs = np.mgrid[0:60, 0:96]
+    centroid_half = np.array([(xs * small).sum(), (ys * small).sum()]) / small.sum()
+    assert np.allclose((centroid_full + 0.5) * 0.5 - 0.5, centroid_half, atol=0.3)
