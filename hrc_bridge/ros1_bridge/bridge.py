@@ -5,10 +5,12 @@ hrc_bridge graph (liveliness watchers, so changes there wake the loop at once) a
 mirrors (``topics``, ``services``) with what it sees:
 
 - a topic with a ROS publisher other than the bridge -> ``RosToZenoh``;
-- a topic with an hrc_bridge publisher other than the bridge -> ``ZenohToRos``;
+- a topic with an hrc_bridge publisher other than the bridge -> ``ZenohToRos``; also a topic only
+  announced by zenoh-bridge-ros1 discovery beacons (a real zenoh-bridge-ros1 elsewhere), while
+  its beacons keep coming;
 - a ROS service not served by the bridge -> ``RosToZenohService`` (type and md5 by a TCPROS probe);
-- an hrc_bridge service not served by the bridge, and not served on ROS already (a ROS master
-  allows one provider per name) -> ``ZenohToRosService``.
+- an hrc_bridge (or beaconed) service not served by the bridge, and not served on ROS already (a
+  ROS master allows one provider per name) -> ``ZenohToRosService``.
 
 Both sides ignore the bridge's own endpoints (its ROS caller id and its hrc_bridge node name,
 which are the same name), so nothing bridged one way comes back.
@@ -31,14 +33,20 @@ from collections import Counter
 from dataclasses import dataclass
 from typing import Any
 
+import zenoh
+
 from hrc_bridge.ros1_bridge.master import Master, MasterError, SystemState
 from hrc_bridge.ros1_bridge.rosenv import import_rospy
 from hrc_bridge.ros1_bridge.services import RosToZenohService, ZenohToRosService
 from hrc_bridge.ros1_bridge.tcpros import ServiceCallError, TcprosClient
 from hrc_bridge.ros1_bridge.topics import RosToZenoh, ZenohToRos
+from hrc_bridge.transport import keys
 
 # rospy/roscpp give every node these; they make no sense on the other side
 DEFAULT_SERVICE_DENY = r".*/(get_loggers|set_logger_level)"
+# zenoh-bridge-ros1 declares a resource lost 3 beacons (3 s) after the last one (ecosystem.md C.5)
+BEACON_LEASE = 3.0
+BEACON_GRACE = 1.5
 
 
 @dataclass
@@ -93,6 +101,7 @@ class Bridge:
         self.services_z2r: dict[str, ZenohToRosService] = {}
         self._hrc: dict[str, Counter] = {"pub": Counter(), "srv": Counter()}
         self._definitions: dict[tuple, str] = {}
+        self._heard: dict[tuple[str, str, str, str], tuple[float, float]] = {}
         self._hrc_lock = threading.Lock()
         self._wake = threading.Event()
         self._watchers: list[Any] = []
@@ -147,14 +156,19 @@ class Bridge:
         self.node = Node(self.ros_name.lstrip("/"), disable_rosout=True, disable_rostime=True)
         if self.config.to_ros:
             self._watchers = [graph.watch(self._on_hrc, "pub", session=self.node.session),
-                              graph.watch(self._on_hrc, "srv", session=self.node.session)]
+                              graph.watch(self._on_hrc, "srv", session=self.node.session),
+                              self.node.session.declare_subscriber(
+                                  keys.DISCOVERY_ALL, self._on_beacon, allowed_origin=zenoh.Locality.REMOTE)]
         self.log(f"bridging ROS master {self.master_uri} <-> hrc_bridge as {self.ros_name} "
                  f"(bridge namespace {self.node.bridge_ns})")
 
     def close(self) -> None:
         """Close every mirror, leave both graphs (rospy unregisters from the master if it can)."""
         for watcher in self._watchers:
-            watcher.close()
+            try:
+                watcher.close() if hasattr(watcher, "close") else watcher.undeclare()
+            except Exception:  # session already closed
+                pass
         for table in (self.topics_z2r, self.topics_r2z, self.services_z2r, self.services_r2z):
             for mirror in table.values():
                 mirror.close()
@@ -193,11 +207,42 @@ class Bridge:
                 counter[key] -= 1
             else:
                 counter.pop(key, None)
+                # its last beacons must not make it look like a foreign resource for 3 s
+                for heard in [k for k in self._heard if k[0] == kind and (k[1], k[3]) == (key[0], key[3])]:
+                    del self._heard[heard]
         self._wake.set()
 
-    def _hrc_snapshot(self, kind: str) -> list[tuple]:
+    def _on_beacon(self, sample: Any) -> None:
+        """A zenoh-bridge-ros1 ALOHA beacon (zenoh thread): remember when each resource was heard."""
+        parsed = keys.parse_discovery_key(str(sample.key_expr))
+        if parsed is None or parsed[0] not in ("pub", "srv"):
+            return
+        kind, dk = parsed
+        key = (kind, dk.name, dk.type, dk.md5sum)
+        now = time.monotonic()
         with self._hrc_lock:
-            return sorted(self._hrc[kind])
+            first = self._heard.get(key, (now, now))[0]
+            self._heard[key] = (first, now)
+
+    def _hrc_snapshot(self, kind: str) -> list[tuple]:
+        """``(name, node, type, md5, latched)`` of the other side's endpoints of ``kind``.
+
+        hrc_bridge endpoints come from liveliness; resources known only from beacons (a real
+        zenoh-bridge-ros1 announces its ROS graph that way, with no liveliness and no definition)
+        are added with node ``''`` while heard in the last ``BEACON_LEASE`` seconds, once heard for
+        ``BEACON_GRACE`` seconds (an hrc_bridge node beacons too, and its liveliness token may be
+        reported a little later, after the watcher fetched its definition).
+        """
+        now = time.monotonic()
+        with self._hrc_lock:
+            entries = sorted(self._hrc[kind])
+            known = {(e[0], e[3]) for e in entries}
+            for key, (first, last) in list(self._heard.items()):
+                if now - last > BEACON_LEASE:
+                    del self._heard[key]
+                elif key[0] == kind and now - first >= BEACON_GRACE and (key[1], key[3]) not in known:
+                    entries.append((key[1], "", key[2], key[3], False))
+        return entries
 
     # --- reconciliation ------------------------------------------------------------------------
     def step(self) -> SystemState | None:

@@ -16,20 +16,23 @@ import oracle
 pytestmark = oracle.requires_ros1
 
 ROS_ROBOT = r"""
-import rospy
+import sys, rospy
 from human_robot_collaboration_msgs.srv import DoAction, DoActionResponse
 from svox_tts.srv import Speech, SpeechResponse
 rospy.init_node("action_provider")
 def arm_server(arm):
     def handle(req):
-        print("call", arm, req.action, list(req.objects), flush=True)
+        # one write per line: the two arms' services run on different threads
+        sys.stdout.write("call %s %s %s\n" % (arm, req.action, list(req.objects)))
+        sys.stdout.flush()
         rospy.sleep(0.05)
         return DoActionResponse(True, "")
     return handle
 for arm in ("left", "right"):
     rospy.Service("/action_provider/service_%s" % arm, DoAction, arm_server(arm))
 def say(req):
-    print("say", repr(req.string), flush=True)
+    sys.stdout.write("say %r\n" % req.string)
+    sys.stdout.flush()
     return SpeechResponse(True, "", 0)
 rospy.Service("/svox_tts/speech", Speech, say)
 print("ready", flush=True)
@@ -64,4 +67,4 @@ def test_planner_drives_ros1_action_provider(ros1):
         assert f"[{arm} {action} {objects}: ok]" in step and "-> none" in step
     assert "aborting: no end after 3 decisions" in out
     assert code == 1  # the --max-steps abort
-    assert all(action == "home" for _, action, _ in calls[5:])  # it only homes the arms afterwards
+    assert all(action == "home" for _, action, _ in calls[5:]), robot.stdout() + out  # homes afterwards

@@ -152,3 +152,41 @@ print("seen", " ".join(seen), flush=True)
     assert "/public/plan" in topics and "/shared" in topics
     assert "/secret/plan" not in topics and "/elsewhere" not in topics
     assert "/secret/plan" not in ros1.bridge.stdout() and "/elsewhere" not in ros1.bridge.stdout()
+
+
+# A zenoh-bridge-ros1 elsewhere, on the wire exactly as ecosystem.md C.1/C.5 describe it: data on
+# <hex(type)>/<md5>/*/<topic> with no attachment, an empty ALOHA beacon every second, no liveliness.
+FOREIGN_BRIDGE = r"""
+import sys, time, zenoh
+from hrc_bridge import msg
+from hrc_bridge.transport import keys
+from hrc_bridge.transport.session import open_session
+from hrc_bridge.msgs.human_robot_collaboration_msgs.msg import ArmState
+s = open_session()
+t = "human_robot_collaboration_msgs/ArmState"
+md5 = msg.md5sum(t)
+beacon = s.declare_publisher(keys.discovery_key("pub", t, md5, "/foreign/state"),
+                             congestion_control=zenoh.CongestionControl.DROP,
+                             priority=zenoh.Priority.BACKGROUND, reliability=zenoh.Reliability.BEST_EFFORT)
+data = s.declare_publisher(keys.data_key(t, md5, "/foreign/state"))
+i = 0
+while True:
+    if i % 10 == 0:
+        beacon.put(b"")
+    data.put(msg.serialize(ArmState("FOREIGN", "", str(i))))
+    i += 1
+    time.sleep(0.1)
+"""
+
+
+def test_topics_of_a_zenoh_bridge_ros1_are_mirrored(ros1):
+    """Resources announced only by zenoh-bridge-ros1 beacons reach ROS, and go when beacons stop."""
+    ros1.start_bridge()
+    foreign = ros1.graph.python(FOREIGN_BRIDGE, name="foreign_bridge")
+    listener = ros1.ros_python(ROS_LISTENER, "listener", "/foreign/state")
+    line = wait_line(listener, "got FOREIGN", timeout=25)
+    fields = line.split(" ", 8)
+    assert fields[4] == ARMSTATE and fields[5] == hmsg.md5sum(ARMSTATE)
+    assert eval(fields[8]) == hmsg.full_text(ARMSTATE)  # no definition on that wire: ours by md5
+    foreign.kill()
+    ros1.wait_bridge("zenoh -> ROS: /foreign/state gone", timeout=10)
