@@ -88,6 +88,9 @@ class Bridge:
         self.master_uri = config.master_uri or os.environ.get("ROS_MASTER_URI", "")
         if not self.master_uri:
             raise ValueError("no ROS master: set ROS_MASTER_URI or pass --master")
+        ns = config.bridge_ns
+        if ns is not None and (not ns or any(c in ns for c in "/#?$")):
+            raise ValueError(f"--bridge-ns {ns!r} must be one zenoh key chunk (no '/', '#', '?', '$')")
         self.service_timeout = config.service_timeout
         self.queue_size = config.queue_size
         self.rospy: Any = None

@@ -82,16 +82,17 @@ def main(argv: list[str] | None = None) -> int:
 
     previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
-        bridge.start(stop)
+        try:
+            bridge.start(stop)
+        except (RospyUnavailable, MasterError) as exc:
+            if stop.is_set():
+                return 0
+            print(f"hrc-bridge ros1-bridge: {exc}", file=sys.stderr)
+            return 2
+        except Exception as exc:  # bad name or namespace, zenoh config: one line, not a traceback
+            print(f"hrc-bridge ros1-bridge: cannot start: {type(exc).__name__}: {exc}", file=sys.stderr)
+            return 2
         bridge.run(stop)
-    except RospyUnavailable as exc:
-        print(f"hrc-bridge ros1-bridge: {exc}", file=sys.stderr)
-        return 2
-    except MasterError as exc:
-        if stop.is_set():
-            return 0
-        print(f"hrc-bridge ros1-bridge: {exc}", file=sys.stderr)
-        return 2
     finally:
         bridge.close()
         for sig, handler in previous.items():

@@ -129,6 +129,9 @@ def test_bad_options_and_no_master(tmp_path):
     assert res.returncode == 2 and "regular expression" in res.stderr and "Traceback" not in res.stderr
     res = subprocess.run([*run, "--interval", "0"], env=env, capture_output=True, text=True, timeout=60)
     assert res.returncode == 2 and "--interval" in res.stderr
+    res = subprocess.run([*run, "--master", "http://127.0.0.1:9", "--bridge-ns", "a/b"], env=env,
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2 and "--bridge-ns 'a/b'" in res.stderr
     if oracle.ROS1:
         port = oracle.free_port()  # nobody listens there
         res = subprocess.run([*run, "--master", f"http://127.0.0.1:{port}", "--master-timeout", "1"],
