@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import io
 import json
 import subprocess
 import sys
@@ -16,13 +18,20 @@ from hrc_bridge.bag.cli import main as bag_main
 from hrc_bridge.msg import Time, full_text, get_message_class, md5sum, serialize
 
 
-def run_cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
+def run_cli(*args: str) -> subprocess.CompletedProcess:
+    """``hrc-bridge bag ARGS`` in this process (what the console script runs), output captured."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = bag_main(list(args))
+        except SystemExit as exc:  # argparse errors and --help
+            code = exc.code if isinstance(exc.code, int) else 1
+    return subprocess.CompletedProcess(["hrc-bridge", "bag", *args], code, out.getvalue(), err.getvalue())
+
+
+def run_process(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run(
-        [sys.executable, "-m", "hrc_bridge", "bag", *args],
-        capture_output=True,
-        text=True,
-        timeout=60,
-        cwd=cwd,
+        [sys.executable, "-m", "hrc_bridge", "bag", *args], capture_output=True, text=True, timeout=60
     )
 
 
@@ -203,10 +212,21 @@ def test_bag_export_csv_jsonl_png(tmp_path):
 
 
 def test_bag_cli_errors_and_help(tmp_path):
-    assert run_cli("--help").returncode == 0
-    for verb in ("info", "check", "filter", "compress", "decompress", "reindex", "echo", "export"):
+    assert run_process("--help").returncode == 0  # the real console entry point
+    for verb in (
+        "info",
+        "check",
+        "filter",
+        "compress",
+        "decompress",
+        "reindex",
+        "echo",
+        "export",
+        "play",
+        "record",
+    ):
         assert run_cli(verb, "--help").returncode == 0, verb
-    res = run_cli("frobnicate")
+    res = run_process("frobnicate")
     assert res.returncode == 2 and len(res.stderr.splitlines()) == 1
     with pytest.raises(BagError, match="exists already"):
         Writer(write_small_bag(tmp_path / "w.bag"))
