@@ -7,10 +7,12 @@ import subprocess
 import sys
 
 import oracle
+import pytest
 from hrc_bridge.msgs.human_robot_collaboration_msgs.msg import ArmState
 from hrc_bridge.msgs.human_robot_collaboration_msgs.srv import DoAction
 from r1b_helpers import wait_for
 
+from hrc_bridge.ros1_bridge import main
 from hrc_bridge.transport.node import Node
 from hrc_bridge.transport.services import Service
 from hrc_bridge.transport.topics import Publisher, Subscriber
@@ -118,24 +120,26 @@ def test_missing_rospy_is_one_clear_line(tmp_path):
     assert "python3-rospy" in lines[0] and "Noetic" in lines[0]
 
 
-def test_bad_options_and_no_master(tmp_path):
-    env = dict(os.environ)
-    env.pop("ROS_MASTER_URI", None)
-    run = [sys.executable, "-m", "hrc_bridge", "ros1-bridge"]
-    res = subprocess.run(run, env=env, capture_output=True, text=True, timeout=60)
-    assert res.returncode == 2 and "ROS_MASTER_URI" in res.stderr
-    res = subprocess.run([*run, "--master", "http://127.0.0.1:9", "--allow", "("], env=env,
-                         capture_output=True, text=True, timeout=60)
-    assert res.returncode == 2 and "regular expression" in res.stderr and "Traceback" not in res.stderr
-    res = subprocess.run([*run, "--interval", "0"], env=env, capture_output=True, text=True, timeout=60)
-    assert res.returncode == 2 and "--interval" in res.stderr
-    res = subprocess.run([*run, "--master", "http://127.0.0.1:9", "--bridge-ns", "a/b"], env=env,
-                         capture_output=True, text=True, timeout=60)
-    assert res.returncode == 2 and "--bridge-ns 'a/b'" in res.stderr
-    if oracle.ROS1:
-        port = oracle.free_port()  # nobody listens there
-        res = subprocess.run([*run, "--master", f"http://127.0.0.1:{port}", "--master-timeout", "1"],
-                             env=env, capture_output=True, text=True, timeout=60)
-        assert res.returncode == 2, res.stderr
-        assert f"no ROS master at http://127.0.0.1:{port}" in res.stderr.strip().splitlines()[-1]
-    assert "Traceback" not in res.stderr
+def test_bad_options_are_one_line(monkeypatch, capsys):
+    """Option errors are found before rospy is even looked for (in-process: nothing is imported)."""
+    monkeypatch.delenv("ROS_MASTER_URI", raising=False)
+    for argv, expected in (([], "ROS_MASTER_URI"),
+                           (["--master", "http://127.0.0.1:9", "--allow", "("], "bad regular expression"),
+                           (["--master", "http://127.0.0.1:9", "--bridge-ns", "a/b"], "--bridge-ns 'a/b'")):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert expected in err and len(err.strip().splitlines()) == 1, err
+    with pytest.raises(SystemExit) as exc:
+        main(["--interval", "0"])
+    assert exc.value.code == 2 and "--interval" in capsys.readouterr().err
+    assert "rospy" not in sys.modules or "hrc_bridge" in sys.modules["rospy"].__name__
+
+
+@oracle.requires_ros1
+def test_no_master_is_one_line():
+    port = oracle.free_port()  # nobody listens there
+    res = subprocess.run([sys.executable, "-m", "hrc_bridge", "ros1-bridge", "--master", f"http://127.0.0.1:{port}",
+                          "--master-timeout", "1"], capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2, res.stderr
+    expected = f"hrc-bridge ros1-bridge: no ROS master at http://127.0.0.1:{port} after 1 s"
+    assert res.stderr.strip().splitlines() == [expected]
