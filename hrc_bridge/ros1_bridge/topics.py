@@ -117,6 +117,7 @@ class ZenohToRos:
         self.forwarded = 0
         self._closed = False
         self._warned = False
+        self._other_md5s: set[str] = set()
         self._cls = raw_message_class(ctx.rospy, type_name, md5sum, self.definition)
         with warnings.catch_warnings():  # rospy warns without queue_size: we publish synchronously
             warnings.simplefilter("ignore")
@@ -125,7 +126,14 @@ class ZenohToRos:
         ctx.log(f"zenoh -> ROS: {name} [{type_name}]{' latched' if latched else ''}")
 
     def _on_data(self, data: bytes, info: ConnectionInfo) -> None:
-        if info.callerid == self.ctx.node.name or info.md5sum != self.md5sum or self._closed:
+        if info.callerid == self.ctx.node.name or self._closed:
+            return
+        if info.md5sum != self.md5sum:
+            if info.md5sum not in self._other_md5s:  # what ROS does: refuse it, say so once
+                self._other_md5s.add(info.md5sum)
+                print(f"[ros1-bridge] {self.name}: not bridging [{info.type}/{info.md5sum}] from "
+                      f"[{info.callerid or 'zenoh'}]: the ROS side carries [{self.type}/{self.md5sum}]",
+                      file=sys.stderr)
             return
         message = self._cls()
         message._buff = data
