@@ -88,6 +88,8 @@ class Bridge:
         self.master_uri = config.master_uri or os.environ.get("ROS_MASTER_URI", "")
         if not self.master_uri:
             raise ValueError("no ROS master: set ROS_MASTER_URI or pass --master")
+        if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", config.name.strip("/")):
+            raise ValueError(f"--name {config.name!r} is not a ROS base name (letters, digits, '_')")
         ns = config.bridge_ns
         if ns is not None and (not ns or any(c in ns for c in "/#?$")):
             raise ValueError(f"--bridge-ns {ns!r} must be one zenoh key chunk (no '/', '#', '?', '$')")
@@ -151,6 +153,10 @@ class Bridge:
         os.environ["ROS_MASTER_URI"] = self.master_uri
         if self.config.bridge_ns is not None:
             os.environ[ENV_NS] = self.config.bridge_ns
+        # the name is how both sides recognise the bridge's own traffic: it must be unique
+        if self.ros_name in graph.nodes(timeout=0.5):
+            raise ValueError(f"an hrc_bridge node named {self.ros_name} already runs "
+                             "(another bridge? give each one its own --name)")
         self.wait_for_master(stop)
         self.tcpros = TcprosClient(rosgraph.network, self.ros_name)
         self.rospy.init_node(self.config.name.strip("/"), argv=[], disable_signals=True,

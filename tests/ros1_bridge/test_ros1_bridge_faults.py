@@ -125,7 +125,8 @@ def test_bad_options_are_one_line(monkeypatch, capsys):
     monkeypatch.delenv("ROS_MASTER_URI", raising=False)
     for argv, expected in (([], "ROS_MASTER_URI"),
                            (["--master", "http://127.0.0.1:9", "--allow", "("], "bad regular expression"),
-                           (["--master", "http://127.0.0.1:9", "--bridge-ns", "a/b"], "--bridge-ns 'a/b'")):
+                           (["--master", "http://127.0.0.1:9", "--bridge-ns", "a/b"], "--bridge-ns 'a/b'"),
+                           (["--master", "http://127.0.0.1:9", "--name", "a b"], "not a ROS base name")):
         assert main(argv) == 2
         err = capsys.readouterr().err
         assert expected in err and len(err.strip().splitlines()) == 1, err

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 import threading
 import time
 
@@ -148,6 +149,11 @@ print("seen", " ".join(seen), flush=True)
         own = [s for s in got if s.startswith("hrc")]
     assert hrc_seen_ros == [f"ros{i}" for i in range(20)]
     assert own == [f"hrc{i}" for i in range(20)]  # local delivery only: the bridge sent none back
+    # a second bridge of the same name would take the first one's traffic for its own: refused
+    twin = ros1.graph.spawn([sys.executable, "-m", "hrc_bridge", "ros1-bridge"], name="twin",
+                            env={k: v for k, v in ros1.ros_env.items() if k.startswith("ROS_")})
+    assert twin.wait(30) == 2
+    assert "already runs" in twin.stderr() and len(twin.stderr().strip().splitlines()) == 1
     topics = ros1.ros_tool(["/usr/bin/rostopic", "list"]).stdout.split()
     assert "/public/plan" in topics and "/shared" in topics
     assert "/secret/plan" not in topics and "/elsewhere" not in topics
