@@ -1,8 +1,15 @@
 """ArUco fiducial detection and pose, as the original's ``aruco_ros/marker_publisher`` on Baxter.
 
 Detection uses ``cv2.aruco`` with ``DICT_ARUCO_ORIGINAL`` (bit-identical to the aruco 1.x library the
-original used: ecosystem.md E.2), sub-pixel corner refinement (without it corners sit ~0.7 px
-inwards: E.3), and ``solvePnP(SOLVEPNP_IPPE_SQUARE)`` against the marker side length.
+original used: ecosystem.md E.2) and the original's minimum marker perimeter (0.04 of the image;
+OpenCV's 0.03 let a far marker's own inner pattern decode as a second marker), sub-pixel corner
+refinement (``CORNER_REFINE_SUBPIX``, then ``refine_corners_lines``: lines fitted along the four
+outer edges, the sub-pixel form of aruco 1.x's LINES refinement), and
+``solvePnP(SOLVEPNP_IPPE_SQUARE)`` against the marker side length, both candidates refined by
+Levenberg-Marquardt. Measured on pybullet renders (bench/vision.py): up to 35 cm, position error
+max 2.3 mm and angle mean 0.5 deg; the one view over 2 deg (4 deg) is a frontal marker at exactly
+45 deg in plane at 35 cm, whose aliased edges carry no sub-pixel information (0.2 deg with
+``render(supersample=2)``).
 
 Frames and conventions (stable; other rooms rely on them):
 
