@@ -67,11 +67,11 @@ class Sink(Protocol):
 class GraphSink:
     """Publishes on the hrc_bridge graph as node ``/play_<pid>`` (raw bytes, the bag's own types)."""
 
-    def __init__(self, clock: bool = False) -> None:
+    def __init__(self, clock: bool = False, ros_args: list[str] | None = None) -> None:
         from hrc_bridge import rospy
 
         self._rospy = rospy
-        rospy.init_node(f"play_{os.getpid()}", disable_signals=True)
+        rospy.init_node(f"play_{os.getpid()}", argv=[sys.argv[0], *(ros_args or [])], disable_signals=True)
         self._pubs: list[Any] = []
         self._clock = None
         if clock:
@@ -359,6 +359,8 @@ def main(argv: list[str]) -> int:
     parser.add_argument("-q", "--quiet", action="store_true", help="suppress the status line")
     parser.add_argument("-k", "--keep-alive", action="store_true", help="keep alive past the end of the bag")
     rest, remap = _split_args(list(argv))
+    ros_args = [f"{k}:={v}" for k, v in remap.items() if k.startswith("__")]  # __name:=, __ns:=
+    remap = {k: v for k, v in remap.items() if not k.startswith("__")}
     args = parser.parse_args(rest)
     # like rosbag, --topics may come last and swallow bag names: give those back
     if args.topics:
@@ -385,7 +387,7 @@ def main(argv: list[str]) -> int:
     for path in args.bags:  # fail early, with the file named, before touching the graph
         with Reader(path):
             pass
-    sink = GraphSink(clock=args.clock)
+    sink = GraphSink(clock=args.clock, ros_args=ros_args)
     try:
         n = Player(args.bags, options, sink).run()
         if not args.quiet:

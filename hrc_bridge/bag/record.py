@@ -72,10 +72,11 @@ def output_base(options: RecordOptions, now: float | None = None) -> str:
 class Recorder:
     """Subscribes, queues and writes; ``run()`` blocks until stopped (``stop()``, a signal, limits)."""
 
-    def __init__(self, options: RecordOptions) -> None:
+    def __init__(self, options: RecordOptions, ros_args: list[str] | None = None) -> None:
         if not (options.topics or options.all):
             raise BagError("no topics given (name topics, or use -a for all)")
         self.options = options
+        self._ros_args = list(ros_args or [])  # name:=value words for the node (__name:=, remaps)
         self._patterns = [re.compile(t) for t in options.topics] if options.regex else []
         self._exclude = re.compile(options.exclude) if options.exclude else None
         self._queue: deque[tuple[int, Any, bytes]] = deque()
@@ -97,6 +98,7 @@ class Recorder:
         self._rospy: Any = None
         self._watcher: Any = None
         self._sim_clock: Any = None
+        self._named = any(a.startswith("__name:=") for a in self._ros_args)
         self._names: list[str] = []
         self.error: str | None = None
 
@@ -245,7 +247,9 @@ class Recorder:
         from hrc_bridge.transport import clock, graph
 
         self._rospy = rospy
-        rospy.init_node("record", anonymous=True, disable_signals=True)
+        rospy.init_node(
+            "record", argv=[sys.argv[0], *self._ros_args], anonymous=not self._named, disable_signals=True
+        )
         sim = clock._clock()
         self._sim_clock = clock.get_rostime if sim is not None else None
         self._names = [rospy.resolve_name(t) for t in self.options.topics] if not self.options.regex else []
@@ -308,7 +312,8 @@ def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(
         prog="hrc-bridge bag record",
         description="Record topics of the graph (and service calls, mirrored on <service>/request and "
-        "/response) into a bag. Stop with Ctrl-C (SIGINT) or SIGTERM: the bag is closed cleanly.",
+        "/response) into a bag. Stop with Ctrl-C (SIGINT) or SIGTERM: the bag is closed cleanly. "
+        "ROS arguments (__name:=NODE, remaps) go to the recorder's node.",
     )
     parser.add_argument("topics", nargs="*", metavar="TOPIC")
     parser.add_argument("-a", "--all", action="store_true", help="record all topics")
@@ -344,7 +349,8 @@ def main(argv: list[str]) -> int:
         metavar="MB",
         help="input queue size (default 256 MB); messages beyond it are dropped and counted",
     )
-    args = parser.parse_args(argv)
+    ros_args = [a for a in argv if ":=" in a and not a.startswith("-")]
+    args = parser.parse_args([a for a in argv if a not in ros_args])
     duration = _parse_duration(parser, args.duration) if args.duration else None
     opts = RecordOptions(
         topics=args.topics,
@@ -367,7 +373,7 @@ def main(argv: list[str]) -> int:
         opts.duration = duration
     if args.limit is not None and args.limit <= 0:
         parser.error("--limit must be positive")
-    recorder = Recorder(opts)
+    recorder = Recorder(opts, ros_args)
     for sig in (signal.SIGINT, signal.SIGTERM):
         if stop_requested:  # a signal came while we were parsing arguments
             recorder.stop()
