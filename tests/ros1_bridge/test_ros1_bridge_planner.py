@@ -44,7 +44,7 @@ OBJECTS_RIGHT = {"screwdriver": 1, "screws_box": 2, "brackets_box": 3}
 
 
 def test_planner_drives_ros1_action_provider(ros1):
-    ros1.start_bridge()
+    ros1.start_bridge("--ros-to-zenoh-only")  # the planner only calls: nothing to mirror into ROS
     robot = ros1.ros_python(ROS_ROBOT, "ros_robot")
     robot.wait_output("ready", timeout=20)
     params = ros1.graph.core.params
@@ -67,4 +67,5 @@ def test_planner_drives_ros1_action_provider(ros1):
         assert f"[{arm} {action} {objects}: ok]" in step and "-> none" in step
     assert "aborting: no end after 3 decisions" in out
     assert code == 1  # the --max-steps abort
+    assert "zenoh -> ROS" not in ros1.bridge.stdout()
     assert all(action == "home" for _, action, _ in calls[5:]), robot.stdout() + out  # homes afterwards

@@ -32,6 +32,8 @@ def serve(arm):
     def handle(req):
         if req.action == "explode":
             raise rospy.ServiceException("cannot explode")
+        if req.action == "hang":
+            rospy.sleep(30)
         if req.action == DoAction._request_class.LIST_ACTIONS:
             return DoActionResponse(True, "home, release, get, pass, hold")
         obj = ",".join(str(o) for o in req.objects)
@@ -102,7 +104,7 @@ rospy.spin()
 
 def test_hrc_client_drives_rospy_action_provider(ros1):
     """The planner-side pattern: wait for the arm services, call DoAction, watch the ArmState."""
-    ros1.start_bridge()
+    ros1.start_bridge("--service-timeout", "2")
     provider = ros1.ros_python(ROS_ACTION_PROVIDER, "action_provider")
     provider.wait_output("ready", timeout=20)
     node = Node("supportive_controller")
@@ -127,6 +129,10 @@ def test_hrc_client_drives_rospy_action_provider(ros1):
     assert not resp.success and resp.response == DoAction._response_class.ACT_FAILED
     with pytest.raises(ServiceException, match="cannot explode"):
         left("explode", [])
+    t0 = time.monotonic()
+    with pytest.raises(ServiceException, match="did not respond within 2 s"):
+        right("hang", [])  # the bridge's --service-timeout bounds a hung ROS service
+    assert time.monotonic() - t0 < 6
     wait_for(lambda: ("DONE", "get", "4") in states, 10, "ArmState DONE of the left arm")
     wait_for(lambda: len(traffic) >= 4, 10, "service traffic topics")
     time.sleep(0.2)
