@@ -97,7 +97,12 @@ def load_recording(path: str | Path) -> Recording:
             return clock_sim[0]
         return clock_sim[i] + min(bag_time - clock_bag[i], 0.05)  # between ticks: little sim time passes
 
-    logged = any(topic == CALLS for _, topic, _ in raw)
+    io_log = sorted(
+        (json.loads(msg.data) for _, topic, msg in raw if topic == CALLS), key=lambda r: r.get("seq", 0)
+    )
+    if io_log and "kind" in io_log[0]:
+        return _from_io_log(str(path), io_log)
+    logged = bool(io_log)
     request_source = CALLS if logged else None
 
     # Ties (one clock tick) are ordered causally: what the human did comes before the call it caused
@@ -147,6 +152,47 @@ def load_recording(path: str | Path) -> Recording:
                 rec.prelude.append((t - rec.start, topic, msg))
             else:
                 last.events.append((t - last.time, topic, msg))
+    return rec
+
+
+def _from_io_log(path: str, records: list[dict[str, Any]]) -> Recording:
+    """A recording from the planner's own I/O log (``/supportive_controller/calls``): every call,
+    reply, transcript heard and cuff press, in the order and at the sim times the planner saw them."""
+    from hrc_bridge.msg import get_message_class
+
+    transcript = get_message_class("ros_speech2text/transcript")
+    io_state = get_message_class("baxter_core_msgs/DigitalIOState")
+    rec = Recording(path, float(records[0]["t"]), anchors={s: [] for s in [*DOACTION, SPEECH]})
+    pending: dict[str, list[Anchor]] = {s: [] for s in rec.anchors}
+    last: Anchor | None = None
+
+    def event(t: float, topic: str, msg: Any) -> None:
+        if last is None:
+            rec.prelude.append((t - rec.start, topic, msg))
+        else:
+            last.events.append((t - last.time, topic, msg))
+
+    for r in records:
+        t, kind, service = float(r["t"]), r["kind"], r.get("service", "")
+        if kind == "call" and service in rec.anchors:
+            key: tuple[Any, ...] = (
+                (int(r["mode"]), str(r["string"]))
+                if service == SPEECH
+                else (str(r["action"]), tuple(int(o) for o in r["objects"]))
+            )
+            last = Anchor(service, key, t)
+            rec.anchors[service].append(last)
+            pending[service].append(last)
+        elif kind == "reply" and pending.get(service):
+            anchor = pending[service].pop(0)
+            anchor.response = {"success": bool(r["success"]), "response": str(r.get("response", ""))}
+            anchor.response_delay = max(0.0, t - anchor.time)
+        elif kind == "heard":
+            event(t, TRANSCRIPT, transcript(transcript=str(r["text"]), confidence=1.0))
+        elif kind == "press":
+            topic = f"/robot/digital_io/{r['arm']}_upper_button/state"
+            event(t, topic, io_state(state=io_state.PRESSED))
+            event(t + 0.05, topic, io_state(state=io_state.UNPRESSED))
     return rec
 
 
@@ -277,7 +323,10 @@ class ReplayPeer:
             time.sleep(0.005)
         # a fresh instance of the service's own response class, with the recorded values
         cls = self.srv_types[service]._response_class
-        return cls(**{slot: getattr(anchor.response, slot) for slot in cls.__slots__})
+        recorded = anchor.response
+        if isinstance(recorded, dict):
+            return cls(**{k: v for k, v in recorded.items() if k in cls.__slots__})
+        return cls(**{slot: getattr(recorded, slot) for slot in cls.__slots__})
 
     def _failure(self, service: str) -> Any:
         cls = self.srv_types[service]._response_class

@@ -71,9 +71,11 @@ NODE_NAME = "supportive_controller"
 DECISION_TOPIC = "/supportive_controller/decision"
 CONFIG_TOPIC = "/supportive_controller/config"
 DECISION_TYPE = "hrc_bridge_msgs/SupportiveDecision"
-#: Each service call of the planner, published (std_msgs/String, JSON) when it is *sent*: the service
-#: mirrors of the transport carry request and reply only once the call is over, and replay-peer needs
-#: the moment the planner asked.
+#: The planner's inputs and outputs as it saw them, one std_msgs/String JSON record each, stamped
+#: with its own (sim) clock and a sequence number: ``call`` (a service request sent), ``reply`` (its
+#: answer received), ``heard`` (a transcript), ``press`` (an upper-cuff press). replay-peer replays a
+#: session from this log: the recorder's receipt stamps lag under load, and the transport's service
+#: mirrors only appear once a call is over.
 CALLS_TOPIC = "/supportive_controller/calls"
 
 #: Planner object -> robot object name (``OBJECTS_RENAME`` of supportive.py).
@@ -322,7 +324,7 @@ class _Request:
     failure instead of waiting forever.
     """
 
-    def __init__(self, call: RobotCall, proxy: Any, timeout: float, on_done: Callable[[], None]):
+    def __init__(self, call: RobotCall, proxy: Any, timeout: float, on_done: Callable[[_Request], None]):
         self.call = call
         self.done = threading.Event()
         self.success: bool | None = None
@@ -333,7 +335,7 @@ class _Request:
         )
         self._thread.start()
 
-    def _run(self, proxy: Any, timeout: float, on_done: Callable[[], None]) -> None:
+    def _run(self, proxy: Any, timeout: float, on_done: Callable[[_Request], None]) -> None:
         result: list[Any] = []
         worker = threading.Thread(target=lambda: result.append(_call(proxy, self.call)), daemon=True)
         worker.start()
@@ -347,7 +349,7 @@ class _Request:
         if self.error:
             self.response = self.error
         self.done.set()
-        on_done()
+        on_done(self)
 
 
 def _call(proxy: Any, call: RobotCall) -> Any:
@@ -401,9 +403,18 @@ class RobotLink:
 
         self._string = String
         self.calls = rospy.Publisher(CALLS_TOPIC, String, queue_size=100)
+        self._io_lock = threading.Lock()
+        self._io_seq = 0
+
+    def log_io(self, kind: str, **fields: Any) -> None:
+        """One record of the planner's I/O log (see :data:`CALLS_TOPIC`)."""
+        with self._io_lock:
+            record = {"kind": kind, "seq": self._io_seq, "t": self.rospy.get_time(), **fields}
+            self._io_seq += 1
+            self.calls.publish(self._string(data=json.dumps(record, sort_keys=True)))
 
     def log_call(self, service: str, **fields: Any) -> None:
-        self.calls.publish(self._string(data=json.dumps({"service": service, **fields}, sort_keys=True)))
+        self.log_io("call", service=service, **fields)
 
     # --- inputs --------------------------------------------------------------------------------
 
@@ -412,12 +423,14 @@ class RobotLink:
             # a press is an edge to PRESSED (the cuff state streams at robot rate)
             if msg.state == self.pressed_state and self._last_state[arm] != self.pressed_state:
                 self.presses[arm] += 1
+                self.log_io("press", arm=arm)
                 self.wake.notify_all()
             self._last_state[arm] = msg.state
 
     def _on_transcript(self, msg: Any) -> None:
         with self.wake:
             self.transcripts.append(str(msg.transcript))
+            self.log_io("heard", text=str(msg.transcript))
             self.wake.notify_all()
 
     def _notify(self) -> None:
@@ -476,7 +489,13 @@ class RobotLink:
             except Exception:
                 self.log(f"/action_provider/service_{call.arm} is not back yet")
         self.log_call(f"/action_provider/service_{call.arm}", action=call.action, objects=list(call.objects))
-        request = _Request(call, self.proxy(call.arm), self.options.call_timeout, self._notify)
+        service = f"/action_provider/service_{call.arm}"
+
+        def done(request: _Request) -> None:
+            self.log_io("reply", service=service, success=bool(request.success), response=request.response)
+            self._notify()
+
+        request = _Request(call, self.proxy(call.arm), self.options.call_timeout, done)
         self.pending[call.arm] = request
         return request
 
@@ -510,7 +529,14 @@ class RobotLink:
                 worker = threading.Thread(target=lambda: result.append(_speak(proxy, sentence)), daemon=True)
                 worker.start()
                 worker.join(self.options.speech_timeout)
-                if worker.is_alive() or (result and isinstance(result[0], BaseException)):
+                failed = worker.is_alive() or (result and isinstance(result[0], BaseException))
+                self.log_io(
+                    "reply",
+                    service="/svox_tts/speech",
+                    success=not failed,
+                    response="" if not failed else str(result[0] if result else "timeout"),
+                )
+                if failed:
                     self.log(f"speech {sentence!r} failed: {result[0] if result else 'timeout'}")
             except Exception as exc:
                 self.log(f"speech {sentence!r} failed: {exc}")
