@@ -2,7 +2,8 @@
 
 Wire (see ``keys``): a publication is a Zenoh publisher on
 ``<hex(type)>/<md5>/<bridge_ns>/<topic>`` whose payload is the ROS 1 body, with the publishing
-node's name as attachment (the callerid). Reliable, ``CongestionControl.BLOCK``: no silent loss.
+node's name in the encoding schema (the callerid, see ``caller_encoding``). Reliable,
+``CongestionControl.BLOCK``: no silent loss.
 A latched publisher is a ``zenoh.ext`` advanced publisher with a cache of 1 and publisher
 detection; every subscriber is an advanced subscriber with ``detect_late_publishers``, so a late
 joiner gets the last message of each latched publisher, like ROS 1.
@@ -59,6 +60,23 @@ class ConnectionInfo:
                 "message_definition": self.definition, "topic": self.topic, "type": self.type}
 
 
+ENCODING = "application/x-ros1"
+
+
+def caller_encoding(callerid: str) -> zenoh.Encoding:
+    """The publisher's Zenoh encoding: ``application/x-ros1;callerid=<node>``.
+
+    Set once per publisher (unlike an attachment it costs nothing per message); zenoh-bridge-ros1
+    ignores it, and samples without it (from the bridge) have an empty callerid.
+    """
+    return zenoh.Encoding(ENCODING).with_schema(f"callerid={callerid}")
+
+
+def callerid_of(encoding: Any) -> str:
+    text = str(encoding)
+    return text.partition(";callerid=")[2] if text.startswith(ENCODING) else ""
+
+
 def type_info(data_class: Any) -> tuple[str, str, str]:
     """``(type, md5, definition)`` of a message class (or AnyMsg-like class/instance)."""
     try:
@@ -109,23 +127,35 @@ class Publisher:
         self._matching: list[bool] | None = None
         sess = self._node.session
         self.key = keys.data_key(self.type, self.md5sum, self.name, self._node.bridge_ns)
+        encoding = caller_encoding(self._node.name)
         if self.latch:
             self._pub = zx.declare_advanced_publisher(
-                sess, self.key, cache=zx.CacheConfig(1), publisher_detection=True,
+                sess, self.key, encoding=encoding, cache=zx.CacheConfig(1), publisher_detection=True,
                 congestion_control=zenoh.CongestionControl.BLOCK)
         else:
             self._pub = sess.declare_publisher(
-                self.key, congestion_control=zenoh.CongestionControl.BLOCK,
+                self.key, encoding=encoding, congestion_control=zenoh.CongestionControl.BLOCK,
                 reliability=zenoh.Reliability.RELIABLE)
         self._put = self._pub.put
-        self._attachment = zenoh.ZBytes(self._node.name.encode())
         self._serialize = _msg.serialize
+        # fast path of publish(): an instance of exactly this class, no header to rewrite
+        self._fast = None if (self._raw or self._has_header) else data_class
         self._uid = self._node.register("pub", self.name, self.type, self.md5sum, self.definition,
                                         self.latch, beacon="pub")
         self._node.add_closable(self)
 
     def publish(self, *args: Any, **kwds: Any) -> None:
         """Publish a message instance, or build one from constructor ``args``/``kwds``."""
+        if len(args) == 1 and not kwds and args[0].__class__ is self._fast:
+            try:
+                data = args[0]._serialize()
+            except Exception as exc:  # a field of the wrong type: named by the slow path's checker
+                raise ROSSerializationException(f"publish() to [{self.name}]: {exc}") from None
+            self._put(data)
+            return
+        self._publish(args, kwds)
+
+    def _publish(self, args: tuple, kwds: dict) -> None:
         if self._closed:
             raise ROSException(f"publish() to an unregistered() handle of [{self.name}]")
         if self._raw or (len(args) == 1 and isinstance(args[0], _msg.AnyMsg)):
@@ -148,7 +178,7 @@ class Publisher:
                 data = self._serialize(message)
             except (TypeError, ValueError, AttributeError, _msg.SerializationError) as exc:
                 raise ROSSerializationException(f"publish() to [{self.name}]: {exc}") from None
-        self._put(data, attachment=self._attachment)
+        self._put(data)
 
     def _raw_bytes(self, args: tuple, kwds: dict) -> bytes:
         if len(args) != 1 or kwds:
@@ -168,7 +198,7 @@ class Publisher:
 
     def publish_bytes(self, data: bytes) -> None:
         """Send an already-serialized body as is (fast path for bag play)."""
-        self._put(data, attachment=self._attachment)
+        self._put(data)
 
     def get_num_connections(self) -> int:
         """Subscribers (of this md5, or AnyMsg) on the graph."""
@@ -197,6 +227,7 @@ class Publisher:
         if self._closed:
             return
         self._closed = True
+        self._fast = None
         self._node.unregister(self._uid)
         self._node.remove_closable(self)
         try:
@@ -225,6 +256,8 @@ class _Receiver:
         self._sub = zx.declare_advanced_subscriber(
             node.session, self.key, handler, history=zx.HistoryConfig(detect_late_publishers=True))
         self._conns: dict = {}
+        self._last_enc: Any = None
+        self._last_conn: Any = None
         self._closed = False
 
     def start(self) -> None:
@@ -235,22 +268,30 @@ class _Receiver:
         """Connection info of a sample and its rospy header dict, cached per publisher.
 
         A typed subscription only ever sees its own type and md5, so the callerid alone identifies
-        the connection; an AnyMsg one also needs the key (type and md5 of that publisher).
+        the connection (and consecutive samples of one publisher share it); an AnyMsg one also needs
+        the key (type and md5 of that publisher).
         """
-        att = sample.attachment
-        callerid = att.to_bytes() if att is not None else b""
+        enc = sample.encoding
+        if self._last_conn is not None and not self._any and enc == self._last_enc:
+            return self._last_conn
+        caller = callerid_of(enc)
         key = str(sample.key_expr) if self._any else ""
-        ck = (key, callerid) if self._any else callerid
+        ck = (key, caller) if self._any else caller
         found = self._conns.get(ck)
         if found is None:
             dk = keys.parse_data_key(key or str(sample.key_expr))
             type_name, md5 = (dk.type, dk.md5sum) if dk else ("*", "*")
-            caller = callerid.decode(errors="replace")
-            latched = any(t.latched for t in self._node.graph.find("pub", self.name) if t.node == caller)
+            tokens = [t for t in self._node.graph.find("pub", self.name) if t.node == caller]
+            latched = any(t.latched for t in tokens)
             if definition is None:
                 definition = self._lookup_definition(caller, md5)
             info = ConnectionInfo(self.name, type_name, md5, definition, latched, caller)
-            found = self._conns[ck] = (info, info.header())
+            found = (info, info.header())
+            if tokens or not caller:  # else the graph has not caught up yet: ask again next time
+                self._conns[ck] = found
+            else:
+                return found
+        self._last_enc, self._last_conn = enc, found
         return found
 
     def _lookup_definition(self, caller: str, md5: str) -> str:

@@ -25,7 +25,7 @@ while pub.get_num_connections() == 0 and time.time() < deadline:
 for i in range(50):
     pub.publish("hello %d" % i)   # field args, like rospy
     time.sleep(0.002)
-pub.publish(String(data="done"))
+pub.publish(data="done")      # keyword field args
 time.sleep(0.5)
 """
 
