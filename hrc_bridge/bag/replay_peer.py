@@ -2,17 +2,23 @@
 
 The peer stands in for everything the planner talks to in a session bag: it serves the
 ``DoAction`` services ``/action_provider/service_left|right`` and ``/svox_tts/speech`` with the
-recorded responses, and replays the human (upper/lower cuff presses, speech transcripts) at the
-recorded moments. Every recorded event is anchored to the stimulus before it (a call from the
-planner: a ``DoAction`` or a ``Speech`` request); when the live planner makes the matching call,
-the events of that anchor are replayed at the same sim-time offsets, and the call is answered after
-the recorded duration. So a planner that decides as the recorded one did gets the very same session
-back, and one that departs is told at once (the peer logs the first unexpected call and answers it
-``success=False``).
+recorded replies, and replays the human (upper-cuff presses, speech transcripts) at the recorded
+moments. Every recorded event is anchored to the call before it (a ``DoAction`` or ``Speech``
+request of the planner); when the live planner makes the matching call, the events of that anchor
+are replayed at the same sim-time offsets, and the call is answered after the recorded duration. A
+planner that decides as the recorded one did gets the very same session back; one that departs is
+told at once: the peer logs the first unexpected call, answers it ``success=False`` and exits 1
+(``--keep-going`` serves on).
 
-The peer also publishes ``/clock`` (``--speed`` sim seconds per wall second, default 10): run the
-planner with ``/use_sim_time`` set, as ``launch_scripts/replay.launch`` does. Its exit code is 0 if
-every call matched the recording, 1 otherwise.
+The timeline comes from the planner's own I/O log in the bag (``/supportive_controller/calls``:
+calls, replies, transcripts heard, presses, in order, on the planner's sim clock), which is exact;
+for bags without it (other planners), from the recorded topics: the transport's service mirrors
+(``<service>/request|response``), the cuff states and ``/speech_to_text/transcript``, on the bag's
+receipt times.
+
+The peer publishes ``/clock`` (``--speed`` sim seconds per wall second, default 10): run the planner
+with ``/use_sim_time`` set, as ``launch_scripts/replay.launch`` does. Exit code 0 if every call
+matched the recording.
 """
 
 from __future__ import annotations
