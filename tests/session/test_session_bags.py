@@ -110,6 +110,28 @@ def test_replay_peer_reproduces_session_b(tmp_path):
     assert log[-1]["value"] == "Stop"
 
 
+def test_replay_peer_reports_a_departing_planner(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k != "HRC_BRIDGE_ZENOH_CONFIG"}
+    diff = regress(SESSIONS["B"], {"cost_hold": 30.0}).difference
+    proc = hrc(
+        "launch",
+        "--isolated",
+        str(LAUNCH_SCRIPTS / "replay.launch"),
+        f"bag:={SESSIONS['B']}",
+        "speed:=40",
+        f"log_path:={tmp_path}",
+        "planner_args:=--set cost_hold=30",
+        env=env,
+        timeout=150,
+    )
+    assert proc.returncode == 1, proc.stdout[-3000:]
+    assert "replay-peer: diverged:" in proc.stdout
+    assert "required node /replay_peer exited with code 1" in proc.stdout
+    # the live planner made the recorded decisions up to the one regress names
+    recorded = [(d.action, d.observation) for d in load_session(SESSIONS["B"]).decisions]
+    assert _steps(proc.stdout)[: diff.step] == recorded[: diff.step]
+
+
 def test_planner_across_two_routers(tmp_path):
     """Multi-host layout: one 'hrc-bridge core --router' per host; the planner on host 1, the
     (recorded) robot and human on host 2; the routers connect over loopback ports."""
