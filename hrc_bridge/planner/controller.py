@@ -7,8 +7,10 @@ turn the outcome into an observation, and feed it back, until the belief that th
 exceeds 0.8. Every decision is published on ``/supportive_controller/decision``
 (``hrc_bridge_msgs/SupportiveDecision``), the planner's full configuration and seed on the latched
 ``/supportive_controller/config`` (``std_msgs/String``, JSON), so that a session bag can be
-re-planned (``hrc-bridge regress``); the original's timer JSON log is written to
-``<path>/timer-<user>.json``.
+re-planned (``hrc-bridge regress``), and its I/O as it saw it (calls, replies, transcripts heard,
+cuff presses, on its sim clock) on ``/supportive_controller/calls``, so that a session can be
+replayed to a live planner (``hrc-bridge replay-peer``); the original's timer JSON log is written
+to ``<path>/timer-<user>.json``.
 
 Mapping (section 5.2): ``bring <o>`` -> ``get_pass``, ``clear <o>`` -> ``cleanup`` on the left arm if
 the renamed object (``top`` -> ``table_top``, ``screws`` -> ``screws_box``, ``joints`` ->
