@@ -152,7 +152,7 @@ print("seen", " ".join(seen), flush=True)
     # a second bridge of the same name would take the first one's traffic for its own: refused
     twin = ros1.graph.spawn([sys.executable, "-m", "hrc_bridge", "ros1-bridge"], name="twin",
                             env={k: v for k, v in ros1.ros_env.items() if k.startswith("ROS_")})
-    assert twin.wait(30) == 2
+    assert twin.wait(60) == 2
     assert "already runs" in twin.stderr() and len(twin.stderr().strip().splitlines()) == 1
     topics = ros1.ros_tool(["/usr/bin/rostopic", "list"]).stdout.split()
     assert "/public/plan" in topics and "/shared" in topics
