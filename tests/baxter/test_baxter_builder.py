@@ -32,7 +32,7 @@ class Session:
     def __init__(self, tmp, condition: str) -> None:
         self.graph = RosGraph(tmp, core=True)
         self.robot = self.graph.spawn(
-            ["hrc-bridge", "action-provider", "--real-time-factor", "40"], name="robot"
+            ["hrc-bridge", "action-provider", "--real-time-factor", "10"], name="robot"
         )
         self.builder = self.graph.spawn(
             ["hrc-bridge", "builder", "--condition", condition, *FAST], name="builder"

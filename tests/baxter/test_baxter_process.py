@@ -17,7 +17,7 @@ import pytest
 
 from hrc_bridge.testing.graph import RosGraph
 
-ROBOT_ARGS = ["--real-time-factor", "40", "--seed", "1"]
+ROBOT_ARGS = ["--real-time-factor", "10", "--seed", "1"]  # cuff waits of 60 sim s = 6 wall s
 
 
 class Client:
