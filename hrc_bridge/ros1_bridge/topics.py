@@ -52,6 +52,7 @@ class RosToZenoh:
         self.name = name
         self.ros_type = ros_type
         self._pubs: dict[tuple[str, bool], Publisher] = {}
+        self._absent: set[tuple[str, bool]] = set()
         self._lock = threading.Lock()
         self._closed = False
         self.forwarded = 0
@@ -85,11 +86,27 @@ class RosToZenoh:
                     print(f"[ros1-bridge] {self.name}: cannot forward to zenoh: {exc}", file=sys.stderr)
 
     def poll(self) -> None:
-        """Declare the zenoh side as soon as a ROS connection is up, before its first message."""
+        """Follow the ROS connections: declare the zenoh side as soon as one is up (before its first
+        message), withdraw it when the last ROS publisher of that kind is gone.
+
+        A dead ROS node stays listed on the master (nothing tells it), but its connection closes;
+        withdrawing the hrc_bridge publisher also drops its latched message, which a dead ROS
+        publisher could no longer serve either.
+        """
+        live = set()
         for conn in list(getattr(self._sub.impl, "connections", ()) or ()):
             header = getattr(conn, "header", None)
-            if header and "md5sum" in header:
+            if header and "md5sum" in header and header.get("callerid") != self.ctx.ros_name:
+                live.add((header["md5sum"], header.get("latching", "0") == "1"))
                 self._publisher(header)
+        with self._lock:
+            absent = {key for key in self._pubs if key not in live}
+            # two polls in a row, so a connection that is just being set up is not mistaken
+            gone, self._absent = absent & self._absent, absent - self._absent
+            pubs = [self._pubs.pop(key) for key in gone]
+        for pub in pubs:
+            self.ctx.log(f"ROS -> zenoh: {self.name} [{pub.type}]: no ROS publisher connected")
+            pub.unregister()
 
     def close(self) -> None:
         with self._lock:

@@ -82,6 +82,7 @@ def test_nodes_dying_on_either_side(ros1):
     talker = ros1.ros_python(ROS_TALKER, "talker1", "first")
     wait_for(lambda: "first" in got, 20, "messages of the first ROS node")
     talker.kill()  # SIGKILL: the master still lists it, its connection just drops
+    ros1.wait_bridge("/ros_side/state [human_robot_collaboration_msgs/ArmState]: no ROS publisher", 15)
     talker2 = ros1.ros_python(ROS_TALKER, "talker2", "second")  # same node name: replaces it
     wait_for(lambda: "second" in got, 20, "messages of the replacement ROS node")
     talker2.terminate()
