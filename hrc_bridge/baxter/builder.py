@@ -441,6 +441,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="hrc-bridge builder",
         description="The simulated human builder of the supportive experiment (node /builder).",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     parser.add_argument(
         "--condition",
