@@ -18,8 +18,11 @@ which are the same name), so nothing bridged one way comes back.
 Failures it survives: the master going away (the mirrors stay, nothing is created or removed
 until it is back) and restarting (a new pid, or back after being unreachable: the bridge
 re-registers every publisher, subscriber and service of its rospy node, which rospy itself never
-does); a ROS or hrc_bridge node dying (its endpoints vanish from the master or the liveliness
-graph and their mirrors are closed; a replacement is mirrored anew).
+does); a ROS node dying (the master still lists it, but its connection closes and the zenoh side
+of that publisher is withdrawn; a replacement is mirrored anew); an hrc_bridge node dying (its
+liveliness tokens vanish and its mirrors are closed); a ROS service dying or hanging mid-call
+(the hrc_bridge client gets an error at once, or after ``--service-timeout``).
+Not bridged: parameters (each side keeps its own server) and sim time settings.
 """
 
 from __future__ import annotations
