@@ -258,6 +258,9 @@ class _Receiver:
         self._conns: dict = {}
         self._last_enc: Any = None
         self._last_conn: Any = None
+        #: set by a typed Subscriber while the graph has at most one publisher of its md5: then
+        #: every sample is that publisher's and reading its encoding per message is skipped
+        self.single = False
         self._closed = False
 
     def start(self) -> None:
@@ -268,9 +271,12 @@ class _Receiver:
         """Connection info of a sample and its rospy header dict, cached per publisher.
 
         A typed subscription only ever sees its own type and md5, so the callerid alone identifies
-        the connection (and consecutive samples of one publisher share it); an AnyMsg one also needs
-        the key (type and md5 of that publisher).
+        the connection (and consecutive samples of one publisher share it; with a single publisher
+        on the graph the sample is not even looked at); an AnyMsg one also needs the key (type and
+        md5 of that publisher).
         """
+        if self.single and self._last_conn is not None:
+            return self._last_conn
         enc = sample.encoding
         if self._last_conn is not None and not self._any and enc == self._last_enc:
             return self._last_conn
@@ -364,8 +370,15 @@ class Subscriber:
         self._receiver.start()
 
     def _on_graph(self, added: bool, tok: Any) -> None:
-        if (added and not self._warned and tok.kind == "pub" and tok.name == self.name
-                and tok.md5sum != self.md5sum):
+        if tok.kind != "pub" or tok.name != self.name:
+            return
+        if tok.md5sum == self.md5sum:
+            rx = self._receiver
+            rx.single = False
+            rx._last_conn = None
+            same = [t for t in self._node.graph.find("pub", self.name) if t.md5sum == self.md5sum]
+            rx.single = len(same) <= 1
+        elif added and not self._warned:
             self._warned = True
             self._node.log.warn(
                 f"Could not process inbound connection from [{tok.node}] on topic [{self.name}]: "
