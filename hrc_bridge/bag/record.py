@@ -304,11 +304,8 @@ class Recorder:
                 self._rospy.signal_shutdown("bag record done")
 
 
-def main(argv: list[str]) -> int:
-    # take over SIGINT/SIGTERM at once (a shell's background job even inherits SIGINT ignored)
-    stop_requested: list[int] = []
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda signum, frame: stop_requested.append(signum))
+def options_from_args(argv: list[str]) -> tuple[RecordOptions, list[str]]:
+    """``bag record``'s command line as options, plus the ROS ``name:=value`` arguments."""
     parser = argparse.ArgumentParser(
         prog="hrc-bridge bag record",
         description="Record topics of the graph (and service calls, mirrored on <service>/request and "
@@ -373,6 +370,15 @@ def main(argv: list[str]) -> int:
         opts.duration = duration
     if args.limit is not None and args.limit <= 0:
         parser.error("--limit must be positive")
+    return opts, ros_args
+
+
+def main(argv: list[str]) -> int:
+    # take over SIGINT/SIGTERM at once (a shell's background job even inherits SIGINT ignored)
+    stop_requested: list[int] = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, frame: stop_requested.append(signum))
+    opts, ros_args = options_from_args(argv)
     recorder = Recorder(opts, ros_args)
     for sig in (signal.SIGINT, signal.SIGTERM):
         if stop_requested:  # a signal came while we were parsing arguments
@@ -381,7 +387,7 @@ def main(argv: list[str]) -> int:
     n = recorder.run()
     if recorder.error:
         raise BagError(f"recording stopped: {recorder.error}")
-    if not args.quiet:
+    if not opts.quiet:
         files = ", ".join(str(f) for f in recorder.files) or "no bag (nothing received)"
         print(f"Recorded {n} messages to {files}; dropped {recorder.dropped}.", file=sys.stderr)
     return exit_now(1 if recorder.dropped else 0)

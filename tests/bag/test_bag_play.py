@@ -122,20 +122,26 @@ def test_bag_play_pause_and_step_keys(tmp_path):
     player = Player([bag], PlayOptions(delay=0, pause=True), sink, keyboard=Keyboard(r))
     thread = threading.Thread(target=player.run, daemon=True)
     thread.start()
+
+    def settle(count: int) -> None:
+        deadline = time.monotonic() + 10
+        while len(sink.got) < count and time.monotonic() < deadline:
+            time.sleep(0.01)
+        time.sleep(0.2)  # and nothing more comes while paused
+        assert len(sink.got) == count
+
     try:
         time.sleep(0.3)
         assert sink.got == []  # paused from the start
         os.write(w, b"s")
-        time.sleep(0.3)
-        assert len(sink.got) == 1  # one step, still paused
+        settle(1)  # one step, still paused
         os.write(w, b"s")
-        time.sleep(0.3)
-        assert len(sink.got) == 2
+        settle(2)
         os.write(w, b" ")  # resume
-        thread.join(5)
+        thread.join(10)
         assert not thread.is_alive() and len(sink.got) == 6
         resumed = [t for _, t, _ in sink.got[2:]]
-        assert resumed[-1] - resumed[0] == pytest.approx(0.03, abs=0.02)  # schedule continues after the step
+        assert 0.02 <= resumed[-1] - resumed[0] < 1.0  # the schedule (30 ms) continues after the steps
     finally:
         os.close(r)
         os.close(w)

@@ -74,3 +74,50 @@ def test_bag_record_writes_publisher_headers_and_splits_by_size(tmp_path):
                 assert conn.latching and conn.callerid == "/ap"
                 assert conn.header["latching"] == b"1"
     assert texts == [string_bytes(f"message {i:04d}") for i in range(100)]
+
+
+def test_bag_record_command_line_options():
+    from hrc_bridge.bag.record import options_from_args
+
+    opts, ros = options_from_args(
+        [
+            "-o",
+            "run",
+            "--bz2",
+            "--chunksize",
+            "2",
+            "--duration",
+            "1.5m",
+            "-l",
+            "3",
+            "-b",
+            "8",
+            "/a",
+            "/b",
+            "__name:=rec",
+        ]
+    )
+    assert (opts.prefix, opts.compression, opts.chunk_size, opts.duration, opts.limit, opts.buffer) == (
+        "run",
+        "bz2",
+        2048,
+        90.0,
+        3,
+        8 << 20,
+    )
+    assert opts.topics == ["/a", "/b"] and ros == ["__name:=rec"]
+    opts, _ = options_from_args(
+        ["-O", "x", "--split", "--size", "5", "--duration", "30", "--lz4", "-a", "-x", "/cam.*"]
+    )
+    assert (opts.name, opts.split, opts.split_size, opts.split_duration, opts.duration) == (
+        "x",
+        True,
+        5 << 20,
+        30.0,
+        None,
+    )
+    assert opts.all and opts.exclude == "/cam.*" and opts.compression == "lz4"
+    with pytest.raises(SystemExit):
+        options_from_args(["-l", "0", "/a"])
+    with pytest.raises(SystemExit):
+        options_from_args(["--duration", "soon", "/a"])
