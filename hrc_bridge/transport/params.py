@@ -65,11 +65,13 @@ class ParamTree:
             return copy.deepcopy(node)
 
     def has(self, key: str) -> bool:
-        try:
-            self.get(key)
-        except KeyError:
-            return False
-        return True
+        with self._lock:
+            node: Any = self._root
+            for p in _split(key):
+                if not isinstance(node, dict) or p not in node:
+                    return False
+                node = node[p]
+            return True
 
     def delete(self, key: str) -> None:
         parts = _split(key)
