@@ -52,8 +52,9 @@ import numpy as np
 from hrc_bridge.baxter import arm as arm_mod
 from hrc_bridge.baxter.arm import LOOSE, Arm, IKSolver
 from hrc_bridge.baxter.gripper import ELECTRIC, Gripper
+from hrc_bridge.baxter.layout import WORKSPACE_SPOTS
 from hrc_bridge.baxter.perception import PerceptionClient
-from hrc_bridge.baxter.world import DT, WORKSPACE_SPOTS, World
+from hrc_bridge.baxter.world import DT, World
 
 Action = Generator[None, None, bool]
 

@@ -52,7 +52,7 @@ from collections.abc import Generator
 from dataclasses import dataclass, field
 from typing import Any
 
-from hrc_bridge.baxter.world import ASSEMBLY_SPOTS
+from hrc_bridge.baxter.layout import ASSEMBLY_SPOTS
 from hrc_bridge.msg import Time, get_message_class
 
 LEGS = ("leg_1", "leg_2", "leg_3", "leg_4")
