@@ -10,6 +10,7 @@ images of a pybullet scene, collects what the node publishes, and prints one JSO
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 
@@ -183,4 +184,9 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    code = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    # the node is shut down and the report printed: skip interpreter teardown, where one run under
+    # heavy load ended in SIGABRT (native threads racing finalisation), failing a passing check
+    os._exit(code)
