@@ -53,6 +53,14 @@ def _forget_ros_modules() -> None:
             del sys.modules[name]
 
 
+def _real(module: ModuleType) -> ModuleType:
+    """``module`` unless it is hrc_bridge's own facade (``hrc-bridge exec`` maps ``rospy`` to it)."""
+    if "hrc_bridge" in (getattr(module, "__name__", "") + getattr(module, "__file__", "")):
+        raise RospyUnavailable("'import rospy' gives hrc_bridge's own rospy here (under hrc-bridge exec?): "
+                               "run hrc-bridge ros1-bridge directly")
+    return module
+
+
 def import_rospy() -> ModuleType:
     """Import and return the real ``rospy`` (``RospyUnavailable`` naming what is missing)."""
     override = os.environ.get(ENV_PATH) is not None
@@ -60,7 +68,7 @@ def import_rospy() -> ModuleType:
         try:
             import rospy
 
-            return rospy
+            return _real(rospy)
         except ImportError:
             _forget_ros_modules()
     errors = []
@@ -73,7 +81,9 @@ def import_rospy() -> ModuleType:
         try:
             import rospy
 
-            return rospy
+            return _real(rospy)
+        except RospyUnavailable:
+            raise
         except Exception as exc:  # a broken install: try the next one, report all if none works
             errors.append(f"{path}: {exc}")
             _forget_ros_modules()

@@ -145,3 +145,18 @@ def test_no_master_is_one_line():
     assert res.returncode == 2, res.stderr
     expected = f"hrc-bridge ros1-bridge: no ROS master at http://127.0.0.1:{port} after 1 s"
     assert res.stderr.strip().splitlines() == [expected]
+
+
+@oracle.requires_ros1
+def test_rospy_found_where_told_and_appended():
+    """``HRC_BRIDGE_ROSPY_PATH`` finds Debian's rospy; the directory goes last on ``sys.path``, so
+    this interpreter's own packages (zenoh, numpy) still win."""
+    code = ("import sys; from hrc_bridge.ros1_bridge import import_rospy; r = import_rospy(); "
+            "import numpy; print(r.__file__); print(sys.path[-1]); print(numpy.__file__)")
+    env = dict(os.environ, HRC_BRIDGE_ROSPY_PATH="/nonexistent:/usr/lib/python3/dist-packages")
+    res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=60)
+    assert res.returncode == 0, res.stderr
+    rospy_file, last, numpy_file = res.stdout.split()
+    assert rospy_file.startswith("/usr/lib/python3/dist-packages/rospy/")
+    assert last == "/usr/lib/python3/dist-packages"
+    assert not numpy_file.startswith("/usr/lib/python3/dist-packages")
