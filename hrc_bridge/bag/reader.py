@@ -22,6 +22,7 @@ from __future__ import annotations
 import os
 import re
 import struct
+from collections import OrderedDict
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -49,6 +50,8 @@ _IDX = struct.Struct("<IIi")  # sec, nsec, offset (offset is < 2**31 for any chu
 _HDR_FIRST = 4096 + 13  # first record after the padded bag header in files we write
 # mean message size from which uncompressed chunks are read message by message (pread)
 _DIRECT = 64 * 1024
+_CACHE_CHUNKS = 8  # decompressed chunks kept for time-ordered reads
+_CACHE_BYTES = 64 << 20
 
 
 @dataclass(frozen=True, eq=False)
@@ -128,7 +131,9 @@ class Reader:
         self.problems: list[str] = []
         self._by_id: dict[int, Connection] = {}
         self._f: Any = None
-        self._cache: tuple[int, bytes] = (-1, b"")
+        # decompressed chunks, most recent last: time order over overlapping chunks (stamps going
+        # backwards, interleaved publishers) revisits a few chunks, which must not be re-read each time
+        self._cache: OrderedDict[int, bytes] = OrderedDict()
 
     # context management -------------------------------------------------------------------
     def __enter__(self) -> Reader:
@@ -158,7 +163,7 @@ class Reader:
         if self._f is not None:
             self._f.close()
             self._f = None
-        self._cache = (-1, b"")
+        self._cache.clear()
 
     def _err(self, problem: str) -> BagError:
         return BagError(f"{self.path}: {problem}")
@@ -487,8 +492,10 @@ class Reader:
         return out
 
     def _chunk_data(self, n: int) -> bytes:
-        if self._cache[0] == n:
-            return self._cache[1]
+        raw = self._cache.get(n)
+        if raw is not None:
+            self._cache.move_to_end(n)
+            return raw
         chunk = self.chunks[n]
         if self._f is None:
             raise self._err("bag is closed")
@@ -500,7 +507,11 @@ class Reader:
             raw = decompress(chunk.compression, data, chunk.size)
         except RecordError as exc:
             raise self._err(f"chunk at offset {chunk.pos} is corrupt: {exc}") from None
-        self._cache = (n, raw)
+        self._cache[n] = raw
+        while len(self._cache) > _CACHE_CHUNKS or (
+            len(self._cache) > 1 and sum(map(len, self._cache.values())) > _CACHE_BYTES
+        ):
+            self._cache.popitem(last=False)
         return raw
 
     def _direct_message(self, chunk: ChunkInfo, off: int) -> bytes:
