@@ -128,6 +128,7 @@ class PlannerConfig:
     belief: str = "exact"  # default mode's real belief: 'exact' or 'particles'
     backup: str = "mean"  # default mode: 'mean' (POMCP) or 'max'
     prune: float = 0.03  # default mode: drop actions that are pointless with this probability
+    reuse_tree: bool = True  # default mode: keep the subtree of the real (action, observation)
     tie_margin: float = 0.5  # default mode: value difference below which the task script decides
     step_cost: float = 2.0  # default mode: search-only cost per step (time pressure; see POMCP)
     search_noise: bool = False  # default mode: simulate the exogenous flips inside the search too
@@ -221,6 +222,7 @@ class POMCP:
                 faithful=model.faithful)
         self._seed(self.config.seed)
         self._rollout_table = _task_rollout_table(model)
+        self._needed = needed_later(model)
         self._useful = _useful_actions(model) if self.config.prune > 0 else [
             list(range(model.n_actions))] * model.n_states
         holds = [h for h in model.leaf_hold if h is not None]
@@ -549,10 +551,11 @@ class POMCP:
         """The actions worth considering under the real belief (``PlannerConfig.prune``).
 
         A bring (clear) is dropped when its object is present (absent) with probability above
-        ``1 - prune``, or the task is over (bring); holds when the preference is almost surely
-        absent; ``ask hold`` when the preference is almost surely known. Those actions only cost
-        and would reveal nothing the belief does not already say; with them in the tree, the
-        search spends its budget telling apart actions that differ by one reward point.
+        ``1 - prune``, or the task is over (bring), or the object is still needed (clear);
+        holds when the preference is almost surely absent; ``ask hold`` when the preference is
+        almost surely known. Those actions only cost and would reveal nothing the belief does not
+        already say; with them in the tree, the search spends its budget telling apart actions
+        that differ by one reward point.
         """
         m, eps = self.model, self.config.prune
         acts = list(range(m.n_actions))
@@ -563,6 +566,8 @@ class POMCP:
         p_pref = m.preference_marginals(b)[0]
         q = low >> m.shift_htm
         p_task = float(b[q < m.n_leaves].sum())
+        marg = m.htm_marginal(b)
+        needed = self._needed
         out = []
         for a in acts:
             if a in (A_HOLD_H, A_HOLD_V):
@@ -576,8 +581,10 @@ class POMCP:
                 p_present = float(b[((low >> i) & 1) == 1].sum())
                 if m.action_is_bring[a] and (p_present > 1 - eps or p_task < eps):
                     continue
-                if not m.action_is_bring[a] and p_present < eps:
-                    continue
+                if not m.action_is_bring[a]:
+                    p_free = sum(float(marg[h]) for h in range(m.n_htm_states) if i not in needed[h])
+                    if p_present < eps or p_free < eps:
+                        continue
             out.append(a)
         return out
 
@@ -655,7 +662,7 @@ class POMCP:
                 prev.ch[a][o] = child
             self.node = child
             return
-        if child is None:
+        if child is None or not cfg.reuse_tree:
             child = _Node(m.n_actions)
         child.acts = None  # recomputed from the new real belief at the next search
         # re-root: the rest of the tree is dropped (the original kept the whole history tree)
@@ -710,21 +717,43 @@ def shared_filter(model: SupportivePOMDP) -> ExactFilter:
     return f
 
 
+def needed_later(model: SupportivePOMDP) -> list[set[int]]:
+    """Per HTM index, the objects that the current subtask or any later one needs (clean and
+    final: none). Clearing such an object is dominated: it costs an action and must be undone."""
+    memo: dict[int, set[int]] = {}
+
+    def need(q: int) -> set[int]:
+        if q >= model.n_leaves:
+            return set()
+        if q not in memo:
+            memo[q] = set()  # the DAG has no cycles; this only guards the recursion
+            out = {i for _, i in model.leaf_conditions[q]}
+            for n in model.leaf_successors[q]:
+                out |= need(n)
+            memo[q] = out
+        return memo[q]
+
+    return [need(q) for q in range(model.n_htm_states)]
+
+
 def _useful_actions(model: SupportivePOMDP) -> list[list[int]]:
     """Per state, the actions a tree node first reached in that state considers: not a bring of
-    a present object, a clear of an absent one, nor a bring once the task is over. In the
-    noise-free search the objects below a node are fixed by the history, so its first state
-    tells."""
+    a present object, a clear of an absent one or of one still needed, nor a bring once the task
+    is over. In the noise-free search the objects below a node are fixed by the history, so its
+    first state tells."""
+    needed = needed_later(model)
     table = []
     for s in range(model.n_states):
-        over = (s >> model.shift_htm) >= model.n_leaves
+        q = s >> model.shift_htm
+        over = q >= model.n_leaves
         acts = []
         for a in range(model.n_actions):
             if a > A_ASK:
-                present = (s >> model.action_object[a]) & 1
+                i = model.action_object[a]
+                present = (s >> i) & 1
                 if model.action_is_bring[a] and (present or over):
                     continue
-                if not model.action_is_bring[a] and not present:
+                if not model.action_is_bring[a] and (not present or i in needed[q]):
                     continue
             acts.append(a)
         table.append(acts)

@@ -88,12 +88,29 @@ def test_live_no_hold_condition():
     r.warm_up()
     world, s, rs = _live_world(0)
     steps = _episode(r, world, s, rs, 60)
-    fails = [i for i, (a, o, _) in enumerate(steps) if a.startswith("hold") and o == "fail"]
-    assert fails, "the planner should try one hold"
-    i = fails[0]
+    # the first answer that reveals the preference: a failed hold or a 'no' to 'ask hold'
+    reveal = [i for i, (a, o, _) in enumerate(steps) if (a.startswith("hold") and o == "fail")
+              or (a == "ask hold" and o == "no")]
+    assert reveal, "the planner should find out the preference"
+    i = reveal[0]
     assert steps[i][2] < 0.1
     assert not any(a.startswith("hold") for a, _, _ in steps[i + 1:])
     assert sum(a == "wait" for a, _, _ in steps) >= 7
+
+
+def test_one_failed_hold_drops_p_h_and_stops_holds():
+    r = _runner()
+    r.warm_up()
+    world, s, rs = _live_world(0)
+    for a in ("bring screwdriver", "bring screws", "bring joints", "bring leg"):
+        s, _, _ = world.world_step(s, r.model.action_index(a), rs)
+        r.update("none", action=a)
+    s, o, _ = world.world_step(s, r.model.action_index("hold H"), rs)
+    r.update("fail", action="hold H")
+    assert r.p_preference < 0.1
+    steps = _episode(r, world, s, rs, 40)
+    assert not any(a.startswith("hold") for a, _, _ in steps)
+    assert world.is_final(s) or steps[-1][0] == "wait"
 
 
 def test_unexpected_observation_never_crashes_default_but_faithful_raises():
