@@ -350,7 +350,7 @@ def main(argv: list[str]) -> int:
         "--delay",
         type=float,
         default=0.2,
-        help="sleep SEC seconds after every advertise call (default 0.2)",
+        help="wait SEC seconds after advertising, before publishing (default 0.2)",
     )
     parser.add_argument("--clock", action="store_true", help="publish the clock time on /clock")
     parser.add_argument("--hz", type=float, default=100.0, help="/clock publish frequency (default 100)")
