@@ -149,8 +149,8 @@ class IKSolver:
                     ee,
                     list(pos),
                     list(target_q),
-                    maxNumIterations=50,
-                    residualThreshold=1e-7,
+                    maxNumIterations=20,
+                    residualThreshold=1e-6,
                     physicsClientId=self.client,
                     **kwargs,
                 )
