@@ -73,8 +73,11 @@ while not rospy.is_shutdown():
 
 
 def test_recorders_on_both_sides(ros1, tmp_path):
-    """Real ``rosbag record`` of hrc_bridge topics; ``hrc-bridge bag record`` of rospy topics."""
-    ros1.start_bridge()
+    """Real ``rosbag record`` of hrc_bridge topics; ``hrc-bridge bag record`` of rospy topics.
+
+    The ROS-side publishers are queued here (``--queue-size``), rospy's asynchronous mode.
+    """
+    ros1.start_bridge("--queue-size", "100")
     node = Node("hrc_robot")
     state = Publisher("/hrc/left/state", ArmState, latch=True, node=node)
     state.publish(ArmState("START", "home", ""))
