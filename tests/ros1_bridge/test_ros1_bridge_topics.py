@@ -11,6 +11,7 @@ from hrc_bridge.msgs.human_robot_collaboration_msgs.msg import ArmState
 from r1b_helpers import wait_for, wait_line
 
 from hrc_bridge import msg as hmsg
+from hrc_bridge.transport import graph
 from hrc_bridge.transport.node import Node
 from hrc_bridge.transport.topics import Publisher, Subscriber
 
@@ -70,6 +71,10 @@ def test_armstate_both_ways_with_latching(ros1):
     numbers = [int(o[3:]) for o in objects]
     assert numbers == sorted(numbers) and len(set(numbers)) == len(numbers)  # in order, no duplicates
     assert plain[0]._connection_header["latching"] == "0"
+    # hrc_bridge tools see the ROS publication with its type, md5, definition and latching
+    infos = [t for t in graph.topics() if t.name == "/action_provider/left/state"]
+    assert [(t.node, t.type, t.md5sum, t.definition, t.latched) for t in infos] == [
+        ("/hrc_ros1_bridge", ARMSTATE, hmsg.md5sum(ARMSTATE), hmsg.full_text(ARMSTATE), True)]
     # a late hrc subscriber still gets the latched state (latched across the bridge)
     late: list = []
     Subscriber("/action_provider/left/state", ArmState, late.append, node=Node("hrc_late"))
