@@ -343,12 +343,16 @@ class Bridge:
             self.log(f"ROS -> zenoh: service {name} gone")
             self.services_r2z.pop(name).close()
         for name in sorted(want):
+            providers = tuple(state.services[name])
+            mirror = self.services_r2z.get(name)
+            if mirror is not None and mirror.providers == providers:
+                continue  # same provider: a new port of a restarted node is found at call time
             try:
                 uri = self.master.lookup_service(name)
             except MasterError:
                 continue
-            mirror = self.services_r2z.get(name)
             if mirror is not None and mirror.uri == uri:
+                mirror.providers = providers
                 continue
             if time.monotonic() < self._probe_retry.get((name, uri), 0.0):
                 continue
@@ -362,7 +366,7 @@ class Bridge:
                 del self.services_r2z[name]
             type_name, md5 = header.get("type", ""), header.get("md5sum", "")
             if type_name and md5:
-                self.services_r2z[name] = RosToZenohService(self, name, uri, type_name, md5)
+                self.services_r2z[name] = RosToZenohService(self, name, uri, type_name, md5, providers)
 
     def _reconcile_hrc_topics(self, state: SystemState) -> None:
         desired: dict[str, tuple[str, str, bool]] = {}

@@ -59,10 +59,12 @@ def service_definition(type_name: str, md5sum: str) -> str:
 class RosToZenohService:
     """A ROS service (``uri``) served on zenoh as a queryable with liveliness and a bridge beacon."""
 
-    def __init__(self, ctx: Any, name: str, uri: str, type_name: str, md5sum: str) -> None:
+    def __init__(self, ctx: Any, name: str, uri: str, type_name: str, md5sum: str,
+                 providers: tuple[str, ...] = ()) -> None:
         self.ctx = ctx
         self.name = name
         self.uri = uri
+        self.providers = providers
         self.type = type_name
         self.md5sum = md5sum
         self.calls = 0
@@ -91,8 +93,7 @@ class RosToZenohService:
             payload = query.payload
             request = payload.to_bytes() if payload is not None else b""
             try:
-                body = self.ctx.tcpros.call(self.uri, self.name, self.md5sum, request,
-                                            self.ctx.service_timeout)
+                body = self._call(request)
             except ServiceCallError as exc:
                 query.reply_err(str(exc))
                 return
@@ -106,6 +107,19 @@ class RosToZenohService:
                 print(f"[ros1-bridge] service {self.name}: {exc}")
         finally:
             query.drop()
+
+    def _call(self, request: bytes) -> bytes:
+        try:
+            return self.ctx.tcpros.call(self.uri, self.name, self.md5sum, request, self.ctx.service_timeout)
+        except ServiceCallError as exc:
+            if not exc.unreachable:
+                raise
+        # the provider restarted under the same name (new port): ask the master where it is now
+        try:
+            self.uri = self.ctx.master.lookup_service(self.name)
+        except Exception as exc:  # the master is gone too: the call fails, named
+            raise ServiceCallError(f"service [{self.name}] unavailable: {exc}") from None
+        return self.ctx.tcpros.call(self.uri, self.name, self.md5sum, request, self.ctx.service_timeout)
 
     def close(self) -> None:
         self._closed = True

@@ -19,7 +19,14 @@ from urllib.parse import urlparse
 
 
 class ServiceCallError(RuntimeError):
-    """The ROS service answered with an error, or the call failed; ``str()`` is the reason."""
+    """The ROS service answered with an error, or the call failed; ``str()`` is the reason.
+
+    ``unreachable`` is True when nothing was sent (no connection): the call may be retried.
+    """
+
+    def __init__(self, message: str, unreachable: bool = False) -> None:
+        super().__init__(message)
+        self.unreachable = unreachable
 
 
 def parse_rosrpc(uri: str) -> tuple[str, int]:
@@ -53,7 +60,7 @@ class TcprosClient:
         try:
             sock = socket.create_connection((host, port), timeout=timeout)
         except OSError as exc:
-            raise ServiceCallError(f"unable to connect to service {uri}: {exc}") from None
+            raise ServiceCallError(f"unable to connect to service {uri}: {exc}", unreachable=True) from None
         try:
             sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
             self._net.write_ros_handshake_header(sock, header)
