@@ -144,7 +144,16 @@ class RegressionResult:
     def summary(self) -> str:
         if self.difference is None:
             return f"identical ({self.compared} decisions)"
-        return f"first difference at {self.difference}"
+        return f"first difference at {self.difference}" + self.code_note()
+
+    def code_note(self) -> str:
+        """Why a session may differ: the planner code is not the code it was recorded with."""
+        from hrc_bridge.planner.controller import planner_code_digest
+
+        recorded = self.session.config.get("planner_code")
+        if recorded and recorded != planner_code_digest():
+            return f" (the planner code changed since the recording: {recorded} -> {planner_code_digest()})"
+        return ""
 
 
 def regress(

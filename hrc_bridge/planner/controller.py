@@ -224,6 +224,19 @@ def apply_overrides(doc: dict[str, Any], overrides: Mapping[str, Any]) -> dict[s
     return doc
 
 
+def planner_code_digest() -> str:
+    """SHA-256 of the planner library's source: a recorded session replays identically only on the
+    same planner code, so the record names the code it was made with."""
+    import hashlib
+
+    root = Path(__file__).resolve().parent
+    digest = hashlib.sha256()
+    for name in ("htm.py", "supportive.py", "belief.py", "pomcp.py"):
+        path = root / name
+        digest.update(name.encode() + b"\0" + (path.read_bytes() if path.is_file() else b""))
+    return digest.hexdigest()[:16]
+
+
 class Planner:
     """The supportive planner (:class:`hrc_bridge.planner.pomcp.PolicyRunner`) as the controller
     drives it: choose, update, report the belief, and record its configuration."""
@@ -618,6 +631,7 @@ class SupportiveController:
     def record_config(self) -> dict[str, Any]:
         return {
             "planner": self.planner.record(),
+            "planner_code": planner_code_digest(),
             "seed": self.planner.seed,
             "faithful": self.planner.faithful,
             "objects_left": self.db.left,
