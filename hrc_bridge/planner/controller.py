@@ -502,7 +502,10 @@ class RobotLink:
                     f"/action_provider/service_{call.arm}", timeout=self.options.service_timeout
                 )
             except Exception:
-                self.log(f"/action_provider/service_{call.arm} is not back yet")
+                raise ControllerError(
+                    f"/action_provider/service_{call.arm} did not come back within "
+                    f"{self.options.service_timeout:g} s after a failed call"
+                ) from None
         self.log_call(f"/action_provider/service_{call.arm}", action=call.action, objects=list(call.objects))
         service = f"/action_provider/service_{call.arm}"
 

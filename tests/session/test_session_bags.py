@@ -176,7 +176,16 @@ def test_planner_across_two_routers(tmp_path):
         )
         peer = start(["replay-peer", str(SESSIONS["A"]), "--speed", "40", "--idle-exit", "3"], env2)
         planner = start(
-            ["supportive-controller", str(tmp_path), "multihost", "--from-bag", str(SESSIONS["A"])], env1
+            [
+                "supportive-controller",
+                str(tmp_path),
+                "multihost",
+                "--from-bag",
+                str(SESSIONS["A"]),
+                "--service-timeout",
+                "20",
+            ],
+            env1,
         )
         out, _ = planner.communicate(timeout=150)
         assert planner.returncode == 0, out[-3000:]
