@@ -28,7 +28,7 @@ import zenoh
 from hrc_bridge import msg as _msg
 from hrc_bridge.transport.exceptions import ROSException, TransportException
 from hrc_bridge.transport.params import ParamServer, ParamTree
-from hrc_bridge.transport.session import get_session, peer_config, zenoh_port
+from hrc_bridge.transport.session import get_session, peer_config, zenoh_error, zenoh_port
 
 
 class Core:
@@ -63,7 +63,8 @@ class Core:
                 self._session = zenoh.open(zenoh.Config.from_json5(
                     json.dumps(peer_config(listen, self.connect, mode="router"))))
             except Exception as exc:
-                raise TransportException(f"cannot start zenoh router on {', '.join(listen)}: {exc}") from None
+                raise TransportException(
+                    f"cannot start zenoh router on {', '.join(listen)}: {zenoh_error(exc)}") from None
             self._own_session = True
         else:
             self._session = get_session()

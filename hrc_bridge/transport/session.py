@@ -24,6 +24,7 @@ from __future__ import annotations
 import atexit
 import json
 import os
+import re
 import threading
 import time
 from typing import Any
@@ -38,6 +39,12 @@ ENV_CONFIG = "HRC_BRIDGE_ZENOH_CONFIG"
 ENV_NS = "HRC_BRIDGE_NS"
 
 _RETRY = {"period_init_ms": 100, "period_max_ms": 1000, "period_increase_factor": 1.5}
+
+
+def zenoh_error(exc: BaseException) -> str:
+    """A Zenoh error as one readable line (without the Rust source locations it appends)."""
+    text = " ".join(str(exc).split())
+    return re.sub(r" at /\S+?\.rs:\d+\.?", "", text).replace("[", "(").replace("]", ")")
 
 
 def zenoh_port() -> int:
@@ -93,7 +100,8 @@ def open_session() -> zenoh.Session:
             cfg.insert_json5("timestamping", json.dumps({"enabled": True}))
             return zenoh.open(cfg)
         except Exception as exc:
-            raise TransportException(f"{ENV_CONFIG}={path}: cannot open zenoh session: {exc}") from None
+            raise TransportException(
+                f"{ENV_CONFIG}={path}: cannot open zenoh session: {zenoh_error(exc)}") from None
     port = zenoh_port()
     rendezvous = f"tcp/127.0.0.1:{port}"
     last: Exception | None = None
@@ -110,7 +118,8 @@ def open_session() -> zenoh.Session:
     try:  # keep retrying in the background rather than failing the node
         return _open(peer_config(["tcp/127.0.0.1:0"], [rendezvous]))
     except Exception as exc:
-        raise TransportException(f"cannot open zenoh session on {rendezvous}: {last or exc}") from None
+        raise TransportException(
+            f"cannot open zenoh session on {rendezvous}: {zenoh_error(last or exc)}") from None
 
 
 def direct(callback: Any) -> zenoh.handlers.Callback:

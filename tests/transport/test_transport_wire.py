@@ -91,6 +91,16 @@ print("answer", rospy.get_param("/answer"), rospy.get_param("/nested/b/c"), flus
     bad = subprocess.run([sys.executable, "-m", "hrc_bridge", "core", "--listen", "tcp/127.0.0.1:1"],
                          capture_output=True, text=True, env=g.env, timeout=30)
     assert bad.returncode == 2 and bad.stderr.strip().count("\n") == 0 and "--router" in bad.stderr
+    import socket
+
+    with socket.socket() as holder:  # someone else holds the port
+        holder.bind(("127.0.0.1", 0))
+        holder.listen()
+        taken = subprocess.run([sys.executable, "-m", "hrc_bridge", "core", "--router", "--listen",
+                                f"tcp/127.0.0.1:{holder.getsockname()[1]}"], capture_output=True, text=True,
+                               env=g.env, timeout=30)
+    assert taken.returncode == 1 and taken.stderr.count("\n") == 1, taken.stderr
+    assert "Address already in use" in taken.stderr and ".rs:" not in taken.stderr
 
 
 def test_service_md5_mismatch_is_named(ros_graph):
