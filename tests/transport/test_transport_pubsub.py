@@ -206,3 +206,22 @@ time.sleep(3)
     writer.wait_output("sent")
     ros_graph.wait_for(lambda: got and got[-1] == 99, 10, "the newest message")
     assert len(got) < 20 and got == sorted(got)
+
+
+def test_node_objects_without_init_node(ros_graph):
+    """Tools create Node objects directly; two in one process talk to each other."""
+    from hrc_bridge.transport.node import Node
+    from hrc_bridge.transport.topics import Publisher, Subscriber
+
+    got: list = []
+    with Node("tool_a", anonymous=True) as a, Node("tool_b", argv=["x:=/renamed"]) as b:
+        assert b.resolve_name("x") == "/renamed" and a.name.startswith("/tool_a_")
+        Subscriber("/renamed", String, got.append, node=a)
+        pub = Publisher("x", String, latch=True, node=b)
+        pub.publish(String("local"))
+        ros_graph.wait_for(lambda: got, 10, "message between two Node objects")
+        assert got[0]._connection_header["callerid"] == "/tool_b"
+        assert {"/tool_b", a.name} <= set(graph.nodes())
+    assert not any(n.startswith("/tool_") for n in graph.nodes())
+    with pytest.raises(rospy.ROSInitException):
+        rospy.get_name()
