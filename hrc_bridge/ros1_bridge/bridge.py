@@ -156,6 +156,8 @@ class Bridge:
         os.environ["ROS_MASTER_URI"] = self.master_uri
         if self.config.bridge_ns is not None:
             os.environ[ENV_NS] = self.config.bridge_ns
+        ns = os.environ.get("ROS_NAMESPACE", "").strip("/")
+        self.ros_name = f"/{ns}/{self.config.name.strip('/')}" if ns else "/" + self.config.name.strip("/")
         # the name is how both sides recognise the bridge's own traffic: it must be unique
         if self.ros_name in graph.nodes(timeout=0.5):
             raise ValueError(f"an hrc_bridge node named {self.ros_name} already runs "
@@ -165,7 +167,11 @@ class Bridge:
         self.rospy.init_node(self.config.name.strip("/"), argv=[], disable_signals=True,
                              disable_rostime=True, disable_rosout=True)
         self.ros_name = self.rospy.get_caller_id()
-        self.node = Node(self.ros_name.lstrip("/"), disable_rosout=True, disable_rostime=True)
+        base = self.ros_name.rsplit("/", 1)[-1]
+        self.node = Node(base, namespace=self.ros_name[: -len(base)] or "/", disable_rosout=True,
+                         disable_rostime=True)
+        if self.node.name != self.ros_name:  # both sides must know the bridge by one name
+            raise ValueError(f"node names differ: ROS {self.ros_name}, hrc_bridge {self.node.name}")
         if self.config.to_ros:
             self._watchers = [graph.watch(self._on_hrc, "pub", session=self.node.session),
                               graph.watch(self._on_hrc, "srv", session=self.node.session),
