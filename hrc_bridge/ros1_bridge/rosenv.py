@@ -90,7 +90,8 @@ def import_rospy() -> ModuleType:
             if added:
                 sys.path.remove(path)
     searched = ", ".join(candidate_paths()) or "(none)"
+    where = f"{ENV_PATH}={searched}" if override else f"the Python path and {searched}"
     detail = f" ({'; '.join(errors)})" if errors else ""
     raise RospyUnavailable(
-        f"no ROS 1 rospy found (searched the Python path and {searched}){detail}: "
+        f"no ROS 1 rospy found (searched {where}){detail}: "
         "install python3-rospy (Debian) or source a ROS Noetic setup.bash")
