@@ -132,7 +132,7 @@ class Node:
             if beacon:
                 self._beacons[uid] = keys.discovery_key(beacon, type_name, md5sum, name, self.bridge_ns)
         if beacon:
-            Beacons.instance().add(self._beacons[uid])
+            Beacons.of(self.session).add(self._beacons[uid])
         return uid
 
     def unregister(self, uid: int) -> None:
@@ -146,7 +146,7 @@ class Node:
             except Exception:  # session already closed
                 pass
         if beacon:
-            Beacons.instance().remove(beacon)
+            Beacons.of(self.session).remove(beacon)
 
     def endpoints(self, kind: str | None = None) -> list[dict[str, Any]]:
         with self._lock:

@@ -150,7 +150,6 @@ def close_session() -> None:
     with _lock:
         sess, _session = _session, None
     if sess is not None:
-        Beacons.instance().clear()
         try:
             sess.close()
         except Exception:  # closing twice or during interpreter shutdown
@@ -163,23 +162,29 @@ atexit.register(close_session)
 class Beacons:
     """zenoh-bridge-ros1 discovery: an empty put on every announced key once a second.
 
-    One daemon thread per process; the bridge's QoS (BestEffort, Drop, Background).
+    One daemon thread per session (``Beacons.of(session)``); the bridge's QoS (BestEffort, Drop,
+    Background). The thread ends when its session closes.
     """
 
     PERIOD = 1.0
-    _instance: Beacons | None = None
+    _instances: dict[int, Beacons] = {}
+    _class_lock = threading.Lock()
 
-    def __init__(self) -> None:
+    def __init__(self, session: zenoh.Session) -> None:
+        self.session = session
         self._keys: dict[str, int] = {}
         self._pubs: dict[str, Any] = {}
         self._lock = threading.Lock()
         self._thread: threading.Thread | None = None
 
     @classmethod
-    def instance(cls) -> Beacons:
-        if cls._instance is None:
-            cls._instance = cls()
-        return cls._instance
+    def of(cls, session: zenoh.Session) -> Beacons:
+        with cls._class_lock:
+            beacons = cls._instances.get(id(session))
+            if beacons is None or beacons.session is not session:
+                cls._instances = {k: b for k, b in cls._instances.items() if not b.session.is_closed()}
+                beacons = cls._instances[id(session)] = cls(session)
+            return beacons
 
     def add(self, key: str) -> None:
         with self._lock:
@@ -203,16 +208,11 @@ class Beacons:
             except Exception:  # session already closed
                 pass
 
-    def clear(self) -> None:
-        with self._lock:
-            self._keys.clear()
-            self._pubs.clear()
-
     def _beacon(self, key: str) -> None:
         try:
             pub = self._pubs.get(key)
             if pub is None:
-                pub = get_session().declare_publisher(
+                pub = self.session.declare_publisher(
                     key,
                     congestion_control=zenoh.CongestionControl.DROP,
                     priority=zenoh.Priority.BACKGROUND,
@@ -228,11 +228,11 @@ class Beacons:
             pass
 
     def _run(self) -> None:
-        while True:
+        while not self.session.is_closed():
             time.sleep(self.PERIOD)
             with self._lock:
                 keys = list(self._keys)
-            if _session is None:
-                continue
             for key in keys:
+                if self.session.is_closed():
+                    return
                 self._beacon(key)
