@@ -273,8 +273,8 @@ class GraphCache:
         with cls._lock:
             cache = cls._instances.get(id(session))
             if cache is None or cache.session is not session:
-                cache = cls(session)
-                cls._instances = {id(session): cache}
+                cls._instances = {k: c for k, c in cls._instances.items() if not c.session.is_closed()}
+                cache = cls._instances[id(session)] = cls(session)
             return cache
 
     def _run(self) -> None:
