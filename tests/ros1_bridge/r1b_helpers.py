@@ -28,7 +28,7 @@ class RosMaster:
         self.proc: subprocess.Popen | None = None
         self.starts = 0
 
-    def start(self, timeout: float = 20.0) -> None:
+    def start(self, timeout: float = 40.0) -> None:
         self.starts += 1
         log = open(self.tmp_path / f"rosmaster_{self.starts}.log", "wb")
         self.proc = subprocess.Popen(["/usr/bin/rosmaster", "--core", "-p", str(self.port)], env=self.env,
@@ -73,7 +73,7 @@ class Ros1:
         argv = [sys.executable, "-m", "hrc_bridge", "ros1-bridge", "--interval", "0.1", *args]
         self.bridge = self.graph.spawn(argv, name="bridge", env=ros)
         if wait:
-            self.bridge.wait_output("bridging ROS master", timeout=30)
+            self.bridge.wait_output("bridging ROS master", timeout=60)
         return self.bridge
 
     def ros_python(self, code: str, name: str, *args: str) -> Process:

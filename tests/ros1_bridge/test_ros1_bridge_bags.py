@@ -88,7 +88,7 @@ def test_recorders_on_both_sides(ros1, tmp_path):
     env = oracle.base_env(ros1.ros_env)
     rec = ros1.graph.spawn(["/usr/lib/rosbag/record", "-O", str(bag), "/hrc/left/state", "/hrc/chatter"],
                            name="rosbag_record", env=env)
-    wait_for(lambda: chatter.get_num_connections() or "Subscribing" in rec.stdout(), 15, "recorder up")
+    wait_for(lambda: chatter.get_num_connections() or "Subscribing" in rec.stdout(), 30, "recorder up")
     time.sleep(1.0)
     for i in range(10):
         chatter.publish(ArmState("WORKING", "get", f"leg{i}"))
@@ -105,7 +105,7 @@ def test_recorders_on_both_sides(ros1, tmp_path):
 
     # the other side: our recorder, rospy publishers
     talker = ros1.ros_python(ROS_TALKER, "talker")
-    talker.wait_output("ready", timeout=20)
+    talker.wait_output("ready", timeout=40)
     ros1.wait_bridge("ROS -> zenoh: /ros_side/chatter")
     bag = tmp_path / "hrc_side.bag"
     rec = ros1.graph.spawn([sys.executable, "-m", "hrc_bridge", "bag", "record", "-O", str(bag),

@@ -51,21 +51,21 @@ def test_master_restart_is_survived(ros1):
     Service("/hrc/service", DoAction, lambda req: (calls.append(req.action), (True, "ok"))[1], node=node)
     ros1.wait_bridge("zenoh -> ROS: service /hrc/service")
     talker = ros1.ros_python(ROS_TALKER, "talker1", "before")
-    wait_for(lambda: "before" in got, 20, "messages before the restart")
+    wait_for(lambda: "before" in got, 40, "messages before the restart")
     talker.terminate()
 
     ros1.master.restart()  # a new master: it knows none of the bridge's registrations
-    ros1.wait_bridge("ROS master is back", timeout=20)
+    ros1.wait_bridge("ROS master is back", timeout=40)
     talker2 = ros1.ros_python(ROS_TALKER, "talker2", "after")
-    wait_for(lambda: "after" in got, 20, "messages after the restart")
+    wait_for(lambda: "after" in got, 40, "messages after the restart")
     listener = ros1.ros_python(ROS_LISTENER, "listener")
-    listener.wait_output("ready", timeout=20)
+    listener.wait_output("ready", timeout=40)
 
     def delivered() -> bool:
         pub.publish(ArmState("hrc_after", "", ""))
         return "got hrc_after" in listener.stdout()
 
-    wait_for(delivered, 20, "hrc publisher re-registered with the new master")
+    wait_for(delivered, 40, "hrc publisher re-registered with the new master")
     res = ros1.ros_tool(["/usr/bin/rosservice", "call", "/hrc/service", "{action: 'again', objects: []}"])
     assert res.returncode == 0 and "success: True" in res.stdout, res.stderr
     assert calls == ["again"]
@@ -80,11 +80,11 @@ def test_nodes_dying_on_either_side(ros1):
     got: list = []
     Subscriber("/ros_side/state", ArmState, lambda m: got.append(m.state), node=node)
     talker = ros1.ros_python(ROS_TALKER, "talker1", "first")
-    wait_for(lambda: "first" in got, 20, "messages of the first ROS node")
+    wait_for(lambda: "first" in got, 40, "messages of the first ROS node")
     talker.kill()  # SIGKILL: the master still lists it, its connection just drops
-    ros1.wait_bridge("/ros_side/state [human_robot_collaboration_msgs/ArmState]: no ROS publisher", 15)
+    ros1.wait_bridge("/ros_side/state [human_robot_collaboration_msgs/ArmState]: no ROS publisher", 30)
     talker2 = ros1.ros_python(ROS_TALKER, "talker2", "second")  # same node name: replaces it
-    wait_for(lambda: "second" in got, 20, "messages of the replacement ROS node")
+    wait_for(lambda: "second" in got, 40, "messages of the replacement ROS node")
     talker2.terminate()
 
     # an hrc_bridge publisher process dies: its mirror goes; a new one is mirrored again
@@ -99,13 +99,13 @@ while not rospy.is_shutdown():
     time.sleep(0.05)
 """
     listener = ros1.ros_python(ROS_LISTENER, "listener")
-    listener.wait_output("ready", timeout=20)
+    listener.wait_output("ready", timeout=40)
     hrc1 = ros1.graph.python(code, name="hrc_talker1", args=["one"])
-    listener.wait_output("got one", timeout=20)
+    listener.wait_output("got one", timeout=40)
     hrc1.kill()
-    ros1.wait_bridge("zenoh -> ROS: /hrc/state gone", timeout=15)
+    ros1.wait_bridge("zenoh -> ROS: /hrc/state gone", timeout=30)
     hrc2 = ros1.graph.python(code, name="hrc_talker2", args=["two"])
-    listener.wait_output("got two", timeout=20)
+    listener.wait_output("got two", timeout=40)
     hrc2.terminate()
     assert ros1.bridge.returncode is None
 

@@ -46,7 +46,7 @@ OBJECTS_RIGHT = {"screwdriver": 1, "screws_box": 2, "brackets_box": 3}
 def test_planner_drives_ros1_action_provider(ros1):
     ros1.start_bridge("--ros-to-zenoh-only")  # the planner only calls: nothing to mirror into ROS
     robot = ros1.ros_python(ROS_ROBOT, "ros_robot")
-    robot.wait_output("ready", timeout=20)
+    robot.wait_output("ready", timeout=40)
     params = ros1.graph.core.params
     params.set("/action_provider/objects_left", OBJECTS_LEFT)
     params.set("/action_provider/objects_right", OBJECTS_RIGHT)

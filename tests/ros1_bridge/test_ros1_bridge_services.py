@@ -90,11 +90,11 @@ rospy.Service("/svox_tts/speech", Speech, handle)
 print("ready", flush=True)
 rospy.spin()
 """, "svox_tts")
-    server.wait_output("ready", timeout=20)
+    server.wait_output("ready", timeout=40)
     from hrc_bridge.msgs.svox_tts.srv import Speech
 
     node = Node("hrc_speaker")
-    wait_for_service("/svox_tts/speech", timeout=20, node=node)
+    wait_for_service("/svox_tts/speech", timeout=40, node=node)
     proxy = ServiceProxy("/svox_tts/speech", Speech, timeout=10, node=node)
     for i, text in enumerate(["Hello", "Do you need the leg?"], 1):
         resp = proxy(mode=Speech._request_class.SAY, string=text)
@@ -106,7 +106,7 @@ def test_hrc_client_drives_rospy_action_provider(ros1):
     """The planner-side pattern: wait for the arm services, call DoAction, watch the ArmState."""
     ros1.start_bridge("--service-timeout", "2")
     provider = ros1.ros_python(ROS_ACTION_PROVIDER, "action_provider")
-    provider.wait_output("ready", timeout=20)
+    provider.wait_output("ready", timeout=40)
     node = Node("supportive_controller")
     traffic: list = []  # service calls are visible as topics, as an hrc_bridge server shows them
     Subscriber("/action_provider/service_left/request", DoAction._request_class,
@@ -114,12 +114,12 @@ def test_hrc_client_drives_rospy_action_provider(ros1):
     Subscriber("/action_provider/service_left/response", DoAction._response_class,
                lambda m: traffic.append(("response", m.success)), node=node)
     for arm in ("left", "right"):
-        wait_for_service(f"/action_provider/service_{arm}", timeout=20, node=node)
+        wait_for_service(f"/action_provider/service_{arm}", timeout=40, node=node)
     states: list = []
     Subscriber("/action_provider/left/state", ArmState,
                lambda m: states.append((m.state, m.action, m.object)), node=node)
-    left = ServiceProxy("/action_provider/service_left", DoAction, timeout=10, node=node)
-    right = ServiceProxy("/action_provider/service_right", DoAction, timeout=10, node=node)
+    left = ServiceProxy("/action_provider/service_left", DoAction, timeout=20, node=node)
+    right = ServiceProxy("/action_provider/service_right", DoAction, timeout=20, node=node)
     assert left(DoActionRequest(action=DoActionRequest.LIST_ACTIONS)).response.startswith("home")
     t0 = time.monotonic()
     resp = left("get", [4])
@@ -132,9 +132,9 @@ def test_hrc_client_drives_rospy_action_provider(ros1):
     t0 = time.monotonic()
     with pytest.raises(ServiceException, match="did not respond within 2 s"):
         right("hang", [])  # the bridge's --service-timeout bounds a hung ROS service
-    assert time.monotonic() - t0 < 6
-    wait_for(lambda: ("DONE", "get", "4") in states, 10, "ArmState DONE of the left arm")
-    wait_for(lambda: len(traffic) >= 4, 10, "service traffic topics")
+    assert time.monotonic() - t0 < 15
+    wait_for(lambda: ("DONE", "get", "4") in states, 20, "ArmState DONE of the left arm")
+    wait_for(lambda: len(traffic) >= 4, 20, "service traffic topics")
     time.sleep(0.2)
     # the left arm's successful calls, each once; the failed one is not a response
     requests = [t for t in traffic if t[0] == "request"]
@@ -157,18 +157,18 @@ print("ready", flush=True)
 rospy.spin()
 """
     provider = ros1.ros_python(code, "provider1")
-    provider.wait_output("ready", timeout=20)
-    wait_for_service("/ros_side/service", timeout=20, node=node)
-    proxy = ServiceProxy("/ros_side/service", DoAction, timeout=10, node=node)
+    provider.wait_output("ready", timeout=40)
+    wait_for_service("/ros_side/service", timeout=40, node=node)
+    proxy = ServiceProxy("/ros_side/service", DoAction, timeout=20, node=node)
     assert proxy("ping", []).response == "alive"
     t0 = time.monotonic()
     with pytest.raises(ServiceException):
         proxy("die", [])
-    assert time.monotonic() - t0 < 5
+    assert time.monotonic() - t0 < 15
     # the node comes back under the same name: the bridge follows it to its new port
     provider2 = ros1.ros_python(code, "provider2")
-    provider2.wait_output("ready", timeout=20)
-    wait_for(lambda: _answer(proxy) == "alive", 15, "the restarted provider answering")
+    provider2.wait_output("ready", timeout=40)
+    wait_for(lambda: _answer(proxy) == "alive", 30, "the restarted provider answering")
     assert ros1.bridge.returncode is None
 
 

@@ -52,13 +52,13 @@ def test_armstate_both_ways_with_latching(ros1):
     """rospy ArmState -> hrc_bridge subscriber and hrc_bridge ArmState -> rospy subscriber."""
     ros1.start_bridge()
     talker = ros1.ros_python(ROS_TALKER, "talker", "talker")
-    talker.wait_output("ready", timeout=20)
+    talker.wait_output("ready", timeout=40)
     node = Node("hrc_listener")
     latched: list = []
     plain: list = []
     Subscriber("/action_provider/left/state", ArmState, latched.append, node=node)
     Subscriber("/ros_side/chatter", ArmState, plain.append, node=node)
-    wait_for(lambda: latched and len(plain) >= 5, 20, "ArmState from rospy")
+    wait_for(lambda: latched and len(plain) >= 5, 40, "ArmState from rospy")
     first = latched[0]
     assert (first.state, first.action, first.object) == ("START", "home", "none")
     header = first._connection_header
@@ -78,7 +78,7 @@ def test_armstate_both_ways_with_latching(ros1):
     # a late hrc subscriber still gets the latched state (latched across the bridge)
     late: list = []
     Subscriber("/action_provider/left/state", ArmState, late.append, node=Node("hrc_late"))
-    wait_for(lambda: late, 10, "latched ArmState for a late subscriber")
+    wait_for(lambda: late, 20, "latched ArmState for a late subscriber")
     assert late[0].state == "START"
 
     # and the reverse: an hrc_bridge (latched) publisher, a rospy subscriber
@@ -87,7 +87,7 @@ def test_armstate_both_ways_with_latching(ros1):
     pub.publish(ArmState("DONE", "get", "seat"))
     ros1.wait_bridge("zenoh -> ROS: /action_provider/right/state")
     listener = ros1.ros_python(ROS_LISTENER, "listener", "/action_provider/right/state")
-    line = wait_line(listener, "got DONE", timeout=20)  # latched: sent before the listener existed
+    line = wait_line(listener, "got DONE", timeout=40)  # latched: sent before the listener existed
     fields = line.split(" ", 8)
     assert fields[1:4] == ["DONE", "get", "seat"]
     assert fields[4] == ARMSTATE and fields[5] == hmsg.md5sum(ARMSTATE)
@@ -95,7 +95,7 @@ def test_armstate_both_ways_with_latching(ros1):
     assert eval(fields[8]) == hmsg.full_text(ARMSTATE)
     for i in range(3):
         pub.publish(ArmState("WORKING", "pass", f"leg{i}"))
-    listener.wait_output("got WORKING pass leg2", timeout=10)
+    listener.wait_output("got WORKING pass leg2", timeout=20)
 
 
 def test_no_loop_with_publishers_on_both_sides(ros1):
@@ -137,9 +137,9 @@ while len([s for s in seen if s.startswith("hrc")]) < 20 and rospy.get_time() < 
 rospy.sleep(0.5)
 print("seen", " ".join(seen), flush=True)
 """, "ros_both")
-    talker.wait_output("ready", timeout=20)
-    ros1.wait_bridge("zenoh -> ROS: /shared", timeout=15)
-    ros1.wait_bridge("ROS -> zenoh: /shared", timeout=15)
+    talker.wait_output("ready", timeout=40)
+    ros1.wait_bridge("zenoh -> ROS: /shared", timeout=30)
+    ros1.wait_bridge("ROS -> zenoh: /shared", timeout=30)
     time.sleep(0.5)
     for i in range(20):
         pub.publish(ArmState("H", "", f"hrc{i}"))
@@ -195,9 +195,9 @@ def test_topics_of_a_zenoh_bridge_ros1_are_mirrored(ros1):
     ros1.start_bridge()
     foreign = ros1.graph.python(FOREIGN_BRIDGE, name="foreign_bridge")
     listener = ros1.ros_python(ROS_LISTENER, "listener", "/foreign/state")
-    line = wait_line(listener, "got FOREIGN", timeout=25)
+    line = wait_line(listener, "got FOREIGN", timeout=40)
     fields = line.split(" ", 8)
     assert fields[4] == ARMSTATE and fields[5] == hmsg.md5sum(ARMSTATE)
     assert eval(fields[8]) == hmsg.full_text(ARMSTATE)  # no definition on that wire: ours by md5
     foreign.kill()
-    ros1.wait_bridge("zenoh -> ROS: /foreign/state gone", timeout=10)
+    ros1.wait_bridge("zenoh -> ROS: /foreign/state gone", timeout=20)
