@@ -101,6 +101,9 @@ class GraphSink:
             self._clock.unregister()
         with contextlib.suppress(Exception):
             self._rospy.signal_shutdown("bag play done")
+        from hrc_bridge.transport.session import close_session
+
+        close_session()  # sends what is still queued, then closes the links
 
 
 class Keyboard:

@@ -12,11 +12,12 @@ Service calls are recorded too: an hrc_bridge service server mirrors each call o
 ``<service>/request`` and ``<service>/response`` (types ``<srv>Request``/``<srv>Response``) while
 someone subscribes, so ``-a`` (or naming those topics) records them as messages.
 
-Crash safety: the writer closes a chunk at least every ``flush_interval`` seconds (1 s) and hands
-it to the OS, so a recorder killed with SIGKILL leaves a ``.active`` from which ``bag reindex``
-recovers everything but the last second. Messages arrive on transport threads and are written by
-one writer thread through a queue bounded in bytes (``-b``, 256 MB); when it overflows, messages
-are dropped, counted and reported, never silently.
+Crash safety: the writer closes a chunk at least every ``flush_interval`` seconds (1 s) while
+messages flow, and 0.2 s after they stop, and hands it to the OS, so a recorder killed with SIGKILL
+leaves a ``.active`` from which ``bag reindex`` recovers everything but the last second at most.
+Messages arrive on transport threads and are written by one writer thread through a queue
+bounded in bytes (``-b``, 256 MB); when it overflows, messages are dropped, counted and reported,
+never silently.
 """
 
 from __future__ import annotations
@@ -75,6 +76,8 @@ class Recorder:
     def __init__(self, options: RecordOptions, ros_args: list[str] | None = None) -> None:
         if not (options.topics or options.all):
             raise BagError("no topics given (name topics, or use -a for all)")
+        if options.split and not (options.split_size or options.split_duration):
+            raise BagError("--split needs --size or --duration")
         self.options = options
         self._ros_args = list(ros_args or [])  # name:=value words for the node (__name:=, remaps)
         self._patterns = [re.compile(t) for t in options.topics] if options.regex else []
@@ -227,14 +230,18 @@ class Recorder:
             self._write(stamp, info, data)
 
     def _writer_loop(self) -> None:
-        last_flush = time.monotonic()
+        last_flush = last_data = time.monotonic()
         try:
             while not self._stop.is_set():
-                self._wake.wait(0.05)
+                woken = self._wake.wait(0.05)
                 self._wake.clear()
                 self._drain()
                 now = time.monotonic()
-                if self._writer is not None and now - last_flush >= self.options.flush_interval:
+                if woken:
+                    last_data = now
+                # close the chunk every flush_interval while busy, and once things go quiet (0.2 s)
+                due = now - last_flush >= self.options.flush_interval or now - last_data >= 0.2
+                if self._writer is not None and due:
                     self._writer.flush()
                     last_flush = now
         except Exception as exc:  # a full disk or similar: stop, keep what was written
@@ -253,8 +260,6 @@ class Recorder:
         sim = clock._clock()
         self._sim_clock = clock.get_rostime if sim is not None else None
         self._names = [rospy.resolve_name(t) for t in self.options.topics] if not self.options.regex else []
-        if self.options.split and not (self.options.split_size or self.options.split_duration):
-            raise BagError("--split needs --size or --duration")
         if not self.options.all and not self.options.regex:
             for topic in self._names:
                 if self.wants(topic):
@@ -302,6 +307,9 @@ class Recorder:
             self._close()
             if self._rospy is not None:
                 self._rospy.signal_shutdown("bag record done")
+                from hrc_bridge.transport.session import close_session
+
+                close_session()
 
 
 def options_from_args(argv: list[str]) -> tuple[RecordOptions, list[str]]:

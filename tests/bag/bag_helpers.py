@@ -29,3 +29,13 @@ def write_small_bag(path: Path, compression: str = "none", n: int = 60, chunk_th
             if i % 20 == 0:
                 w.write(state, t + 2, serialize(arm(state="START", action="home", object="")))
     return path
+
+
+def overloaded() -> str | None:
+    """Why millisecond timing cannot be judged right now (load above the core count), or None."""
+    import os
+
+    load = os.getloadavg()[0]
+    if load > (os.cpu_count() or 1):
+        return f"machine overloaded (load {load:.1f}): millisecond timing is not measurable now"
+    return None

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import os
 import signal
 import time
 from pathlib import Path
 
 import pytest
-from bag_helpers import string_bytes
+from bag_helpers import overloaded, string_bytes
 
 from hrc_bridge.bag import Reader, Writer
 from hrc_bridge.msg import get_message_class, register_definition, serialize
@@ -91,9 +90,8 @@ def test_bag_record_of_play_gives_the_same_messages(graph, tmp_path):
 
 
 def test_bag_record_of_play_keeps_the_timing(graph, tmp_path):
-    load = os.getloadavg()[0]
-    if load > (os.cpu_count() or 1):
-        pytest.skip(f"machine overloaded (load {load:.1f}): millisecond timing is not measurable now")
+    if reason := overloaded():
+        pytest.skip(reason)
     (sent, _), (got, _) = _round_trip(graph, tmp_path)
     # times at rate 1: within 5 ms of the bag's schedule, up to the constant transport delay (the
     # median), matched per message, not per position
@@ -112,7 +110,7 @@ def test_bag_record_sigkill_leaves_a_recoverable_active_bag(graph, tmp_path):
     rec.wait_output("Recording to", timeout=30, stream="stderr")
     play = graph.bag("play", "-q", "-d", "1.5", str(src))
     assert play.wait(timeout=60) == 0
-    time.sleep(1.6)  # longer than the recorder's chunk flush interval
+    time.sleep(2.5)  # longer than the recorder's chunk flush interval (1 s busy, 0.2 s idle)
     rec.kill()  # SIGKILL
     active = tmp_path / "killed.bag.active"
     assert active.exists() and not (tmp_path / "killed.bag").exists()

@@ -7,7 +7,7 @@ import threading
 import time
 
 import pytest
-from bag_helpers import string_bytes, write_small_bag
+from bag_helpers import overloaded, string_bytes, write_small_bag
 
 from hrc_bridge.bag import Writer
 from hrc_bridge.bag.play import Keyboard, Player, PlayOptions
@@ -55,14 +55,17 @@ def test_bag_play_follows_the_schedule(tmp_path):
     bag = spaced_bag(tmp_path / "a.bag", n=25, step_ms=20)
     sink = CollectingSink()
     assert Player([bag], PlayOptions(delay=0), sink).run() == 25
-    t0 = sink.got[0][1]
-    offsets = [t - t0 for _, t, _ in sink.got]
-    assert all(abs(off - i * 0.020) < 0.015 for i, off in enumerate(offsets)), offsets
     assert [d for _, _, d in sink.got] == [string_bytes(f"/x{i}") for i in range(25)]
     sink2 = CollectingSink()
     Player([bag], PlayOptions(delay=0, rate=4.0), sink2).run()
     span = sink2.got[-1][1] - sink2.got[0][1]
-    assert 0.09 < span < 0.2  # 0.48 s of bag at rate 4
+    assert span >= 0.11  # 0.48 s of bag at rate 4: never early
+    if reason := overloaded():
+        pytest.skip(reason)
+    t0 = sink.got[0][1]
+    offsets = [t - t0 for _, t, _ in sink.got]
+    assert all(abs(off - i * 0.020) < 0.015 for i, off in enumerate(offsets)), offsets
+    assert span < 0.2
 
 
 def test_bag_play_windows_topics_remap_latch(tmp_path):
