@@ -102,8 +102,11 @@ class Writer(RosbagsWriter):
         if md5sum is None or definition is None:
             from hrc_bridge import msg as hmsg
 
-            md5sum = md5sum or hmsg.md5sum(msgtype)
-            definition = hmsg.full_text(msgtype) if definition is None else definition
+            try:
+                md5sum = md5sum or hmsg.md5sum(msgtype)
+                definition = hmsg.full_text(msgtype) if definition is None else definition
+            except ValueError as exc:  # a type we do not ship: the caller must say what it is
+                raise BagError(f"{self.path}: {exc}; pass md5sum= and definition= for {msgtype}") from None
         fields: dict[str, bytes] = {}
         if header:
             fields.update({k: v.encode() if isinstance(v, str) else bytes(v) for k, v in header.items()})
