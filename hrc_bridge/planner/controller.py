@@ -398,7 +398,7 @@ class RobotLink:
         self.pending: dict[str, Any] = {"left": _Finished(), "right": _Finished()}
         self.proxies: dict[str, Any] = {}
         self.presses = {"left": 0, "right": 0}
-        self.transcripts: list[str] = []
+        self.transcripts: list[tuple[float, str]] = []  # (sim time heard, text)
         self.pressed_state = DigitalIOState.PRESSED
         self._subs = [
             rospy.Subscriber(
@@ -444,7 +444,7 @@ class RobotLink:
 
     def _on_transcript(self, msg: Any) -> None:
         with self.wake:
-            self.transcripts.append(str(msg.transcript))
+            self.transcripts.append((self.rospy.get_time(), str(msg.transcript)))
             self.log_io("heard", text=str(msg.transcript))
             self.wake.notify_all()
 
@@ -568,22 +568,31 @@ class RobotLink:
         with self.wake:
             return len(self.transcripts)
 
-    def next_transcript(self, mark: int, sim_timeout: float) -> tuple[str | None, int]:
-        """The first transcript after ``mark`` within ``sim_timeout``, and the new mark."""
-        found = self.wait_until(lambda: len(self.transcripts) > mark, sim_timeout)
-        if not found:
-            return None, mark
-        return self.transcripts[mark], mark + 1
+    def next_transcript(self, mark: int, deadline: float) -> tuple[str | None, int]:
+        """The first transcript after ``mark`` heard by sim time ``deadline``, and the new mark.
 
-    def ask(self, question: str, context: list[str]) -> tuple[str | None, int]:
-        """Say ``question`` without waiting and listen for one reply (the reply is *used*)."""
+        Whether a reply counts is decided by its arrival (sim) time against the deadline, not by
+        when this thread notices: a jumpy clock then changes nothing, and a replayed session
+        (replay-peer) hears exactly what the recorded one heard.
+        """
+        self.wait_until(lambda: len(self.transcripts) > mark, max(0.0, deadline - self.rospy.get_time()))
+        with self.wake:
+            if len(self.transcripts) > mark and self.transcripts[mark][0] <= deadline:
+                return self.transcripts[mark][1], mark + 1
+        return None, mark
+
+    def ask(self, question: str, context: list[str]) -> tuple[str | None, int, float]:
+        """Say ``question`` without waiting and listen for one reply (the reply is *used*);
+        returns the reply (or None), the listening mark and the end of the window (sim time)."""
         try:
             self.rospy.set_param("/ros_speech2text/speech_context", context)
         except Exception as exc:
             self.log(f"cannot set the speech context: {exc}")
         mark = self.listen_mark()  # listen from before the question, so a quick reply counts
+        deadline = self.rospy.get_time() + self.options.ask_window
         self.say(question, wait=False)
-        return self.next_transcript(mark, self.options.ask_window)
+        reply, mark = self.next_transcript(mark, deadline)
+        return reply, mark, deadline
 
 
 def _speak(proxy: Any, sentence: str) -> Any:
@@ -666,16 +675,20 @@ class SupportiveController:
         return Outcome(observation_of(request.success, request.response), call, request.response)
 
     def action_wait(self) -> Outcome:
-        reply, mark = self.link.ask(SAY_DONE_QUESTION, DONE_CONTEXT)
-        for _ in range(self.options.listen_windows + 1):
+        reply, mark, deadline = self.link.ask(SAY_DONE_QUESTION, DONE_CONTEXT)
+        for window in range(self.options.listen_windows + 1):
             if reply is not None and ("done" in reply.lower() or "finish" in reply.lower()):
                 self.link.say(SAY_OK)
                 return Outcome("none", None, reply)
-            reply, mark = self.link.next_transcript(mark, self.options.listen_window)
+            if window == self.options.listen_windows:
+                break
+            # the windows follow each other in sim time: 15 s, then 8 x 10 s
+            deadline += self.options.listen_window
+            reply, mark = self.link.next_transcript(mark, deadline)
         return Outcome("none", None, "")
 
     def action_ask_hold(self) -> Outcome:
-        reply, _ = self.link.ask(SAY_HOLD_QUESTION, HOLD_CONTEXT)
+        reply, _, _ = self.link.ask(SAY_HOLD_QUESTION, HOLD_CONTEXT)
         text = (reply or "").lower()
         if "yes" in text:
             return Outcome("yes", None, reply or "")
