@@ -261,7 +261,8 @@ def bench_play(folder: Path) -> None:
     )
     cpp = _cpp_play_seconds(bag)
     if cpp:
-        line += f"; C++ rosbag play --immediate {cpp:.2f} s incl. start-up: ratio {cpp / took:.2f}x"
+        line += (f"; C++ rosbag play --immediate (no subscriber) {cpp:.2f} s incl. start-up: "
+                 f"ratio {cpp / took:.2f}x")
     print(line, flush=True)
     # timing at rate 1: 3 s of 1 kHz
     timed = _small_bag(folder / "timed.bag", 3000, 1000.0)
