@@ -159,7 +159,7 @@ class Bridge:
         ns = os.environ.get("ROS_NAMESPACE", "").strip("/")
         self.ros_name = f"/{ns}/{self.config.name.strip('/')}" if ns else "/" + self.config.name.strip("/")
         # the name is how both sides recognise the bridge's own traffic: it must be unique
-        if self.ros_name in graph.nodes(timeout=0.5):
+        if self.ros_name in graph.nodes(timeout=3.0):
             raise ValueError(f"an hrc_bridge node named {self.ros_name} already runs "
                              "(another bridge? give each one its own --name)")
         self.wait_for_master(stop)
