@@ -341,9 +341,15 @@ def main(argv: list[str]) -> int:
         "Arguments old:=new remap topics. On a terminal, space pauses/resumes and s steps.",
     )
     parser.add_argument("bags", nargs="+", metavar="BAGFILE")
-    parser.add_argument("-r", "--rate", type=float, default=1.0, help="multiply the publish rate by FACTOR")
-    parser.add_argument("-s", "--start", type=float, default=0.0, help="start SEC seconds into the bag")
-    parser.add_argument("-u", "--duration", type=float, help="play only SEC seconds from the start")
+    parser.add_argument(
+        "-r", "--rate", type=float, default=1.0, metavar="FACTOR", help="multiply the publish rate by FACTOR"
+    )
+    parser.add_argument(
+        "-s", "--start", type=float, default=0.0, metavar="SEC", help="start SEC seconds into the bag"
+    )
+    parser.add_argument(
+        "-u", "--duration", type=float, metavar="SEC", help="play only SEC seconds from the start"
+    )
     parser.add_argument("-l", "--loop", action="store_true", help="loop playback")
     parser.add_argument(
         "-i", "--immediate", action="store_true", help="play back all messages without waiting"
@@ -353,6 +359,7 @@ def main(argv: list[str]) -> int:
         "--delay",
         type=float,
         default=0.2,
+        metavar="SEC",
         help="wait SEC seconds after advertising, before publishing (default 0.2)",
     )
     parser.add_argument("--clock", action="store_true", help="publish the clock time on /clock")
