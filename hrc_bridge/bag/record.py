@@ -318,7 +318,7 @@ def options_from_args(argv: list[str]) -> tuple[RecordOptions, list[str]]:
         prog="hrc-bridge bag record",
         description="Record topics of the graph (and service calls, mirrored on <service>/request and "
         "/response) into a bag. Stop with Ctrl-C (SIGINT) or SIGTERM: the bag is closed cleanly. "
-        "ROS arguments (__name:=NODE, remaps) go to the recorder's node.",
+        "ROS arguments (__name:=NODE, remaps) go to the recorder's node. Exits 1 if any message was dropped.",
     )
     parser.add_argument("topics", nargs="*", metavar="TOPIC")
     parser.add_argument("-a", "--all", action="store_true", help="record all topics")
