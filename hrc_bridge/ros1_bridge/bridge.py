@@ -159,10 +159,13 @@ class Bridge:
         ns = os.environ.get("ROS_NAMESPACE", "").strip("/")
         self.ros_name = f"/{ns}/{self.config.name.strip('/')}" if ns else "/" + self.config.name.strip("/")
         # the name is how both sides recognise the bridge's own traffic: it must be unique
-        if self.ros_name in graph.nodes(timeout=3.0):
+        if self.ros_name in self._hrc_nodes(graph):
             raise ValueError(f"an hrc_bridge node named {self.ros_name} already runs "
                              "(another bridge? give each one its own --name)")
         self.wait_for_master(stop)
+        if self.master.node_alive(self.ros_name):  # rospy would take the name over: the other one dies
+            raise ValueError(f"a ROS node named {self.ros_name} already runs "
+                             "(another bridge? give each one its own --name)")
         self.tcpros = TcprosClient(rosgraph.network, self.ros_name)
         self.rospy.init_node(self.config.name.strip("/"), argv=[], disable_signals=True,
                              disable_rostime=True, disable_rosout=True)
@@ -179,6 +182,17 @@ class Bridge:
                                   keys.DISCOVERY_ALL, self._on_beacon, allowed_origin=zenoh.Locality.REMOTE)]
         self.log(f"bridging ROS master {self.master_uri} <-> hrc_bridge as {self.ros_name} "
                  f"(bridge namespace {self.node.bridge_ns})")
+
+    @staticmethod
+    def _hrc_nodes(graph: Any) -> list[str]:
+        """The hrc_bridge nodes, once this process's session has met its peers (bounded: 2 s)."""
+        from hrc_bridge.transport.session import get_session
+
+        info = get_session().info
+        deadline = time.monotonic() + 2.0
+        while time.monotonic() < deadline and not (list(info.peers_zid()) or list(info.routers_zid())):
+            time.sleep(0.05)
+        return graph.nodes(timeout=3.0)
 
     def close(self) -> None:
         """Close every mirror, leave both graphs (rospy unregisters from the master if it can)."""

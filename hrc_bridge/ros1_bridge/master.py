@@ -71,6 +71,19 @@ class Master:
     def lookup_node(self, name: str) -> str:
         return str(self._call("lookupNode", name))
 
+    def node_alive(self, name: str) -> bool:
+        """True if the master knows a node ``name`` and that node answers (a dead one does not)."""
+        try:
+            uri = self.lookup_node(name)
+        except MasterError:
+            return False
+        node = Master(uri, self.caller_id, self.timeout)
+        try:
+            node.pid()
+        except MasterError:
+            return False
+        return True
+
     def poll(self) -> SystemState:
         """The graph as the master sees it now (``MasterError`` when it cannot be read)."""
         pubs, subs, srvs = self._call("getSystemState")
