@@ -228,9 +228,8 @@ def _read_back(result: ConditionResult, timer_path: Path) -> None:
             (i for i, d in enumerate(decisions) if d.action.startswith("hold") and d.observation == "fail"),
             None,
         )
-        if first_fail is None:
-            result.checks["a hold fails (the builder's error signal)"] = not holds
-            result.checks["no hold"] = not holds
+        if first_fail is None:  # the planner asked and was told no, or never tried
+            result.checks["no hold (none was wanted)"] = not holds
         else:
             result.checks["p_H < 0.1 after the failed hold"] = decisions[first_fail].p_h < 0.1
             result.checks["no hold after the failed hold"] = not any(

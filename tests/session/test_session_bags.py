@@ -34,8 +34,12 @@ def test_shipped_bags_are_complete_sessions(condition):
     if condition == "A":
         assert any(x.observation == "none" for x in holds) and d[-1].p_h > 0.9
     else:
-        first = next(i for i, x in enumerate(d) if x.action.startswith("hold") and x.observation == "fail")
-        assert d[first].p_h < 0.1
+        failed = [i for i, x in enumerate(d) if x.action.startswith("hold") and x.observation == "fail"]
+        if failed:  # the builder's error signal: p_H drops at once
+            assert d[failed[0]].p_h < 0.1
+        else:  # or the planner asked first and was told no: it never holds
+            assert not holds
+        assert d[-1].p_h < 0.2
     assert session.config["planner"]["planner"]["seed"] == session.seed
 
 
