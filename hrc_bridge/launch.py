@@ -899,6 +899,11 @@ class Launcher:
 
     def start(self) -> None:
         """Start the parameter server, load the parameters, then start every node."""
+        if "HRC_BRIDGE_ZENOH_CONFIG" in self.env:
+            self.say(f"[launch] graph: zenoh config {self.env['HRC_BRIDGE_ZENOH_CONFIG']}")
+        else:
+            port = self.env.get("HRC_BRIDGE_ZENOH_PORT", "7447")
+            self.say(f"[launch] graph: HRC_BRIDGE_ZENOH_PORT={port} (tools join it with that variable)")
         if self.embedded_core:
             self._start_core()
         for note in self.config.notes:
