@@ -129,7 +129,7 @@ class PlannerConfig:
     backup: str = "mean"  # default mode: 'mean' (POMCP) or 'max'
     prune: float = 0.03  # default mode: drop actions that are pointless with this probability
     reuse_tree: bool = True  # default mode: keep the subtree of the real (action, observation)
-    tie_margin: float = 0.5  # default mode: value difference below which the task script decides
+    tie_margin: float = 1.0  # default mode: value difference below which the task script decides
     step_cost: float = 2.0  # default mode: search-only cost per step (time pressure; see POMCP)
     search_noise: bool = False  # default mode: simulate the exogenous flips inside the search too
     warmup: int = 0
@@ -318,7 +318,7 @@ class POMCP:
         # script - tools first, in the original script's order, then parts - so that equal plans
         # come out the same way every time (and like the scripted baselines).
         scripted = self._rollout_action_for_belief()
-        if (scripted != best and scripted in acts and na[scripted] >= 0.2 * na[best]
+        if (scripted != best and scripted in acts and na[scripted] >= 10
                 and node.qa[scripted] >= node.qa[best] - self.config.tie_margin):
             return scripted
         return best
@@ -771,7 +771,7 @@ def _task_rollout_table(model: SupportivePOMDP) -> list[int]:
     for s in range(model.n_states):
         q = s >> model.shift_htm
         if q == model.htm_clean:
-            for i in range(model.n_objects):
+            for i in reversed(range(model.n_objects)):  # the original scripts' clearing order
                 if (s >> i) & 1:
                     table[s] = model.clear_action[i] if model.clear_action[i] >= 0 else A_WAIT
                     if table[s] != A_WAIT:
