@@ -32,7 +32,8 @@ def main() -> int:
     print(f"  decisions {len(r.decisions)}, robot actions {r.robot_actions}")
     print(f"  sim time  {r.completion_time:8.1f} s")
     print(f"  wall time {r.wall_time:8.1f} s (including start-up and shutdown of every process)")
-    print(f"  sim/wall  {r.sim_speed:8.1f}x   (baseline: real time = 1.0x; goal >= 10x)")
+    print(f"  sim/wall  {r.sim_speed:8.1f}x   whole run (baseline: real time = 1.0x; goal >= 10x)")
+    print(f"  sim/wall  {r.session_speed:8.1f}x   first to last decision (the session proper)")
     return 0 if r.exit_code == 0 else 1
 
 

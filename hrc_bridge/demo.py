@@ -61,9 +61,20 @@ class ConditionResult:
     def ok(self) -> bool:
         return self.exit_code == 0 and all(self.checks.values())
 
+    step_walls: list[float] = field(default_factory=list)
+
     @property
     def sim_speed(self) -> float:
+        """Sim time over wall time of the whole run, process start-up and shutdown included."""
         return self.completion_time / self.wall_time if self.wall_time else 0.0
+
+    @property
+    def session_speed(self) -> float:
+        """Sim time over wall time from the first decision to the last (the session proper)."""
+        if len(self.decisions) < 2 or len(self.step_walls) < 2:
+            return 0.0
+        wall = self.step_walls[-1] - self.step_walls[0]
+        return (self.decisions[-1]["end"] - self.decisions[0]["end"]) / wall if wall > 0 else 0.0
 
 
 class _Progress(io.TextIOBase):
@@ -75,6 +86,7 @@ class _Progress(io.TextIOBase):
         self.lock = threading.Lock()
         self.steps = 0
         self.exit_reason = ""
+        self.step_walls: list[float] = []  # wall clock of each decision line
 
     def writable(self) -> bool:
         return True
@@ -90,6 +102,7 @@ class _Progress(io.TextIOBase):
                     self.exit_reason = line[len("[launch] shutting down: ") :]
                 if match:
                     self.steps += 1
+                    self.step_walls.append(time.monotonic())
                     if self.show:
                         self.out.write(f"  [{self.condition}] {match.group(1)}\n")
                         self.out.flush()
@@ -177,6 +190,7 @@ def run_condition(
     result = ConditionResult(
         condition, seed, str(bag), code, reason or progress.exit_reason or f"exit {code}", wall
     )
+    result.step_walls = progress.step_walls
     _read_back(result, out_dir / f"timer-demo_{condition}.json")
     return result
 
@@ -286,7 +300,8 @@ def results_table(results: list[ConditionResult]) -> str:
     lines.append(f"{'decisions':<30}" + "".join(f"{len(r.decisions):>22d}" for r in results))
     lines.append(f"{'final p_H':<30}" + "".join(f"{r.final_p_h:>22.2f}" for r in results))
     lines.append(f"{'wall time [s]':<30}" + "".join(f"{r.wall_time:>22.1f}" for r in results))
-    lines.append(f"{'sim time / wall time':<30}" + "".join(f"{r.sim_speed:>21.1f}x" for r in results))
+    lines.append(f"{'sim / wall (whole run)':<30}" + "".join(f"{r.sim_speed:>21.1f}x" for r in results))
+    lines.append(f"{'sim / wall (decisions)':<30}" + "".join(f"{r.session_speed:>21.1f}x" for r in results))
     return "\n".join(lines)
 
 
@@ -397,7 +412,13 @@ def main(argv: list[str] | None = None) -> int:
             json.dumps(
                 {
                     "results": [
-                        {**asdict(r), "ok": r.ok, "sim_speed": r.sim_speed, "paper": PAPER[r.condition]}
+                        {
+                            **asdict(r),
+                            "ok": r.ok,
+                            "sim_speed": r.sim_speed,
+                            "session_speed": r.session_speed,
+                            "paper": PAPER[r.condition],
+                        }
                         for r in results
                     ],
                     "plot": str(plot),
