@@ -446,7 +446,7 @@ class ArmController:
             if self._contact():
                 return True
             if tick % poll_ticks == 0:
-                self.perception.poll(oid)
+                self.perception.poll(oid, fallback=False)
             obj = self.perception.positions[oid]
             target = (obj[0] + dx, obj[1] + dy, z_start - self.arm.speed * tick * DT)
             if self.arm.go_to_pose_no_check(target, quat):

@@ -99,6 +99,7 @@ class IKSolver:
         pos: Sequence[float],
         quat: Sequence[float],
         seed: Sequence[float],
+        restarts: bool = True,
     ) -> list[float] | None:
         """7 joint angles reaching ``pos``/``quat``, or None if unreachable within the joint limits.
 
@@ -106,7 +107,7 @@ class IKSolver:
         arm's table and pool home configurations when the first descent stalls.
         """
         self.calls += 1
-        seeds = [seed, HOME_CONF[("table", arm)], HOME_CONF[("pool", arm)]]
+        seeds = [seed, HOME_CONF[("table", arm)], HOME_CONF[("pool", arm)]] if restarts else [seed]
         for k, start in enumerate(seeds):
             solution = self._descend(arm, pos, quat, start, iterations=15 if k == 0 else 30)
             if solution is not None:
@@ -263,7 +264,8 @@ class Arm:
         seed = self.joints()
         x, y, z = pos
         for k in range(11):
-            solution = self.ik.solve(self.side, (x, y, z + 0.001 * k), quat, seed)
+            # restarts only for the target itself; the +z retries stay near the current joints
+            solution = self.ik.solve(self.side, (x, y, z + 0.001 * k), quat, seed, restarts=k == 0)
             if solution is not None:
                 return solution
         return None

@@ -96,14 +96,16 @@ class PerceptionClient:
                 found[det.object_id] = det.pose_in(T)[:3, 3]
         return {oid: pos for oid, pos in found.items() if oid not in self.hidden}
 
-    def poll(self, wanted: int | None = None) -> dict[int, np.ndarray]:
+    def poll(self, wanted: int | None = None, fallback: bool = True) -> dict[int, np.ndarray]:
         """One perception update, applied with the original client's semantics.
 
         Detection runs on the half-resolution image; if that misses ``wanted`` (or finds nothing),
-        the full-resolution image is tried, so small or far objects are still found.
+        the full-resolution image is tried (unless ``fallback`` is False: while servoing close to the
+        object, which then often leaves the view), so small or far objects are still found.
         """
         found = self.detect()
-        if (wanted is None and not found) or (wanted is not None and wanted not in found):
+        missed = (wanted is None and not found) or (wanted is not None and wanted not in found)
+        if fallback and missed:
             found = self.detect(full=True)
         self.polls += 1
         self.alive = True
