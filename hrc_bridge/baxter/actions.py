@@ -29,6 +29,14 @@ Fixes of the original's bugs (each also named where it is implemented):
   before the arm lifts: the real gripper closed faster than the arm started rising; in simulation
   the fingers would otherwise leave the object behind.
 
+Adaptations to the simulated robot (not bugs of the original, but of its geometry):
+
+- the modular left pass carries legs to (0.50, 0.90, 0.2) instead of (0.50, 0.93, 0.2), which our
+  model's left arm cannot reach with the pool orientation (``LEG_DROP``);
+- the screwdriver's grasp offsets are 0 (``_offsets``); the boxes' are the original's;
+- at a ``pass`` the upper-cuff press is also the human taking the object: the simulated hand takes
+  it from the gripper (``_hand_to_human``); boxes are put down on the table by the arm instead.
+
 The simulated robot has no IR dropout, so ``No callback from the IR sensor`` only appears when the
 IR fault is injected. Faults on demand (``Faults``): object not found, slipping grasp, IK failure,
 each a probability per action, drawn from the robot's seeded RNG.
