@@ -318,7 +318,7 @@ class POMCP:
         # script - tools first, in the original script's order, then parts - so that equal plans
         # come out the same way every time (and like the scripted baselines).
         scripted = self._rollout_action_for_belief()
-        if (scripted != best and scripted in acts and na[scripted] >= 10
+        if (scripted != best and scripted in acts and na[scripted] >= 3
                 and node.qa[scripted] >= node.qa[best] - self.config.tie_margin):
             return scripted
         return best
