@@ -452,6 +452,11 @@ class RobotLink:
         with self.wake:
             self.wake.notify_all()
 
+    def pause(self, sim_seconds: float) -> None:
+        """Sleep in sim time; a clock that jumps back (a respawned robot restarts it) or stops
+        ends the pause instead of raising or hanging."""
+        self.wait_until(lambda: False, sim_seconds)
+
     def wait_until(self, predicate: Callable[[], Any], sim_timeout: float | None) -> Any:
         """Wait for ``predicate()`` to be truthy; bounded in sim time and, as a guard, in wall time
         (a dead clock must not hang the controller)."""
@@ -465,8 +470,11 @@ class RobotLink:
                     return value
                 if rospy.is_shutdown():
                     raise ControllerError("shutdown requested")
+                now = rospy.get_time()
+                if now < start_sim:  # the clock went back (a respawned robot restarts it): re-base
+                    start_sim = now
                 if sim_timeout is not None and (
-                    rospy.get_time() - start_sim >= sim_timeout or time.monotonic() - start_wall >= wall_guard
+                    now - start_sim >= sim_timeout or time.monotonic() - start_wall >= wall_guard
                 ):
                     return value
                 self.wake.wait(0.02)
@@ -575,7 +583,9 @@ class RobotLink:
         when this thread notices: a jumpy clock then changes nothing, and a replayed session
         (replay-peer) hears exactly what the recorded one heard.
         """
-        self.wait_until(lambda: len(self.transcripts) > mark, max(0.0, deadline - self.rospy.get_time()))
+        # no window is longer than the question's; a clock that went back must not stretch one
+        left = min(max(0.0, deadline - self.rospy.get_time()), self.options.ask_window)
+        self.wait_until(lambda: len(self.transcripts) > mark, left)
         with self.wake:
             if len(self.transcripts) > mark and self.transcripts[mark][0] <= deadline:
                 return self.transcripts[mark][1], mark + 1
@@ -665,7 +675,7 @@ class SupportiveController:
         pressed = self.link.wait_request_or_press(request, call.arm)
         if call.action.startswith("hold"):
             if pressed:  # the grasp press; then wait for the release press (or the reply)
-                self.rospy.sleep(self.options.hold_release_pause)
+                self.link.pause(self.options.hold_release_pause)
                 pressed = self.link.wait_request_or_press(request, call.arm)
             if pressed:
                 return Outcome("none", call, BUTTON)
