@@ -235,9 +235,21 @@ class GlobalRegistry(Registry):
                 srv = parse_srv(path.read_text(), f"{pkg_dir.name}/{path.stem}")
                 self.add_srv(srv)
                 self.bundled.add(srv.full_name)
-        self._noetic = {
-            normalize(name) for name in _noetic_store().fielddefs if name.split("/")[0] not in _NOT_ROS1
-        }
+        self._noetic_names: frozenset[str] | None = None
+
+    @property
+    def _noetic(self) -> frozenset[str]:
+        """Names of the Noetic store's types, listed on first need: loading rosbags' store costs
+        ~0.3 s, and a node that only uses bundled types (``rosgraph_msgs/Log``...) never needs it."""
+        names = self._noetic_names
+        if names is None:
+            with _LOCK:
+                names = self._noetic_names
+                if names is None:
+                    names = self._noetic_names = frozenset(
+                        normalize(name) for name in _noetic_store().fielddefs
+                        if name.split("/")[0] not in _NOT_ROS1)
+        return names
 
     def _lazy_msg(self, name: str) -> MsgSpec | None:
         if name in self.msgs:

@@ -19,9 +19,16 @@ from hrc_bridge.transport.exceptions import ROSInterruptException, ROSTimeMovedB
 
 
 class Time(_msg.Time):
-    """``rospy.Time``: genpy's Time plus ``now()`` (ROS time of the current node)."""
+    """``rospy.Time``: genpy's Time plus ``now()`` (ROS time of the current node).
+
+    A subclass, as in rospy: equal to (and serialized like) ``hrc_bridge.msg.Time`` of the same
+    value, but printed ``rospy.Time[nsecs]`` like rospy's own.
+    """
 
     __slots__ = ()
+
+    def __repr__(self) -> str:
+        return f"rospy.Time[{self.to_nsec()}]"
 
     @classmethod
     def now(cls) -> Time:
@@ -33,7 +40,13 @@ class Time(_msg.Time):
         return cls.from_sec(float_secs)
 
 
-Duration = _msg.Duration
+class Duration(_msg.Duration):
+    """``rospy.Duration``: genpy's Duration printed ``rospy.Duration[nsecs]`` (rospy's subclass)."""
+
+    __slots__ = ()
+
+    def __repr__(self) -> str:
+        return f"rospy.Duration[{self.to_nsec()}]"
 
 
 def _to_sec(d: Any) -> float:
@@ -194,6 +207,7 @@ class Timer(threading.Thread):
         from hrc_bridge.transport.node import get_node
 
         self._node = get_node(node)
+        self._node.add_follower(self)
         self._period = _to_sec(period)
         self._callback = callback
         self._oneshot = oneshot
@@ -204,8 +218,14 @@ class Timer(threading.Thread):
     def shutdown(self) -> None:
         self._shutdown = True
 
+    def _rebind(self, node: Any) -> None:
+        """Follow ``node`` (``Node.adopt``): the timer keeps running on its clock."""
+        self._node = node
+        node.add_follower(self)
+
     def run(self) -> None:
-        clock = self._node.clock
+        node = self._node
+        clock = node.clock
         rate = Rate(1.0 / self._period, reset=self._reset, clock=clock)
         current_expected = Time.from_nsec(clock.now_nsec() + int(self._period * 1e9))
         last_expected = last_real = last_duration = None
@@ -213,7 +233,12 @@ class Timer(threading.Thread):
             try:
                 rate.sleep()
             except ROSInterruptException:
-                return
+                if self._node is node or self._node.is_shutdown():
+                    return
+                node = self._node  # adopted by the init_node node: go on with its clock
+                clock = node.clock
+                rate = Rate(1.0 / self._period, reset=self._reset, clock=clock)
+                continue
             if self._shutdown or self._node.is_shutdown():
                 return
             current_real = Time.from_nsec(clock.now_nsec())

@@ -127,8 +127,6 @@ def load_mappings(argv: Iterable[str]) -> dict[str, str]:
 
 def load_private_params(argv: Iterable[str]) -> dict[str, object]:
     """``_param:=value`` arguments of ``argv`` as ``{"param": yaml-parsed value}``."""
-    import yaml
-
     params: dict[str, object] = {}
     for arg in argv:
         if REMAP not in arg:
@@ -136,6 +134,8 @@ def load_private_params(argv: Iterable[str]) -> dict[str, object]:
         src, _, dst = arg.partition(REMAP)
         src = src.strip()
         if len(src) > 1 and src[0] == "_" and src[1] != "_":
+            import yaml  # only when there is one: importing yaml costs ~60 ms of node start-up
+
             try:
                 params[src[1:]] = yaml.safe_load(dst)
             except yaml.YAMLError:

@@ -4,7 +4,8 @@
 the process's Zenoh session). ``hrc_bridge.rospy.init_node`` creates the process's *default* node,
 the one ``rospy.Publisher(...)`` and friends use when not given ``node=``; code that creates
 endpoints before (or without) ``init_node`` gets an implicit anonymous node instead, so raw tools
-work without ceremony.
+work without ceremony. ``init_node`` then adopts the implicit node's endpoints (rospy: endpoints
+created before ``init_node`` belong to the node it creates), see :meth:`Node.adopt`.
 
 Each node declares a liveliness token ``@hrc/lv/node/<name>/<pid>``, one token per endpoint, and a
 metadata queryable ``@hrc/meta/<name>`` answering the JSON list of its endpoints with their full
@@ -19,6 +20,7 @@ import os
 import sys
 import threading
 import time
+import weakref
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -87,6 +89,7 @@ class Node:
         self._tokens: dict[int, Any] = {}
         self._beacons: dict[int, str] = {}
         self._closables: list[Any] = []
+        self._followers: weakref.WeakSet[Any] = weakref.WeakSet()
         self._shutdown = threading.Event()
         self.shutdown_reason = ""
         self._hooks: list[Callable[..., Any]] = []
@@ -161,6 +164,38 @@ class Node:
         with self._lock:
             if obj in self._closables:
                 self._closables.remove(obj)
+
+    def add_follower(self, obj: Any) -> None:
+        """Register an object holding this node without being closed by it (proxies, timers), so
+        :meth:`adopt` can hand it over; weakly referenced."""
+        self._followers.add(obj)
+
+    def adopt(self, other: Node) -> None:
+        """Take over every endpoint of ``other``, then shut ``other`` down.
+
+        rospy semantics for endpoints created before ``init_node``: they belong to the node
+        ``init_node`` creates (the tutorial talker makes its ``Publisher`` first). Each endpoint
+        re-registers under this node's name (its callerid, tokens and metadata), with its name
+        resolved again by this node (so command-line remappings apply to it, as in rospy); a
+        latched publisher re-sends its last message. ``other``'s shutdown hooks move too.
+        """
+        if other is self:
+            return
+        # ``other``'s own clock subscription and /rosout publisher stay with it and close with it
+        own = {id(getattr(other.clock, "_sub", None)), id(getattr(other.log, "_pub", None))}
+        with other._lock:
+            closables = [c for c in other._closables if id(c) not in own]
+            other._closables = [c for c in other._closables if id(c) in own]
+            hooks = [h for h in other._hooks if getattr(h, "__self__", None) is not other.clock]
+            other._hooks = [h for h in other._hooks if h not in hooks]
+            followers = list(other._followers)
+        for obj in [*closables, *followers]:
+            rebind = getattr(obj, "_rebind", None)
+            if rebind is not None and getattr(obj, "_node", None) is other:
+                rebind(self)
+        with self._lock:
+            self._hooks.extend(hooks)
+        other.shutdown(f"endpoints adopted by {self.name}")
 
     def _on_meta(self, query: zenoh.Query) -> None:
         doc = {"node": self.name, "pid": os.getpid(), "endpoints": self.endpoints()}
@@ -301,6 +336,15 @@ def get_node(node: Node | None = None) -> Node:
         if _implicit is None or _implicit.is_shutdown() or _implicit.session.is_closed():
             _implicit = Node("hrc_bridge", anonymous=True, disable_rosout=True)
         return _implicit
+
+
+def adopt_implicit(node: Node) -> None:
+    """Move the implicit node's endpoints to ``node`` (``init_node``; see :meth:`Node.adopt`)."""
+    global _implicit
+    with _default_lock:
+        implicit, _implicit = _implicit, None
+    if implicit is not None and implicit is not node and not implicit.is_shutdown():
+        node.adopt(implicit)
 
 
 def require_default_node() -> Node:

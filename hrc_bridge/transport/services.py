@@ -80,31 +80,59 @@ class Service:
     def __init__(self, name: str, service_class: Any, handler: Callable[[Any], Any], buff_size: int = 65536,
                  error_handler: Callable[..., Any] | None = None, *, node: Node | None = None) -> None:
         self._node = get_node(node)
+        self._given_name = name
         self.resolved_name = self.name = self._node.resolve_name(name)
         self.service_class = service_class
         self.type, self.md5sum, self.request_class, self.response_class = _service_types(service_class)
         self.handler = handler
         self.error_handler = error_handler or self._default_error_handler
         self._closed = False
-        sess = self._node.session
-        self.key = keys.data_key(self.type, self.md5sum, self.name, self._node.bridge_ns)
         self._mirror_req = Publisher(self.name + "/request", self.request_class, node=self._node)
         self._mirror_resp = Publisher(self.name + "/response", self.response_class, node=self._node)
-        self._queryable = sess.declare_queryable(self.key, zenoh.handlers.FifoChannel(256))
+        self._serve_queries()
+        self._announce()
+
+    def _serve_queries(self) -> None:
+        """Declare the queryable on ``self.name`` and start its worker threads."""
+        self.key = keys.data_key(self.type, self.md5sum, self.name, self._node.bridge_ns)
+        self._queryable = self._node.session.declare_queryable(self.key, zenoh.handlers.FifoChannel(256))
+        self._threads = [threading.Thread(target=self._run, args=(self._queryable,),
+                                          name=f"hrc-srv{self.name}", daemon=True) for _ in range(WORKERS)]
+        for t in self._threads:
+            t.start()
+
+    def _announce(self) -> None:
         definition = f"{self.request_class._full_text}\n---\n{self.response_class._full_text}"
         self._uid = self._node.register("srv", self.name, self.type, self.md5sum, definition, beacon="srv")
         self._node.add_closable(self)
-        self._threads = [threading.Thread(target=self._run, name=f"hrc-srv{self.name}", daemon=True)
-                         for _ in range(WORKERS)]
-        for t in self._threads:
-            t.start()
+
+    def _rebind(self, node: Node) -> None:
+        """Re-register under ``node`` (``Node.adopt``); a new queryable only if the name changes."""
+        if self._closed or node is self._node:
+            return
+        old = self._node
+        old.unregister(self._uid)
+        old.remove_closable(self)
+        self._node = node
+        new_name = node.resolve_name(self._given_name)
+        if new_name != self.name:
+            old_queryable = self._queryable
+            self.resolved_name = self.name = new_name
+            self._serve_queries()
+            try:
+                old_queryable.undeclare()
+            except Exception:  # session already closed
+                pass
+        self._mirror_req._rebind(node, self.name + "/request")
+        self._mirror_resp._rebind(node, self.name + "/response")
+        self._announce()
 
     def _default_error_handler(self, exc: BaseException, exc_type: Any, exc_value: Any, tb: Any) -> None:
         self._node.log.err(f"Error processing request: {exc}\n"
                            f"{''.join(traceback.format_exception(exc_type, exc_value, tb))}", stacklevel=0)
 
-    def _run(self) -> None:
-        recv = self._queryable.recv
+    def _run(self, queryable: Any) -> None:
+        recv = queryable.recv
         while True:
             try:
                 query = recv()
@@ -179,6 +207,7 @@ class ServiceProxy:
     def __init__(self, name: str, service_class: Any, persistent: bool = False, headers: dict | None = None,
                  *, timeout: float | None = None, node: Node | None = None) -> None:
         self._node = get_node(node)
+        self._given_name = name
         self.resolved_name = self.name = self._node.resolve_name(name)
         self.service_class = service_class
         self.type, self.md5sum, self.request_class, self.response_class = _service_types(service_class)
@@ -187,6 +216,24 @@ class ServiceProxy:
         self.key = keys.data_key(self.type, self.md5sum, self.name, "*")
         self._querier = self._node.session.declare_querier(self.key, timeout=self.timeout)
         self._closed = False
+        self._node.add_follower(self)
+
+    def _rebind(self, node: Node) -> None:
+        """Follow ``node`` (``Node.adopt``); a new querier only if ``node`` resolves the name differently."""
+        old_querier = None
+        new_name = node.resolve_name(self._given_name)
+        if new_name != self.name and not self._closed:
+            old_querier = self._querier
+            self.resolved_name = self.name = new_name
+            self.key = keys.data_key(self.type, self.md5sum, self.name, "*")
+            self._querier = node.session.declare_querier(self.key, timeout=self.timeout)
+        self._node = node
+        node.add_follower(self)
+        if old_querier is not None:
+            try:
+                old_querier.undeclare()
+            except Exception:  # session already closed
+                pass
 
     def __call__(self, *args: Any, **kwds: Any) -> Any:
         return self.call(*args, **kwds)

@@ -112,6 +112,7 @@ class Publisher:
                  queue_size: int | None = None, *,
                  node: Node | None = None) -> None:
         self._node = get_node(node)
+        self._given_name = name
         self.resolved_name = self.name = self._node.resolve_name(name)
         self.data_class = data_class
         self.type, self.md5sum, self.definition = type_info(data_class)
@@ -125,6 +126,14 @@ class Publisher:
         self._seq = 0
         self._closed = False
         self._matching: list[bool] | None = None
+        self._last: bytes | None = None  # a latched publisher's last message (re-sent by _rebind)
+        self._serialize = _msg.serialize
+        # fast path of publish(): an instance of exactly this class, no header to rewrite
+        self._fast = None if (self._raw or self._has_header) else data_class
+        self._declare()
+
+    def _declare(self) -> None:
+        """Declare the Zenoh publisher and announce the endpoint under ``self._node``."""
         sess = self._node.session
         self.key = keys.data_key(self.type, self.md5sum, self.name, self._node.bridge_ns)
         encoding = caller_encoding(self._node.name)
@@ -132,17 +141,40 @@ class Publisher:
             self._pub = zx.declare_advanced_publisher(
                 sess, self.key, encoding=encoding, cache=zx.CacheConfig(1), publisher_detection=True,
                 congestion_control=zenoh.CongestionControl.BLOCK)
+            self._put = self._put_latched
         else:
             self._pub = sess.declare_publisher(
                 self.key, encoding=encoding, congestion_control=zenoh.CongestionControl.BLOCK,
                 reliability=zenoh.Reliability.RELIABLE)
-        self._put = self._pub.put
-        self._serialize = _msg.serialize
-        # fast path of publish(): an instance of exactly this class, no header to rewrite
-        self._fast = None if (self._raw or self._has_header) else data_class
+            self._put = self._pub.put
         self._uid = self._node.register("pub", self.name, self.type, self.md5sum, self.definition,
                                         self.latch, beacon="pub")
         self._node.add_closable(self)
+
+    def _put_latched(self, data: bytes) -> None:
+        self._last = data
+        self._pub.put(data)
+
+    def _rebind(self, node: Node, name: str | None = None) -> None:
+        """Re-register under ``node`` (``Node.adopt``): new callerid, name resolved by ``node``."""
+        new_name = node.resolve_name(self._given_name if name is None else name)
+        if self._closed or (node is self._node and new_name == self.name):
+            return
+        old_node, old_pub, old_uid = self._node, self._pub, self._uid
+        if name is not None:
+            self._given_name = name
+        self._node = node
+        self.resolved_name = self.name = new_name
+        self._matching = None
+        self._declare()
+        if self._last is not None:
+            self._put(self._last)
+        old_node.unregister(old_uid)
+        old_node.remove_closable(self)
+        try:
+            old_pub.undeclare()
+        except Exception:  # session already closed
+            pass
 
     def publish(self, *args: Any, **kwds: Any) -> None:
         """Publish a message instance, or build one from constructor ``args``/``kwds``."""
@@ -249,6 +281,7 @@ class _Receiver:
         self._node = node
         self.handle = handle
         self.name = name
+        self.type_name, self.md5sum, self.queue_size = type_name, md5sum, queue_size
         self._any = type_name == "*"
         handler = (zenoh.handlers.RingChannel(int(queue_size)) if queue_size and queue_size > 0
                    else zenoh.handlers.FifoChannel(UNBOUNDED_QUEUE))
@@ -334,6 +367,19 @@ class _Receiver:
             pass
 
 
+def _rebind_receiver(rx: _Receiver, node: Node, name: str) -> _Receiver:
+    """``rx`` moved to ``node``: the same subscription (its key names no node), or a new one on
+    ``name`` when the new node resolves the topic differently (remapping)."""
+    if name == rx.name:
+        rx._node = node
+        rx._conns.clear()
+        return rx
+    new = _Receiver(node, name, rx.type_name, rx.md5sum, rx.queue_size, rx.handle)
+    new.start()
+    rx.close()
+    return new
+
+
 class Subscriber:
     """``rospy.Subscriber(name, data_class, callback=None, callback_args=None, queue_size=None)``.
 
@@ -347,6 +393,7 @@ class Subscriber:
                  callback_args: Any = None, queue_size: int | None = None, buff_size: int = 65536,
                  tcp_nodelay: bool = False, *, node: Node | None = None) -> None:
         self._node = get_node(node)
+        self._given_name = name
         self.resolved_name = self.name = self._node.resolve_name(name)
         self.data_class = data_class
         self.type, self.md5sum, self.definition = type_info(data_class)
@@ -359,6 +406,10 @@ class Subscriber:
         self._deserialize = _msg.deserialize
         self._bad: set[str] = set()
         self._receiver = _Receiver(self._node, self.name, self.type, self.md5sum, queue_size, self._handle)
+        self._announce()
+        self._receiver.start()
+
+    def _announce(self) -> None:
         token_md5 = "any" if self._any else self.md5sum
         self._uid = self._node.register("sub", self.name, self.type, token_md5, self.definition,
                                         beacon=None if self._any else "sub")
@@ -367,7 +418,20 @@ class Subscriber:
             for tok in self._node.graph.find("pub", self.name):
                 self._on_graph(True, tok)
         self._node.add_closable(self)
-        self._receiver.start()
+
+    def _rebind(self, node: Node) -> None:
+        """Re-register under ``node`` (``Node.adopt``); a new subscription only if the name changes."""
+        if self._closed or node is self._node:
+            return
+        old = self._node
+        old.unregister(self._uid)
+        old.remove_closable(self)
+        if self._on_graph in old.graph.listeners:
+            old.graph.listeners.remove(self._on_graph)
+        self._node = node
+        self._receiver = _rebind_receiver(self._receiver, node, node.resolve_name(self._given_name))
+        self.resolved_name = self.name = self._receiver.name
+        self._announce()
 
     def _on_graph(self, added: bool, tok: Any) -> None:
         if tok.kind != "pub" or tok.name != self.name:
@@ -446,6 +510,7 @@ class RawSubscriber:
     def __init__(self, topic: str, callback: Callable[[bytes, ConnectionInfo], Any],
                  queue_size: int | None = None, *, node: Node | None = None) -> None:
         self._node = get_node(node)
+        self._given_name = topic
         self.name = self._node.resolve_name(topic)
         self.callback = callback
         self._closed = False
@@ -453,6 +518,18 @@ class RawSubscriber:
         self._uid = self._node.register("sub", self.name, "*", "any", "")
         self._node.add_closable(self)
         self._receiver.start()
+
+    def _rebind(self, node: Node) -> None:
+        """Re-register under ``node`` (``Node.adopt``)."""
+        if self._closed or node is self._node:
+            return
+        self._node.unregister(self._uid)
+        self._node.remove_closable(self)
+        self._node = node
+        self._receiver = _rebind_receiver(self._receiver, node, node.resolve_name(self._given_name))
+        self.name = self._receiver.name
+        self._uid = node.register("sub", self.name, "*", "any", "")
+        node.add_closable(self)
 
     def _handle(self, sample: zenoh.Sample) -> None:
         now = time.time()

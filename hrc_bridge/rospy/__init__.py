@@ -126,6 +126,7 @@ def init_node(name: str, argv: Sequence[str] | None = None, anonymous: bool = Fa
     node = _node.Node(name, argv=list(sys.argv if argv is None else argv), anonymous=anonymous,
                       log_level=log_level, disable_rosout=disable_rosout, disable_rostime=disable_rostime)
     _node.set_default_node(node)
+    _node.adopt_implicit(node)
     _init_args = args
     for hook in _pending_hooks:
         node.on_shutdown(hook)
