@@ -41,11 +41,13 @@ def _samples() -> dict[str, m.Message]:
     joints = [f"{side}_{j}" for side in ("left", "right") for j in ("s0", "s1", "e0", "e1", "w0", "w1", "w2")]
     return {
         "std_msgs/String": String("x" * 100),
-        "sensor_msgs/Image": Image(Header(7, m.Time(1, 2), "left_hand_camera"), 400, 640, "rgb8", 0, 1920,
-                                   bytes(640 * 400 * 3)),
+        "sensor_msgs/Image": Image(
+            Header(7, m.Time(1, 2), "left_hand_camera"), 400, 640, "rgb8", 0, 1920, bytes(640 * 400 * 3)
+        ),
         "human_robot_collaboration_msgs/ArmState": ArmState("WORKING", "get_pass", "leg"),
-        "sensor_msgs/JointState": JointState(Header(1, m.Time(5, 6), "base"), joints,
-                                             [0.1 * i for i in range(14)], [0.0] * 14, [1.5] * 14),
+        "sensor_msgs/JointState": JointState(
+            Header(1, m.Time(5, 6), "base"), joints, [0.1 * i for i in range(14)], [0.0] * 14, [1.5] * 14
+        ),
     }
 
 
@@ -68,10 +70,16 @@ def main(argv: list[str] | None = None) -> int:
         rb_msg = _rosbags_msg(store, name, msg)
         assert bytes(store.serialize_ros1(rb_msg, rb_name)) == data, name
         for op, ours, theirs in (
-            ("ser", lambda msg=msg: m.serialize(msg),
-             lambda rb=rb_msg, n=rb_name: store.serialize_ros1(rb, n)),
-            ("deser", lambda cls=cls, d=data: m.deserialize(cls, d),
-             lambda d=data, n=rb_name: store.deserialize_ros1(d, n)),
+            (
+                "ser",
+                lambda msg=msg: m.serialize(msg),
+                lambda rb=rb_msg, n=rb_name: store.serialize_ros1(rb, n),
+            ),
+            (
+                "deser",
+                lambda cls=cls, d=data: m.deserialize(cls, d),
+                lambda d=data, n=rb_name: store.deserialize_ros1(d, n),
+            ),
         ):
             a = _rate(ours, args.seconds)
             b = _rate(theirs, args.seconds)
