@@ -30,10 +30,12 @@ from hrc_bridge.transport import keys, names
 from hrc_bridge.transport.exceptions import InvalidNameError, ROSException, ROSInitException
 from hrc_bridge.transport.graph import GraphCache
 from hrc_bridge.transport.params import ParamClient
-from hrc_bridge.transport.session import Beacons, bridge_ns, direct, get_session
+from hrc_bridge.transport.session import Beacons, bridge_ns, direct, get_session, joined_at
 
 _UNSET = object()
 _uids = itertools.count(1)
+#: seconds after joining the graph within which a missing parameter server is looked for again
+JOIN_SETTLE = 0.15
 
 
 def anonymous_name(name: str) -> str:
@@ -96,9 +98,20 @@ class Node:
         self._meta = self.session.declare_queryable(keys.meta_key(self.name), direct(self._on_meta))
         self._node_token = self.session.liveliness().declare_token(keys.node_token(self.name, os.getpid()))
 
-        # A process that has just joined may not see the parameter server's queryable for a few
-        # milliseconds: look once more before concluding there is none.
-        server = self.params.available() or (time.sleep(0.1) is None and self.params.available())
+        from hrc_bridge.transport.clock import Clock
+        from hrc_bridge.transport.rosout import Rosout
+
+        # the logger needs no parameter server: set it up first, which also gives a process that
+        # has just joined time to discover the server
+        self.log = Rosout(self, level=log_level, publish=not disable_rosout)
+        server = self.params.available()
+        if not server:
+            # A process that has just joined may not see the parameter server's queryable for a
+            # few milliseconds: look once more, JOIN_SETTLE s after the session opened.
+            settle = (joined_at(self.session) or time.monotonic()) + JOIN_SETTLE - time.monotonic()
+            if settle > 0:
+                time.sleep(settle)
+                server = self.params.available()
         for key, value in names.load_private_params(argv).items():
             full = names.resolve_name("~" + key, self.name)
             self._local_params[full] = value
@@ -108,14 +121,10 @@ class Node:
                 except ROSException:  # the server went away: the local copy serves get_param
                     pass
 
-        from hrc_bridge.transport.clock import Clock
-        from hrc_bridge.transport.rosout import Rosout
-
         use_sim = False
         if not disable_rostime and server:
             use_sim = bool(self.get_param("/use_sim_time", False))
         self.clock = Clock(self, use_sim_time=use_sim)
-        self.log = Rosout(self, level=log_level, publish=not disable_rosout)
 
     # --- names ----------------------------------------------------------------------------------
     def resolve_name(self, name: str) -> str:

@@ -135,13 +135,23 @@ _lock = threading.Lock()
 _session: zenoh.Session | None = None
 
 
+_joined: tuple[zenoh.Session, float] | None = None
+
+
 def get_session() -> zenoh.Session:
     """The process-wide session (opened on first use, closed at exit), shared by every Node."""
-    global _session
+    global _session, _joined
     with _lock:
         if _session is None or _session.is_closed():
             _session = open_session()
+            _joined = (_session, time.monotonic())
         return _session
+
+
+def joined_at(session: zenoh.Session) -> float | None:
+    """``time.monotonic()`` when the process-wide ``session`` was opened (``None`` for others)."""
+    joined = _joined
+    return joined[1] if joined is not None and joined[0] is session else None
 
 
 def close_session() -> None:
