@@ -350,6 +350,8 @@ def register_definition(type_name: str, full_text: str) -> type[Message]:
     stay intact. Its ``_full_text`` is ``full_text`` verbatim.
     """
     key = normalize(type_name)
+    if key.count("/") != 1 or not all(key.split("/")):
+        raise InvalidDefinitionError(f"definition of {type_name!r}: not a message type name (pkg/Type)")
     try:
         texts = split_full_text(full_text, key)
         specs = [parse_msg(text, name) for name, text in texts.items()]

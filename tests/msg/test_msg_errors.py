@@ -105,3 +105,10 @@ def test_msg_errors_bad_definitions():
         m.register_definition("bad_msgs/Bad2", "nope_msgs/Missing m\n")
     with pytest.raises(m.InvalidDefinitionError, match="out of bounds"):
         m.register_definition("bad_msgs/Bad3", "uint8 X=300\n")
+
+
+@pytest.mark.parametrize("name", ["", "foo", "/", "a/b/c/d", "pkg/"])
+def test_msg_errors_register_definition_rejects_bad_type_names(name: str) -> None:
+    """A damaged bag's connection type gets InvalidDefinitionError naming it, never an IndexError."""
+    with pytest.raises(m.InvalidDefinitionError, match="definition of"):
+        m.register_definition(name, "int32 x\n")
