@@ -277,17 +277,21 @@ class _Receiver:
     """A Zenoh advanced subscription drained by one daemon thread (shared by the subscriber kinds)."""
 
     def __init__(self, node: Node, name: str, type_name: str, md5sum: str, queue_size: int | None,
-                 handle: Callable[[zenoh.Sample], None]) -> None:
+                 handle: Callable[[zenoh.Sample], None],
+                 allowed_origin: zenoh.Locality | None = None) -> None:
         self._node = node
         self.handle = handle
         self.name = name
         self.type_name, self.md5sum, self.queue_size = type_name, md5sum, queue_size
+        self.allowed_origin = allowed_origin
         self._any = type_name == "*"
         handler = (zenoh.handlers.RingChannel(int(queue_size)) if queue_size and queue_size > 0
                    else zenoh.handlers.FifoChannel(UNBOUNDED_QUEUE))
         self.key = keys.data_key("*" if self._any else type_name, md5sum, name, "*")
+        origin = {} if allowed_origin is None else {"allowed_origin": allowed_origin}
         self._sub = zx.declare_advanced_subscriber(
-            node.session, self.key, handler, history=zx.HistoryConfig(detect_late_publishers=True))
+            node.session, self.key, handler, history=zx.HistoryConfig(detect_late_publishers=True),
+            **origin)
         self._conns: dict = {}
         self._last_enc: Any = None
         self._last_conn: Any = None
@@ -367,6 +371,21 @@ class _Receiver:
             pass
 
 
+REMOTE = zenoh.Locality.REMOTE
+SESSION_LOCAL = zenoh.Locality.SESSION_LOCAL
+ANY = zenoh.Locality.ANY
+
+
+def locality(origin: str | zenoh.Locality | None) -> zenoh.Locality | None:
+    """``allowed_origin`` as a ``zenoh.Locality`` (``None`` stays ``None``: Zenoh's default, any)."""
+    if origin is None or isinstance(origin, zenoh.Locality):
+        return origin
+    value = {"any": ANY, "remote": REMOTE, "session_local": SESSION_LOCAL}.get(str(origin).lower())
+    if value is None:
+        raise ValueError(f"allowed_origin must be 'any', 'remote' or 'session_local', not {origin!r}")
+    return value
+
+
 def _rebind_receiver(rx: _Receiver, node: Node, name: str) -> _Receiver:
     """``rx`` moved to ``node``: the same subscription (its key names no node), or a new one on
     ``name`` when the new node resolves the topic differently (remapping)."""
@@ -374,7 +393,7 @@ def _rebind_receiver(rx: _Receiver, node: Node, name: str) -> _Receiver:
         rx._node = node
         rx._conns.clear()
         return rx
-    new = _Receiver(node, name, rx.type_name, rx.md5sum, rx.queue_size, rx.handle)
+    new = _Receiver(node, name, rx.type_name, rx.md5sum, rx.queue_size, rx.handle, rx.allowed_origin)
     new.start()
     rx.close()
     return new
@@ -505,16 +524,28 @@ class RawSubscriber:
 
     For the recorder and bridges: ``info`` carries the publisher's type, md5, full definition,
     latching and callerid, and ``receipt_time`` (wall clock, seconds).
+
+    ``allowed_origin`` filters by where the publisher lives: ``None`` / ``"any"`` (default: every
+    publisher), ``"remote"`` (only other processes' sessions: a bridge that also publishes on the
+    topic does not hear itself back), ``"session_local"`` (only this process); a
+    ``zenoh.Locality`` works too.
     """
 
     def __init__(self, topic: str, callback: Callable[[bytes, ConnectionInfo], Any],
-                 queue_size: int | None = None, *, node: Node | None = None) -> None:
+                 queue_size: int | None = None, *, node: Node | None = None,
+                 allowed_origin: str | zenoh.Locality | None = None) -> None:
+        origin = locality(allowed_origin)
         self._node = get_node(node)
         self._given_name = topic
         self.name = self._node.resolve_name(topic)
         self.callback = callback
         self._closed = False
-        self._receiver = _Receiver(self._node, self.name, "*", "*", queue_size, self._handle)
+        # Zenoh applies allowed_origin to live samples only, not to the history a latched
+        # publisher's cache answers with: samples are also checked here by the session id in
+        # their timestamp (every hrc_bridge session stamps its samples)
+        self._keep_local = None if origin in (None, ANY) else origin == SESSION_LOCAL
+        self._own_id = str(self._node.session.zid())
+        self._receiver = _Receiver(self._node, self.name, "*", "*", queue_size, self._handle, origin)
         self._uid = self._node.register("sub", self.name, "*", "any", "")
         self._node.add_closable(self)
         self._receiver.start()
@@ -533,6 +564,11 @@ class RawSubscriber:
 
     def _handle(self, sample: zenoh.Sample) -> None:
         now = time.time()
+        if self._keep_local is not None:
+            stamp = sample.timestamp
+            local = stamp is not None and str(stamp.get_id()) == self._own_id
+            if local != self._keep_local:
+                return
         data = sample.payload.to_bytes()
         info, _ = self._receiver.connection(sample, None)
         try:

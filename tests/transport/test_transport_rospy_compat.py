@@ -161,3 +161,41 @@ def test_init_node_does_not_load_the_noetic_store(ros_graph_nocore):
     assert proc.wait(30) == 0, proc.stderr()
     assert proc.stdout().splitlines()[-1].split()[:3] == ["True", "True", "nav_msgs/Odometry"], proc.stdout()
 
+
+
+REMOTE_PUB = """
+from hrc_bridge import rospy
+from hrc_bridge.msgs.std_msgs.msg import String
+rospy.init_node("far")
+rospy.Publisher("/mix", String, latch=True).publish("remote")
+rospy.spin()
+"""
+
+
+def test_raw_subscriber_can_skip_its_own_session(ros_graph):
+    import pytest
+    import zenoh
+
+    from hrc_bridge.transport.topics import RawSubscriber
+
+    local = rospy.Publisher("/mix", String, latch=True)
+    local.publish("local")
+    every: list = []
+    remote_only: list = []
+    local_only: list = []
+    decode = lambda data: _msg.deserialize(String, data).data  # noqa: E731
+    RawSubscriber("/mix", lambda data, info: every.append(decode(data)))
+    RawSubscriber("/mix", lambda data, info: remote_only.append((decode(data), info.callerid)),
+                  allowed_origin="remote")
+    RawSubscriber("/mix", lambda data, info: local_only.append(decode(data)),
+                  allowed_origin=zenoh.Locality.SESSION_LOCAL)
+    ros_graph.python(REMOTE_PUB, name="far")
+    ros_graph.wait_for(lambda: {"local", "remote"} <= set(every), 20, "both publishers heard")
+    ros_graph.wait_for(lambda: remote_only, 10, "the remote publisher heard")
+    local.publish("local again")
+    ros_graph.wait_for(lambda: "local again" in every, 10, "second local message")
+    assert remote_only == [("remote", "/far")]
+    ros_graph.wait_for(lambda: len(local_only) >= 2, 10, "local messages")
+    assert local_only == ["local", "local again"]
+    with pytest.raises(ValueError, match="allowed_origin must be"):
+        RawSubscriber("/mix", lambda data, info: None, allowed_origin="elsewhere")
