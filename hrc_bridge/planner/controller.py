@@ -498,22 +498,24 @@ class RobotLink:
                     f"{name} did not appear within {self.options.service_timeout:g} s ({type(exc).__name__})"
                 ) from None
 
-    def start(self, call: RobotCall) -> Any:
-        """Start ``call`` once the arm's previous request has finished (per-arm serialisation)."""
+    def start(self, call: RobotCall, busy_timeout: float | None = None) -> Any:
+        """Start ``call`` once the arm's previous request has finished (per-arm serialisation),
+        waiting at most ``busy_timeout`` (default: the call timeout) for it."""
         previous = self.pending[call.arm]
-        if not previous.done.wait(self.options.call_timeout):
-            self.log(f"{call.arm} arm still busy after {self.options.call_timeout:g} s")
+        wait = self.options.call_timeout if busy_timeout is None else busy_timeout
+        if not previous.done.wait(wait):
+            self.log(f"{call.arm} arm still busy after {wait:g} s")
         if previous.error:
             # the last call failed at the transport level: the robot may be restarting
+            service_wait = self.options.service_timeout if busy_timeout is None else busy_timeout
             try:
-                self.rospy.wait_for_service(
-                    f"/action_provider/service_{call.arm}", timeout=self.options.service_timeout
-                )
+                self.rospy.wait_for_service(f"/action_provider/service_{call.arm}", timeout=service_wait)
             except Exception:
-                raise ControllerError(
-                    f"/action_provider/service_{call.arm} did not come back within "
-                    f"{self.options.service_timeout:g} s after a failed call"
-                ) from None
+                if busy_timeout is None:
+                    raise ControllerError(
+                        f"/action_provider/service_{call.arm} did not come back within "
+                        f"{service_wait:g} s after a failed call"
+                    ) from None
         self.log_call(f"/action_provider/service_{call.arm}", action=call.action, objects=list(call.objects))
         service = f"/action_provider/service_{call.arm}"
 
@@ -535,10 +537,12 @@ class RobotLink:
         )
         return outcome == "press" and not request.done.is_set()
 
-    def home_both(self) -> None:
-        requests = [self.start(RobotCall(arm, "home", ())) for arm in ("left", "right")]
+    def home_both(self, timeout: float | None = None) -> None:
+        """Send both arms home and wait (at most ``timeout`` per stage, default the call timeout)."""
+        wait = self.options.call_timeout if timeout is None else timeout
+        requests = [self.start(RobotCall(arm, "home", ()), wait) for arm in ("left", "right")]
         for request in requests:
-            request.done.wait(self.options.call_timeout)
+            request.done.wait(wait)
             if not request.success:
                 self.log(f"home on the {request.call.arm} arm: {request.response or 'failed'}")
 
@@ -713,6 +717,7 @@ class SupportiveController:
         """Run the session; 0 once the task is believed finished, 1 if it had to stop early."""
         self.timer.start()
         self.timer.save()
+        aborted = True
         try:
             self.link.wait_for_services()
             self.rospy.set_param("/action_provider/internal_recovery", True)
@@ -729,6 +734,7 @@ class SupportiveController:
                 f"task finished after {self.step} decisions and {self.robot_actions} robot actions "
                 f"(P(finished) = {self.planner.p_finished:.3f}, p_H = {self.planner.p_h:.3f})"
             )
+            aborted = False
             return 0
         except (ControllerError, KeyboardInterrupt) as exc:
             reason = "interrupted" if isinstance(exc, KeyboardInterrupt) else str(exc)
@@ -739,7 +745,8 @@ class SupportiveController:
             self.planner.stop()
             self.timer.save()
             try:
-                self.link.home_both()
+                # after an abort the robot may be gone too: do not wait long for it
+                self.link.home_both(2.0 if aborted else None)
             except Exception as exc:
                 self.log(f"homing at the end failed: {exc}")
 
@@ -907,6 +914,9 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     except ControllerError as exc:
         print(f"hrc-bridge supportive-controller: {exc}", file=sys.stderr)
+        return 1
+    except Exception as exc:  # a transport or parameter error: one line, the timer log is saved
+        print(f"hrc-bridge supportive-controller: {type(exc).__name__}: {exc}", file=sys.stderr)
         return 1
     finally:
         rospy.signal_shutdown("supportive controller exiting")
