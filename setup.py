@@ -2,6 +2,8 @@
 
 from setuptools import find_packages, setup
 
+# launch_scripts/ and bags/ are used from the source checkout (``make`` installs it editable):
+# ``$(find hrc_bridge)`` in launch files resolves to the checkout.
 setup(
     name="hrc_bridge",
     version="0.1.0",
@@ -18,8 +20,6 @@ setup(
             "msg/definitions/*/msg/*.msg",
             "msg/definitions/*/srv/*.srv",
             "planner/tasks/*.json",
-            "baxter/assets/*",
-            "launch_scripts/*.launch",
         ],
     },
     install_requires=[
