@@ -105,7 +105,7 @@ def test_one_failed_hold_drops_p_h_and_stops_holds():
     for a in ("bring screwdriver", "bring screws", "bring joints", "bring leg"):
         s, _, _ = world.world_step(s, r.model.action_index(a), rs)
         r.update("none", action=a)
-    s, o, _ = world.world_step(s, r.model.action_index("hold H"), rs)
+    s, _, _ = world.world_step(s, r.model.action_index("hold H"), rs)
     r.update("fail", action="hold H")
     assert r.p_preference < 0.1
     steps = _episode(r, world, s, rs, 40)
