@@ -226,18 +226,10 @@ def slim_session(src: str | Path, dst: str | Path) -> int:
     return count
 
 
-def _override(text: str) -> tuple[str, Any]:
-    name, sep, value = text.partition("=")
-    if not sep or not name:
-        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
-    try:
-        return name, json.loads(value)
-    except json.JSONDecodeError:
-        return name, value
-
-
 def main(argv: list[str] | None = None) -> int:
     """``hrc-bridge regress BAG [--set NAME=VALUE ...] [--tolerance T] [--json]``."""
+    from hrc_bridge.planner.controller import parse_override
+
     parser = argparse.ArgumentParser(
         prog="hrc-bridge regress",
         description="Re-run the planner on a recorded session bag (recorded seed, parameters and "
@@ -248,7 +240,7 @@ def main(argv: list[str] | None = None) -> int:
         "--set",
         dest="overrides",
         action="append",
-        type=_override,
+        type=parse_override,
         default=[],
         metavar="NAME=VALUE",
         help="change a planner parameter (JSON value); repeatable",

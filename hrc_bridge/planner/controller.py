@@ -802,7 +802,8 @@ class SupportiveController:
 # CLI
 
 
-def _parse_override(text: str) -> tuple[str, Any]:
+def parse_override(text: str) -> tuple[str, Any]:
+    """``--set NAME=VALUE`` of the planner CLIs: VALUE as JSON when it parses, else as a string."""
     name, sep, value = text.partition("=")
     if not sep or not name:
         raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
@@ -830,7 +831,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--set",
         dest="overrides",
         action="append",
-        type=_parse_override,
+        type=parse_override,
         default=[],
         metavar="NAME=VALUE",
         help="override a planner parameter (JSON value); repeatable",
