@@ -2,8 +2,8 @@
 
 As ``rosbag filter in.bag out.bag EXPR``: ``topic`` is the topic name, ``m`` the decoded message
 and ``t`` its bag time (``hrc_bridge.msg.Time``); ``--print EXPR`` prints an expression for each
-message. Messages are written raw, in time order as rosbag's filter does, with their connection
-headers unchanged. Messages are decoded only if the expressions use ``m``.
+message. Messages are written raw (by :func:`rewrite.copy_bag`), in time order as rosbag's filter
+does, with their connection headers unchanged. Messages are decoded only if the expressions use ``m``.
 """
 
 from __future__ import annotations
@@ -15,10 +15,9 @@ from pathlib import Path
 from typing import Any
 
 from .decode import Decoder
-from .progress import progress
 from .reader import Connection, Reader
 from .records import BagError
-from .writer import Writer
+from .rewrite import copy_bag
 
 
 def compile_expression(expr: str) -> tuple[Callable[[str, Any, Any], Any], bool]:
@@ -47,41 +46,26 @@ def filter_bag(
     keep, needs_m = compile_expression(expr)
     show, show_m = compile_expression(print_expr) if print_expr else (None, False)
     decoder = Decoder()
-    kept = total = 0
-    mapping: dict[int, Connection] = {}
+    total = 0
+
+    def select(conn: Connection, stamp: int, data: bytes) -> bool:
+        nonlocal total
+        total += 1
+        m = decoder.decode(conn, data) if needs_m or show_m else None
+        t = Time(stamp // 1_000_000_000, stamp % 1_000_000_000)
+        try:
+            if show is not None:
+                print(show(conn.topic, m, t))
+            return bool(keep(conn.topic, m, t))
+        except Exception as exc:
+            raise BagError(
+                f"expression failed on {conn.topic} at {t.to_sec():.9f}: {type(exc).__name__}: {exc}"
+            ) from None
+
     with Reader(src) as reader:
         if Path(dst).resolve() == Path(src).resolve():
             raise BagError(f"{dst}: output must differ from the input")
-        compression = reader.chunks[0].compression if reader.chunks else "none"
-        with Writer(dst, compression=compression, overwrite=overwrite) as writer:
-            bar = progress(reader.message_count, "filtering")
-            for conn, stamp, data in reader.messages():
-                bar.update(1)
-                total += 1
-                m = decoder.decode(conn, data) if needs_m or show_m else None
-                t = Time(stamp // 1_000_000_000, stamp % 1_000_000_000)
-                try:
-                    if show is not None:
-                        print(show(conn.topic, m, t))
-                    ok = keep(conn.topic, m, t)
-                except Exception as exc:
-                    raise BagError(
-                        f"expression failed on {conn.topic} at {t.to_sec():.9f}: {type(exc).__name__}: {exc}"
-                    ) from None
-                if not ok:
-                    continue
-                out = mapping.get(conn.id)
-                if out is None:
-                    out = mapping[conn.id] = writer.add_connection(
-                        conn.topic,
-                        conn.type,
-                        md5sum=conn.md5sum,
-                        definition=conn.definition,
-                        header=conn.header or None,
-                    )
-                writer.write(out, stamp, data)
-                kept += 1
-            bar.close()
+        kept = copy_bag(reader, dst, select=select, overwrite=overwrite, desc="filtering", order="time")
     return kept, total
 
 

@@ -30,10 +30,12 @@ def copy_bag(
     chunk_threshold: int = DEFAULT_CHUNK,
     overwrite: bool = False,
     desc: str = "copying",
+    order: str = "file",
 ) -> int:
     """Write the selected messages of an open ``reader`` to ``out``; returns how many were written.
 
-    ``compression`` None keeps the source's (that of its first chunk).
+    ``compression`` None keeps the source's (that of its first chunk). ``order`` is the reader's:
+    ``"file"`` (compress, reindex) or ``"time"`` (filter, as rosbag's).
     """
     out = Path(out)
     if compression is None:
@@ -54,7 +56,7 @@ def copy_bag(
     try:
         with Writer(tmp, compression=compression, chunk_threshold=chunk_threshold) as writer:
             bar = progress(reader.message_count, desc)
-            for conn, stamp, data in reader.messages(order="file"):
+            for conn, stamp, data in reader.messages(order=order):
                 bar.update(1)
                 if select is not None and not select(conn, stamp, data):
                     continue
