@@ -18,6 +18,7 @@ import json
 import math
 import multiprocessing
 import os
+import signal
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -137,6 +138,17 @@ def _worker_episode(args: tuple[int, int]) -> dict[str, Any]:
     return asdict(run_episode(_WORKER["job"], episode, _WORKER["planner"], episode_seed))
 
 
+def _default_signals() -> None:
+    """Pool workers die on SIGTERM (``Pool.terminate``) even when the parent installed handlers.
+
+    A forked worker inherits the parent's Python signal handlers; a process that ran a node (its
+    SIGTERM handler only requests shutdown) would otherwise leave workers that survive terminate()
+    and a pool that never exits.
+    """
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def run_job(job: Job, episodes: int, jobs: int = 0, episode_seed: int = EPISODE_SEED,
             progress: Callable[[int], None] | None = None) -> dict[str, Any]:
     """All episodes of one cell, spread over ``jobs`` processes (0: one per CPU)."""
@@ -161,7 +173,7 @@ def run_job(job: Job, episodes: int, jobs: int = 0, episode_seed: int = EPISODE_
     else:
         _WORKER.update(job=job, planner=planner)  # inherited by the forked workers
         ctx = multiprocessing.get_context("fork")
-        with ctx.Pool(n_proc) as pool:
+        with ctx.Pool(n_proc, initializer=_default_signals) as pool:
             for res in pool.imap_unordered(_worker_episode, args):
                 results.append(res)
                 if progress:
