@@ -50,7 +50,7 @@ def _load(target: str) -> Callable[[list[str]], int | None]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``hrc-bridge``; returns the process exit code."""
+    """Run ``hrc-bridge`` as a process: returns the exit code, or exits (see ``_finish``)."""
     args = list(sys.argv[1:] if argv is None else argv)
     if not args or args[0] in {"-h", "--help", "help"}:
         sys.stdout.write(_usage())
@@ -70,13 +70,35 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"hrc-bridge {name}: not available: {exc}", file=sys.stderr)
         return 2
     try:
-        return int(func(rest) or 0)
+        code = int(func(rest) or 0)
     except KeyboardInterrupt:
-        return 130
+        code = 130
     except BrokenPipeError:
-        return 0
+        code = 0
     except Exception as exc:  # the last line of defence: one line, never a traceback
         if os.environ.get("HRC_BRIDGE_DEBUG"):
             raise
         print(f"hrc-bridge {name}: error: {exc}", file=sys.stderr)
-        return 1
+        code = 1
+    return _finish(code)
+
+
+def _finish(code: int) -> int:
+    """Exit a process that used the transport without interpreter finalisation.
+
+    Finalising the interpreter while Zenoh's native threads are parked in receive calls sometimes
+    aborts the process ("FATAL: exception not rethrown", exit -6) after all its work is done, so a
+    clean run would report a crash. The atexit handlers (node shutdown hooks, closing the session,
+    which sends what is queued) run as usual; only the finalisation is skipped.
+    """
+    if "hrc_bridge.transport.session" not in sys.modules:
+        return code
+    import atexit
+
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os._exit(code)

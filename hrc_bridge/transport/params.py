@@ -15,16 +15,20 @@ from __future__ import annotations
 import copy
 import json
 import threading
+import time
 from typing import Any
 
 import zenoh
 
 from hrc_bridge.transport import keys, names
 from hrc_bridge.transport.exceptions import ROSException
-from hrc_bridge.transport.session import direct
+from hrc_bridge.transport.session import direct, joined_at
 
 OPS = ("get", "set", "has", "delete", "search", "names")
 DEFAULT_TIMEOUT = 5.0
+#: A process that joined less than this long ago may not see the server's queryable yet (routes
+#: through routers take longer than a direct peer link): an unanswered request is retried until then.
+DISCOVERY_WINDOW = 1.0
 
 
 def _split(key: str) -> list[str]:
@@ -176,13 +180,24 @@ class ParamClient:
         self._session = session
         self.timeout = timeout
 
-    def request(self, op: str, key: str = "/", **fields: Any) -> Any:
-        """Send one request; ``KeyError`` for a missing key, ``ROSException`` for no server/errors."""
+    def request(self, op: str, key: str = "/", *, wait: bool = True, **fields: Any) -> Any:
+        """Send one request; ``KeyError`` for a missing key, ``ROSException`` for no server/errors.
+
+        With ``wait``, a request nobody answers within ``DISCOVERY_WINDOW`` s of the session opening
+        is retried until then.
+        """
         try:
             payload = json.dumps({"key": key, **fields})
         except (TypeError, ValueError) as exc:
             raise ROSException(f"parameter [{key}]: value cannot be stored: {exc}") from None
-        replies = self._session.get(keys.param_key(op), payload=payload.encode(), timeout=self.timeout)
+        while True:
+            replies = list(
+                self._session.get(keys.param_key(op), payload=payload.encode(), timeout=self.timeout)
+            )
+            joined = joined_at(self._session)
+            if replies or not wait or joined is None or time.monotonic() - joined > DISCOVERY_WINDOW:
+                break
+            time.sleep(0.05)
         for reply in replies:
             if reply.ok is None:
                 err = reply.err.payload.to_bytes().decode(errors="replace") if reply.err else "error"
@@ -202,7 +217,7 @@ class ParamClient:
 
     def available(self) -> bool:
         try:
-            self.request("has", "/")
+            self.request("has", "/", wait=False)
         except ROSException:
             return False
         return True

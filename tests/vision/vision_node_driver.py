@@ -89,7 +89,9 @@ def aruco(bad: bool) -> dict:
         img = scene.render(T)
     out: dict = {"truth": truth[:3, 3].tolist(), "truth_R": truth[:3, :3].tolist()}
     if bad:
-        # images before any camera_info, of a wrong size, of an unsupported encoding
+        # images before any camera_info, of a wrong size, of an unsupported encoding; first wait
+        # for the node's image subscription, or a slow start would swallow the bad images unseen
+        _until(lambda: rig.image.get_num_connections() > 0, lambda: None)
         for _ in range(5):
             rig.send(T, img, info=False)
             time.sleep(0.1)
