@@ -119,8 +119,12 @@ def test_action_topics_status_rate_and_exec_client(cli, ros_graph):
                            lambda m: stamps.append(time.monotonic()))
     client = cli.exec_script("countdown_client.py", package_path=True)
     assert client.wait(40) == 0, client.stderr()
-    assert client.stdout().splitlines() == ["state SUCCEEDED final 0 feedback [3, 2, 1]",
-                                            "state PREEMPTED outcome preempted"]
+    lines = client.stdout().splitlines()
+    # as in ROS, feedback published the instant a goal starts may precede the client's feedback
+    # connection: the first value may be missing, the rest must arrive in order
+    assert lines[0] in ("state SUCCEEDED final 0 feedback [3, 2, 1]",
+                        "state SUCCEEDED final 0 feedback [2, 1]")
+    assert lines[1:] == ["state PREEMPTED outcome preempted"]
     # the five topics, with actionlib's types and the server/client roles
     pubs = {(t.name, t.type) for t in graph.topics(definitions=False) if t.node == "/countdown_server"}
     subs = {(t.name, t.type) for t in graph.subscriptions() if t.node == "/countdown_server"}
