@@ -54,56 +54,33 @@ class RobotNode:
         self._time_cond = threading.Condition()
         pub = rospy.Publisher
         M = _msg
-        self.pub_state = {
-            a: pub(
-                f"{ROOT}/{a}/state", M("human_robot_collaboration_msgs/ArmState"), latch=True, queue_size=3
-            )
-            for a in ARMS
-        }
+
+        def per_arm(topic: str, type_name: str, queue_size: int = 1, **kw: Any) -> dict[str, Any]:
+            """One publisher per arm; ``topic`` has ``{a}`` where the arm's name goes."""
+            return {a: pub(topic.format(a=a), M(type_name), queue_size=queue_size, **kw) for a in ARMS}
+
+        self.pub_state = per_arm(
+            f"{ROOT}/{{a}}/state", "human_robot_collaboration_msgs/ArmState", latch=True, queue_size=3
+        )
         self.pub_clock = pub("/clock", M("rosgraph_msgs/Clock"), queue_size=1)
         self.pub_joints = pub("/robot/joint_states", M("sensor_msgs/JointState"), queue_size=1)
-        self.pub_endpoint = {
-            a: pub(f"/robot/limb/{a}/endpoint_state", M("baxter_core_msgs/EndpointState"), queue_size=1)
-            for a in ARMS
-        }
-        self.pub_command = {
-            a: pub(f"/robot/limb/{a}/joint_command", M("baxter_core_msgs/JointCommand"), queue_size=1)
-            for a in ARMS
-        }
-        self.pub_cd = {
-            a: pub(
-                f"/robot/limb/{a}/collision_detection_state",
-                M("baxter_core_msgs/CollisionDetectionState"),
-                queue_size=1,
-            )
-            for a in ARMS
-        }
-        self.pub_range = {
-            a: pub(f"/robot/range/{a}_hand_range/state", M("sensor_msgs/Range"), queue_size=1) for a in ARMS
-        }
-        self.pub_ee_state = {
-            a: pub(
-                f"/robot/end_effector/{a}_gripper/state", M("baxter_core_msgs/EndEffectorState"), queue_size=1
-            )
-            for a in ARMS
-        }
-        self.pub_ee_props = {
-            a: pub(
-                f"/robot/end_effector/{a}_gripper/properties",
-                M("baxter_core_msgs/EndEffectorProperties"),
-                latch=True,
-                queue_size=1,
-            )
-            for a in ARMS
-        }
-        self.pub_ee_cmd = {
-            a: pub(
-                f"/robot/end_effector/{a}_gripper/command",
-                M("baxter_core_msgs/EndEffectorCommand"),
-                queue_size=10,
-            )
-            for a in ARMS
-        }
+        self.pub_endpoint = per_arm("/robot/limb/{a}/endpoint_state", "baxter_core_msgs/EndpointState")
+        self.pub_command = per_arm("/robot/limb/{a}/joint_command", "baxter_core_msgs/JointCommand")
+        self.pub_cd = per_arm(
+            "/robot/limb/{a}/collision_detection_state", "baxter_core_msgs/CollisionDetectionState"
+        )
+        self.pub_range = per_arm("/robot/range/{a}_hand_range/state", "sensor_msgs/Range")
+        self.pub_ee_state = per_arm(
+            "/robot/end_effector/{a}_gripper/state", "baxter_core_msgs/EndEffectorState"
+        )
+        self.pub_ee_props = per_arm(
+            "/robot/end_effector/{a}_gripper/properties",
+            "baxter_core_msgs/EndEffectorProperties",
+            latch=True,
+        )
+        self.pub_ee_cmd = per_arm(
+            "/robot/end_effector/{a}_gripper/command", "baxter_core_msgs/EndEffectorCommand", queue_size=10
+        )
         self.pub_button = {
             (a, b): pub(
                 f"/robot/digital_io/{a}_{b}_button/state", M("baxter_core_msgs/DigitalIOState"), queue_size=10
@@ -111,17 +88,10 @@ class RobotNode:
             for a in ARMS
             for b in ("upper", "lower")
         }
-        self.pub_image = {
-            a: pub(f"/cameras/{a}_hand_camera/image", M("sensor_msgs/Image"), queue_size=1) for a in ARMS
-        }
-        self.pub_info = {
-            a: pub(f"/cameras/{a}_hand_camera/camera_info", M("sensor_msgs/CameraInfo"), queue_size=1)
-            for a in ARMS
-        }
+        self.pub_image = per_arm("/cameras/{a}_hand_camera/image", "sensor_msgs/Image")
+        self.pub_info = per_arm("/cameras/{a}_hand_camera/camera_info", "sensor_msgs/CameraInfo")
         self.pub_tf = pub("/tf", M("tf2_msgs/TFMessage"), queue_size=10)
-        self.pub_wait = {
-            a: pub(f"/sim/{a}/waiting", M("std_msgs/String"), latch=True, queue_size=3) for a in ARMS
-        }
+        self.pub_wait = per_arm("/sim/{a}/waiting", "std_msgs/String", latch=True, queue_size=3)
         self.pub_objects = pub("/sim/objects", M("std_msgs/String"), latch=True, queue_size=1)
         self.pub_xdisplay = pub("/robot/xdisplay", M("sensor_msgs/Image"), latch=True, queue_size=1)
         self.pub_speech = pub("/svox_tts/speech_output", M("std_msgs/String"), queue_size=10)
