@@ -13,6 +13,10 @@ spec's figures for the original code and against the faithful mode measured here
    multitask ``sequence`` model: CPU s per decision (spec 5.8-7.3 s).
 4. Default mode: CPU ms per decision on the live task (goal < 50 ms) and at the settings that
    give the paper-quality returns on the multitask tasks (goal < 100 ms), with those returns.
+5. What is possible on ``sequence`` (not a speed figure): the exact optimum of the model
+   (:mod:`hrc_bridge.planner.exact`), its optimal policy and *repeat* on the evaluation's 100
+   episodes, and *repeat*'s expected return; the original POMCP's 328.5 (2 episodes) is above the
+   optimum.
 """
 
 from __future__ import annotations
@@ -24,7 +28,7 @@ import time
 import numpy as np
 
 from hrc_bridge.planner import evaluation as ev
-from hrc_bridge.planner import htm, pomcp
+from hrc_bridge.planner import exact, htm, policies, pomcp
 from hrc_bridge.planner import supportive as sp
 
 SPEC = {"raw_calls_per_cpu_s": 73150.0, "live_sims_per_cpu_s": 107.0, "live_ms_per_decision": 186.8,
@@ -114,6 +118,40 @@ def default_paper(episodes: int) -> list[dict[str, float]]:
         out.append({"task": job.task, "episodes": episodes, "mean_return": res["mean"],
                     "ms_per_decision": res["decision_cpu_ms_mean"], "ms_p90": res["decision_cpu_ms_p90"]})
     return out
+
+
+def _scripted_returns(m: sp.SupportivePOMDP, make, episodes: int, seed0: int) -> list[float]:
+    out = []
+    for ep in range(episodes):
+        rs = np.random.RandomState(seed0 + ep)
+        pol = make(rs)
+        pol.reset()
+        s, total = m.world_start(rs), 0.0
+        for _ in range(200):
+            a = pol.get_action()
+            s, o, r = m.world_step(s, a, rs)
+            total += r
+            pol.step(o)
+            if m.is_final(s):
+                break
+        out.append(total)
+    return out
+
+
+def sequence_bound(expected_episodes: int) -> dict[str, float]:
+    m = sp.SupportivePOMDP(htm.load_task("sequence"), sp.multitask_params("sequence"))
+    t0 = time.process_time()
+    sol = exact.solve_chain(m)
+    solve_s = time.process_time() - t0
+    opt = _scripted_returns(m, lambda rs: sol.policy, 100, ev.EPISODE_SEED)
+    rep = _scripted_returns(m, lambda rs: policies.repeat(m, rs), 100, ev.EPISODE_SEED)
+    rep_exp = _scripted_returns(m, lambda rs: policies.repeat(m, rs), expected_episodes, 1)
+    sem = float(np.std(opt, ddof=1) / np.sqrt(len(opt)))
+    return {"optimum": sol.value, "solve_s": solve_s, "optimal_100": float(np.mean(opt)),
+            "optimal_100_sem": sem,
+            "repeat_100": float(np.mean(rep)), "repeat_expected": float(np.mean(rep_exp)),
+            "repeat_expected_sem": float(np.std(rep_exp, ddof=1) / np.sqrt(len(rep_exp))),
+            "expected_episodes": expected_episodes}
 
 
 def main(argv: list[str]) -> int:
