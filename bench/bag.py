@@ -6,8 +6,9 @@
 Read: a 100,000-message bag (baxter_core_msgs/EndpointState, 168 B) and a 300-image bag
 (640x400 rgb8), warm cache, best of 3; hrc_bridge raw iteration vs ``rosbags.rosbag1.Reader``
 iteration vs Debian's ``rosbag.Bag.read_messages(raw=True)`` (subprocess ``/usr/bin/python3``), and
-decoded messages vs rosbags + ``deserialize_ros1`` vs Debian's decoded ``read_messages``.
-Goals: >= 0.8x rosbags, >= 2x Debian.
+decoded messages vs rosbags + ``deserialize_ros1`` vs Debian's decoded ``read_messages``. Every
+reader touches every message alike (its length and one byte of its data; ``msg.data`` when
+decoded) and the checksums must agree. Goals: >= 0.8x rosbags, >= 2x Debian.
 
 Play: ``bag play --immediate`` of 100,000 small messages (goal 50,000 msgs/s), and the lateness of
 each publication against the bag's schedule at rate 1 (goal p99 < 2 ms).
@@ -58,29 +59,43 @@ def make_bags(folder: Path) -> tuple[Path, Path]:
     return small, images
 
 
-def best(fn, repeat: int = 3) -> float:
+def best(fn, repeat: int = 3) -> tuple[float, object]:
+    """Best time of ``repeat`` runs, and what the last run returned."""
     times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
-        fn()
+        result = fn()
         times.append(time.perf_counter() - t0)
-    return min(times)
+    return min(times), result
+
+
+# Every reader touches each message the same way: its length plus one byte from the middle of its
+# data (of ``msg.data`` for decoded images, whose pixels are the payload), so a reader that hands out
+# views is not credited for data it never looked at; the sums must agree between readers.
+def touch_raw(data) -> int:
+    return len(data) + int(data[len(data) // 2])
+
+
+def touch_msg(msg) -> int:
+    data = getattr(msg, "data", None)
+    if data is None:  # EndpointState: the header is what every consumer reads first
+        return msg.header.seq
+    return len(data) + int(data[len(data) // 2])
 
 
 def read_ours(path: Path, decode: bool) -> int:
     from hrc_bridge.bag import Decoder, Reader
 
-    n = 0
+    acc = 0
     with Reader(path) as r:
         if decode:
             dec = Decoder()
             for conn, _, data in r.messages():
-                dec.decode(conn, data)
-                n += 1
+                acc += touch_msg(dec.decode(conn, data))
         else:
-            for _ in r.messages():
-                n += 1
-    return n
+            for _, _, data in r.messages():
+                acc += touch_raw(data)
+    return acc
 
 
 def read_rosbags(path: Path, decode: bool) -> int:
@@ -89,28 +104,37 @@ def read_rosbags(path: Path, decode: bool) -> int:
     from hrc_bridge.msg import typestore
 
     ts = typestore()
-    n = 0
+    acc = 0
     with Reader(path) as r:
         for conn, _, data in r.messages():
             if decode:
-                ts.deserialize_ros1(data, conn.msgtype)
-            n += 1
-    return n
+                acc += touch_msg(ts.deserialize_ros1(data, conn.msgtype))
+            else:
+                acc += touch_raw(data)
+    return acc
 
 
 _DEBIAN_READ = r"""
 import json, sys, time, rosbag
+def touch_raw(data):
+    return len(data) + int(data[len(data) // 2])
+def touch_msg(msg):
+    data = getattr(msg, "data", None)
+    if data is None:
+        return msg.header.seq
+    return len(data) + int(data[len(data) // 2])
 path = sys.argv[1]
 out = {}
 for decode in (False, True):
     best = 1e9
     for _ in range(3):
-        t0 = time.perf_counter(); n = 0
+        t0 = time.perf_counter(); acc = 0
         with rosbag.Bag(path) as b:
-            for _ in b.read_messages(raw=not decode):
-                n += 1
+            for _, m, _ in b.read_messages(raw=not decode):
+                acc += touch_msg(m) if decode else touch_raw(m[1])
         best = min(best, time.perf_counter() - t0)
     out["decoded" if decode else "raw"] = best
+    out["sum_decoded" if decode else "sum_raw"] = acc
 print(json.dumps(out))
 """
 
@@ -141,8 +165,11 @@ def bench_read(folder: Path) -> None:
         deb = read_debian(path)
         for decode in (False, True):
             kind = "decoded" if decode else "raw"
-            ours = best(lambda p=path, d=decode: read_ours(p, d))
-            rb = best(lambda p=path, d=decode: read_rosbags(p, d))
+            ours, sum_ours = best(lambda p=path, d=decode: read_ours(p, d))
+            rb, sum_rb = best(lambda p=path, d=decode: read_rosbags(p, d))
+            sums = {sum_ours, sum_rb} | ({deb[f"sum_{kind}"]} if deb else set())
+            if len(sums) != 1:
+                raise SystemExit(f"readers disagree on {name} {kind}: checksums {sums}")
             line = (
                 f"read {name:<20} {kind:<8} hrc_bridge {count / ours:>10,.0f} msg/s   "
                 f"rosbags {count / rb:>10,.0f} msg/s   ratio {rb / ours:5.2f}x (goal >= 0.8)"

@@ -139,7 +139,8 @@ class Bag:
         ):
             t = Time(stamp // 1_000_000_000, stamp % 1_000_000_000)
             if raw:
-                msg: Any = (conn.type, data, conn.md5sum, stamp, self._pytype(conn))
+                # bytes, as rosbag hands out (the Reader gives views of big messages)
+                msg: Any = (conn.type, bytes(data), conn.md5sum, stamp, self._pytype(conn))
             else:
                 msg = self._decoder.decode(conn, data)
             if return_connection_header:

@@ -8,7 +8,14 @@ connection, nanosecond stamp and raw bytes) and adds what users of real bags nee
 * ``recover=True`` reads unindexed (``.active``) and damaged bags by scanning the chunks, keeping
   every chunk that is intact and listing what was lost in ``problems``;
 * every length is checked against the file before it is used, so bad input is a one-line
-  :class:`BagError` naming the file, never a crash, hang or huge allocation.
+  :class:`BagError` naming the file, never a crash, hang or huge allocation;
+* zero-copy reads of big messages: the file is memory-mapped, so the data of an uncompressed
+  chunk is never read into a buffer first, and messages of :data:`VIEW_BYTES` or more (images,
+  point clouds) come out as read-only ``memoryview`` slices of the mapping or of the decompressed
+  chunk instead of copies (``bytes(data)`` makes one; smaller messages are ``bytes``). A view stays
+  valid after the reader is closed (the mapping lives as long as its last view). As with any
+  memory-mapped file, truncating the bag while it is being read is not supported (the OS then
+  faults on the lost pages); bags are replaced by rename, never truncated, by every tool here.
 
 Read order: ``order="time"`` (default) yields messages sorted by stamp over the whole bag, ties in
 file order -- the order of the C++ ``rosbag play`` and of rosbags. (Python ``rosbag`` heap-merges
@@ -19,6 +26,7 @@ keep a bag's layout.
 
 from __future__ import annotations
 
+import mmap
 import os
 import re
 import struct
@@ -48,8 +56,8 @@ from .records import (
 
 _IDX = struct.Struct("<IIi")  # sec, nsec, offset (offset is < 2**31 for any chunk we accept)
 _HDR_FIRST = 4096 + 13  # first record after the padded bag header in files we write
-# mean message size from which uncompressed chunks are read message by message (pread)
-_DIRECT = 64 * 1024
+# messages of at least this many bytes are handed out as memoryviews, not copied
+VIEW_BYTES = 64 * 1024
 _CACHE_CHUNKS = 8  # decompressed chunks kept for time-ordered reads
 _CACHE_BYTES = 64 << 20
 
@@ -131,6 +139,7 @@ class Reader:
         self.problems: list[str] = []
         self._by_id: dict[int, Connection] = {}
         self._f: Any = None
+        self._map: mmap.mmap | None = None  # the whole file, read-only (None: plain reads)
         # decompressed chunks, most recent last: time order over overlapping chunks (stamps going
         # backwards, interleaved publishers) revisits a few chunks, which must not be re-read each time
         self._cache: OrderedDict[int, bytes] = OrderedDict()
@@ -160,6 +169,12 @@ class Reader:
             raise
 
     def close(self) -> None:
+        if self._map is not None:
+            try:
+                self._map.close()
+            except BufferError:  # message views are still held: the mapping goes with the last one
+                pass
+            self._map = None
         if self._f is not None:
             self._f.close()
             self._f = None
@@ -173,6 +188,10 @@ class Reader:
         self.size = os.fstat(f.fileno()).st_size
         if self.size == 0:
             raise self._err("file is empty, not a bag")
+        try:
+            self._map = mmap.mmap(f.fileno(), self.size, access=mmap.ACCESS_READ)
+        except (OSError, ValueError):  # not mappable (a special file, some FUSE mounts): plain reads
+            self._map = None
         magic = f.read(13)
         if magic != MAGIC:
             m = re.match(rb"#ROSBAG V(\d+)\.(\d+)", magic)
@@ -499,50 +518,27 @@ class Reader:
         chunk = self.chunks[n]
         if self._f is None:
             raise self._err("bag is closed")
-        self._f.seek(chunk.data_pos)
-        data = self._f.read(chunk.data_len)
+        data: Any
+        if self._map is not None:  # decompress straight from the mapping: no read buffer
+            data = memoryview(self._map)[chunk.data_pos : chunk.data_pos + chunk.data_len]
+        else:
+            self._f.seek(chunk.data_pos)
+            data = self._f.read(chunk.data_len)
         try:
             if len(data) != chunk.data_len:
                 raise RecordError("cut off")
             raw = decompress(chunk.compression, data, chunk.size)
         except RecordError as exc:
             raise self._err(f"chunk at offset {chunk.pos} is corrupt: {exc}") from None
+        finally:
+            if isinstance(data, memoryview):
+                data.release()
         self._cache[n] = raw
         while len(self._cache) > _CACHE_CHUNKS or (
             len(self._cache) > 1 and sum(map(len, self._cache.values())) > _CACHE_BYTES
         ):
             self._cache.popitem(last=False)
         return raw
-
-    def _direct_message(self, chunk: ChunkInfo, off: int) -> bytes:
-        """The data of the message record at ``off`` of an uncompressed chunk, read with pread."""
-        if self._f is None:
-            raise self._err("bag is closed")
-        fd = self._f.fileno()
-        while True:
-            head = os.pread(fd, min(4096, max(0, chunk.size - off)), chunk.data_pos + off)
-            if len(head) < 8:
-                raise self._err(f"chunk at offset {chunk.pos}: message record at {off} is cut off")
-            (hlen,) = U32.unpack_from(head, 0)
-            if hlen + 8 > len(head):
-                if hlen + 8 > chunk.size - off:
-                    raise self._err(f"chunk at offset {chunk.pos}: message record at {off} overruns it")
-                head = os.pread(fd, hlen + 8, chunk.data_pos + off)
-            (dlen,) = U32.unpack_from(head, 4 + hlen)
-            if off + 8 + hlen + dlen > chunk.size:
-                raise self._err(f"chunk at offset {chunk.pos}: message record at {off} overruns it")
-            if head.find(b"op=\x02", 4, 4 + hlen) >= 0:
-                break
-            if head.find(b"op=\x07", 4, 4 + hlen) < 0:
-                raise self._err(f"chunk at offset {chunk.pos}: index points at {off}, not a message")
-            off += 8 + hlen + dlen
-        start = 8 + hlen
-        if start + dlen <= len(head):
-            return head[start : start + dlen]
-        data = os.pread(fd, dlen, chunk.data_pos + off + start)
-        if len(data) != dlen:
-            raise self._err(f"chunk at offset {chunk.pos}: message at {off} is cut off")
-        return data
 
     def messages(
         self,
@@ -552,8 +548,11 @@ class Reader:
         *,
         topics: Iterable[str] | None = None,
         order: str = "time",
-    ) -> Iterator[tuple[Connection, int, bytes]]:
-        """Yield (connection, stamp in ns, raw message bytes) in ``[start, stop)``.
+    ) -> Iterator[tuple[Connection, int, bytes | memoryview]]:
+        """Yield (connection, stamp in ns, raw message data) in ``[start, stop)``.
+
+        The data is ``bytes``, or a read-only ``memoryview`` for messages of :data:`VIEW_BYTES`
+        or more (no copy of an image is made; see the module docstring).
 
         A chunk that turns out corrupt raises BagError, or with ``recover`` is skipped and noted
         in ``problems``.
@@ -561,48 +560,61 @@ class Reader:
         by_id = self._by_id
         unpack = U32.unpack_from
         bad: set[int] = set()
-        current, raw, size, direct = -1, b"", 0, False
+        current = -1
+        buf: Any = b""  # the chunk's bytes, or the file's mapping for an uncompressed chunk
+        view = memoryview(b"")
+        base = end = 0  # where the chunk's data lies in ``buf``
         for t, n, off, cid in self.entries(connections, topics, start, stop, order):
             if n != current:
                 if n in bad:
                     continue
-                chunk = self.chunks[n]
-                # uncompressed chunks of big messages (images): read each message straight from the
-                # file, one copy, instead of the whole chunk and then a slice of it
-                direct = chunk.compression == "none" and chunk.size >= _DIRECT * max(1, len(chunk.entries))
-                if direct:
-                    current = n
-                    yield by_id[cid], t, self._direct_message(chunk, off)
-                    continue
                 try:
-                    raw = self._chunk_data(n)
+                    buf, base = self._chunk_buffer(n)
                 except BagError as exc:
                     if not self.recover:
                         raise
                     self.problems.append(str(exc).removeprefix(f"{self.path}: "))
                     bad.add(n)
                     continue
-                current, size = n, len(raw)
-            if direct:
-                yield by_id[cid], t, self._direct_message(self.chunks[n], off)
-                continue
+                current, end, view = n, base + self.chunks[n].size, memoryview(buf)
+            pos = base + off
             while True:
                 # message data record: header length, header (op=0x02), data length, data
                 try:
-                    (hlen,) = unpack(raw, off)
-                    hend = off + 4 + hlen
-                    (dlen,) = unpack(raw, hend)
+                    if pos < base:
+                        raise struct.error
+                    (hlen,) = unpack(buf, pos)
+                    hend = pos + 4 + hlen
+                    (dlen,) = unpack(buf, hend)
                 except struct.error:
-                    hend, dlen = size, size
-                if hend + 4 + dlen > size:
+                    hend, dlen = end, end
+                if hend + 4 + dlen > end:
                     raise self._err(
-                        f"chunk at offset {self.chunks[n].pos}: message record at {off} overruns it"
+                        f"chunk at offset {self.chunks[n].pos}: message record at {pos - base} overruns it"
                     )
-                if raw.find(b"op=\x02", off + 4, hend) >= 0:
+                if buf.find(b"op=\x02", pos + 4, hend) >= 0:
                     break
-                if raw.find(b"op=\x07", off + 4, hend) < 0:
+                if buf.find(b"op=\x07", pos + 4, hend) < 0:
                     raise self._err(
-                        f"chunk at offset {self.chunks[n].pos}: index points at {off}, not a message"
+                        f"chunk at offset {self.chunks[n].pos}: index points at {pos - base}, not a message"
                     )
-                off = hend + 4 + dlen  # a connection record just before the message
-            yield by_id[cid], t, raw[hend + 4 : hend + 4 + dlen]
+                pos = hend + 4 + dlen  # a connection record just before the message
+            dpos = hend + 4
+            if dlen >= VIEW_BYTES:
+                yield by_id[cid], t, view[dpos : dpos + dlen]
+            else:
+                yield by_id[cid], t, buf[dpos : dpos + dlen]
+
+    def _chunk_buffer(self, n: int) -> tuple[Any, int]:
+        """(buffer, offset of the chunk's data in it): the file mapping for an uncompressed chunk."""
+        chunk = self.chunks[n]
+        if self._f is None:
+            raise self._err("bag is closed")
+        if chunk.compression == "none" and self._map is not None:
+            if chunk.data_len != chunk.size or chunk.data_pos + chunk.data_len > len(self._map):
+                raise self._err(
+                    f"chunk at offset {chunk.pos} is corrupt: it holds {chunk.data_len} bytes of "
+                    f"{chunk.size} (file of {len(self._map)})"
+                )
+            return self._map, chunk.data_pos
+        return self._chunk_data(n), 0

@@ -118,6 +118,41 @@ def test_bag_empty_and_thousands_of_chunks(tmp_path):
         assert [int.from_bytes(d, "little") for _, _, d in r.messages()] == list(range(3000))
 
 
+@pytest.mark.parametrize("compression", ["none", "lz4", "bz2"])
+def test_bag_big_messages_are_zero_copy_views(tmp_path, compression):
+    from hrc_bridge.bag.reader import VIEW_BYTES
+
+    image = get_message_class("sensor_msgs/Image")
+    pixels = bytes(range(256)) * (VIEW_BYTES // 128)
+    path = tmp_path / "img.bag"
+    with Writer(path, compression=compression) as w:
+        cam = w.add_connection("/cam", "sensor_msgs/Image")
+        num = w.add_connection("/num", "std_msgs/Int32")
+        for i in range(3):
+            width = len(pixels) - i
+            img = image(height=1, width=width, encoding="mono8", step=width, data=pixels[i:])
+            w.write(cam, 10**9 + i, serialize(img))
+            w.write(num, 10**9 + i, i.to_bytes(4, "little"))
+    reader = Reader(path)
+    with reader:
+        got = list(reader.messages())
+    # read after close: the views keep their memory (mapping or decompressed chunk) alive
+    big = [d for c, _, d in got if c.topic == "/cam"]
+    small = [d for c, _, d in got if c.topic == "/num"]
+    assert all(isinstance(d, memoryview) and d.readonly for d in big)
+    assert all(isinstance(d, bytes) for d in small) and small == [i.to_bytes(4, "little") for i in range(3)]
+    from hrc_bridge.bag import Decoder
+
+    dec = Decoder()
+    for i, d in enumerate(big):
+        msg = dec.decode(reader.topics["/cam"].connections[0], d)
+        assert msg.data == pixels[i:] and msg.width == len(pixels) - i
+    # the rosbag-style API hands out bytes, as rosbag does
+    with Bag(path) as bag:
+        raws = [m.message[1] for m in bag.read_messages(topics=["/cam"], raw=True)]
+    assert all(type(d) is bytes for d in raws) and raws == [bytes(d) for d in big]
+
+
 def test_bag_info_cli(tmp_path):
     path = write_small_bag(tmp_path / "i.bag", "lz4")
     out = run_cli("info", str(path))
