@@ -121,18 +121,45 @@ class _Writer:
         return name
 
 
+def is_flat(spec: MsgSpec, class_of: Callable[[str], type[Message]]) -> bool:
+    """True when the serializer needs no loop: every array is bytes or a fixed-size primitive one."""
+    for f in spec.fields:
+        if f.array:
+            if f.base in _BYTE_TYPES or (f.base in PRIMITIVE_CODES and f.length is not None):
+                continue
+            return False
+        if not f.is_builtin and not is_flat(class_of(f.base)._spec, class_of):
+            return False
+    return True
+
+
 class _SerializeGen(_Writer):
-    """Writes ``_serialize(self) -> bytes`` as appends of packed groups and byte strings."""
+    """Writes ``_serialize(self) -> bytes`` from packed groups and byte strings.
+
+    A type without loops (most small messages: strings, scalars, ``uint8[]``) keeps every part in
+    a local and returns one ``b''.join`` of them (or the part itself); others append to a list.
+    Either way the payload bytes are copied once, into the result.
+    """
 
     def __init__(self, namespace: dict[str, Any], class_of: Callable[[str], type[Message]]) -> None:
         super().__init__(namespace, class_of)
         self.codes: list[str] = []
         self.args: list[str] = []
+        self.parts: list[str] | None = None  # the locals of a flat serializer, else None
+
+    def write(self, depth: int, expr: str) -> None:
+        """Emit one part of the output."""
+        if self.parts is None:
+            self.emit(depth, f"_w({expr})")
+            return
+        name = self.var("_p")
+        self.emit(depth, f"{name} = {expr}")
+        self.parts.append(name)
 
     def flush(self, depth: int) -> None:
         if self.codes:
             name = self.struct("".join(self.codes))
-            self.emit(depth, f"_w({name}.pack({', '.join(self.args)}))")
+            self.write(depth, f"{name}.pack({', '.join(self.args)})")
             self.codes, self.args = [], []
 
     def string(self, depth: int, expr: str, what: str) -> None:
@@ -142,7 +169,7 @@ class _SerializeGen(_Writer):
         self.codes.append("I")
         self.args.append("len(_x)")
         self.flush(depth)
-        self.emit(depth, "_w(_x)")
+        self.write(depth, "_x")
 
     def message(self, spec: MsgSpec, expr: str, depth: int) -> None:
         for f in spec.fields:
@@ -172,7 +199,7 @@ class _SerializeGen(_Writer):
             self.codes.append("I")
             self.args.append("len(_x)")
             self.flush(depth)
-            self.emit(depth, "_w(_x)")
+            self.write(depth, "_x")
             return
         if f.base in PRIMITIVE_CODES and f.length is not None:
             self.codes.append(f"{f.length}{PRIMITIVE_CODES[f.base]}")
@@ -204,15 +231,23 @@ class _SerializeGen(_Writer):
 
     def build(self, spec: MsgSpec) -> str:
         self.emit(0, "def _serialize(self):")
-        self.emit(1, "_parts = []")
-        self.emit(1, "_w = _parts.append")
+        if is_flat(spec, self.class_of):
+            self.parts = []
+        else:
+            self.emit(1, "_parts = []")
+            self.emit(1, "_w = _parts.append")
         self.emit(1, "try:")
         self.emit(2, "pass")
         self.message(spec, "self", 2)
         self.flush(2)
         self.emit(1, "except Exception as exc:")
         self.emit(2, "_fail(self, exc)")
-        self.emit(1, "return b''.join(_parts)")
+        if self.parts is None:
+            self.emit(1, "return b''.join(_parts)")
+        elif len(self.parts) <= 2:
+            self.emit(1, f"return {' + '.join(self.parts) or repr(b'')}")
+        else:
+            self.emit(1, f"return b''.join(({', '.join(self.parts)}))")
         return "\n".join(self.lines)
 
 

@@ -40,6 +40,7 @@ from hrc_bridge.transport.node import Node, get_node
 from hrc_bridge.transport.session import direct
 
 UNBOUNDED_QUEUE = 1 << 16
+_new = object.__new__
 
 
 @dataclass(frozen=True)
@@ -424,7 +425,11 @@ class Subscriber:
         self._closed = False
         self._deserialize = _msg.deserialize
         self._bad: set[str] = set()
-        self._receiver = _Receiver(self._node, self.name, self.type, self.md5sum, queue_size, self._handle)
+        #: the class whose generated reader the fast path runs (None: AnyMsg kinds, slow path only)
+        self._generated = (None if self._any or not isinstance(data_class, type)
+                           or issubclass(data_class, _msg.AnyMsg) else data_class)
+        handle = self._handle if self._generated is not None else self._handle_untyped
+        self._receiver = _Receiver(self._node, self.name, self.type, self.md5sum, queue_size, handle)
         self._announce()
         self._receiver.start()
 
@@ -469,7 +474,30 @@ class Subscriber:
                 "dropping connection", stacklevel=0)
 
     def _handle(self, sample: zenoh.Sample) -> None:
+        """One sample: deserialize, attach the connection header, run the callback.
+
+        The common case (a typed message that deserializes) is straight-line code: the generated
+        reader on a new instance, then the cached connection; bad input takes ``_handle_slow``
+        (AnyMsg subscribers always do, via ``_handle_untyped``).
+        """
         data = sample.payload.to_bytes()
+        cls = self._generated
+        try:
+            message = _new(cls)
+            if message._deserialize_into(data) != len(data):
+                raise ValueError
+        except Exception:  # a message that does not read cleanly: the slow path names the problem
+            self._handle_slow(sample, data)
+            return
+        rx = self._receiver
+        conn = rx._last_conn if rx.single else None
+        message._connection_header = (conn or rx.connection(sample, self.definition))[1]
+        self._dispatch(message)
+
+    def _handle_untyped(self, sample: zenoh.Sample) -> None:
+        self._handle_slow(sample, sample.payload.to_bytes())
+
+    def _handle_slow(self, sample: zenoh.Sample, data: bytes) -> None:
         if self._any:
             info, header = self._receiver.connection(sample, None)
             message = _msg.AnyMsg(data, info.type, info.md5sum, info.definition)
@@ -488,6 +516,9 @@ class Subscriber:
             message._connection_header = header
         except AttributeError:
             pass
+        self._dispatch(message)
+
+    def _dispatch(self, message: Any) -> None:
         cb = self.callback
         if cb is None:
             return
