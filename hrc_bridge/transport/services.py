@@ -198,6 +198,15 @@ class Service:
         return f"<Service {self.name} [{self.type}]>"
 
 
+def _declare_querier(session: zenoh.Session, key: str, timeout: float) -> zenoh.Querier:
+    """The proxy's Zenoh querier: declared once, reused by every call (a persistent connection).
+
+    No consolidation: a call takes the first reply as soon as it arrives, instead of Zenoh's
+    default for ``get`` holding replies back until the server's final message.
+    """
+    return session.declare_querier(key, timeout=timeout, consolidation=zenoh.ConsolidationMode.NONE)
+
+
 class ServiceProxy:
     """``rospy.ServiceProxy(name, service_class, persistent=False)``; call with a request or its fields.
 
@@ -214,7 +223,7 @@ class ServiceProxy:
         self.persistent = persistent
         self.timeout = float(timeout) if timeout is not None else default_timeout()
         self.key = keys.data_key(self.type, self.md5sum, self.name, "*")
-        self._querier = self._node.session.declare_querier(self.key, timeout=self.timeout)
+        self._querier = _declare_querier(self._node.session, self.key, self.timeout)
         self._closed = False
         self._node.add_follower(self)
 
@@ -226,7 +235,7 @@ class ServiceProxy:
             old_querier = self._querier
             self.resolved_name = self.name = new_name
             self.key = keys.data_key(self.type, self.md5sum, self.name, "*")
-            self._querier = node.session.declare_querier(self.key, timeout=self.timeout)
+            self._querier = _declare_querier(node.session, self.key, self.timeout)
         self._node = node
         node.add_follower(self)
         if old_querier is not None:
