@@ -11,7 +11,10 @@ reader touches every message alike (its length and one byte of its data; ``msg.d
 decoded) and the checksums must agree. Goals: >= 0.8x rosbags, >= 2x Debian.
 
 Play: ``bag play --immediate`` of 100,000 small messages (goal 50,000 msgs/s), and the lateness of
-each publication against the bag's schedule at rate 1 (goal p99 < 2 ms).
+each publication against the bag's schedule at rate 1 (goal p99 < 2 ms): when ``publish`` returned
+in the player, and when the message arrived at a subscriber in another process (both on the
+system-wide monotonic clock). Millisecond timing needs a quiet machine: the load average and nice
+value are printed beside it (``nice -n -5 python bench/bag.py --only play`` helps on a shared one).
 Record: ``bag record`` of 1 kHz small messages plus two 30 Hz 640x400 image streams for 10 s;
 nothing may be dropped.
 """
@@ -212,11 +215,40 @@ print(n[0], flush=True)
 """
 
 
-def _small_bag(path: Path, n: int, hz: float) -> Path:
+_ARRIVALS = r"""
+import json, sys, time
+from hrc_bridge import rospy
+from hrc_bridge.transport.topics import RawSubscriber
+rospy.init_node("arrivals", anonymous=True)
+expect = int(sys.argv[2])
+arrived = [None] * expect
+last = [time.perf_counter()]
+def cb(data, info):
+    now = time.perf_counter()  # CLOCK_MONOTONIC: the player's clock too
+    i = int.from_bytes(data, "little")
+    if 0 <= i < expect:
+        arrived[i] = now
+    last[0] = now
+RawSubscriber(sys.argv[1], cb)
+print("ready", flush=True)
+deadline = time.perf_counter() + 120
+while None in arrived and time.perf_counter() < deadline and time.perf_counter() - last[0] < 5:
+    time.sleep(0.01)
+print(json.dumps(arrived), flush=True)
+"""
+
+
+def _percentiles(values: list[float]) -> str:
+    late = sorted(values)
+    p50, p99, worst = late[len(late) // 2], late[int(len(late) * 0.99)], late[-1]
+    return f"p50 {p50 * 1e3:.3f} ms, p99 {p99 * 1e3:.3f} ms (goal < 2 ms), max {worst * 1e3:.3f} ms"
+
+
+def _small_bag(path: Path, n: int, hz: float, topic: str = "/small") -> Path:
     from hrc_bridge.bag import Writer
 
     with Writer(path, overwrite=True) as w:
-        c = w.add_connection("/small", "std_msgs/Int32", callerid="/bench")
+        c = w.add_connection(topic, "std_msgs/Int32", callerid="/bench")
         step = round(1e9 / hz)
         for i in range(n):
             w.write(c, 10**9 * 100 + i * step, i.to_bytes(4, "little"))
@@ -291,17 +323,38 @@ def bench_play(folder: Path) -> None:
         line += (f"; C++ rosbag play --immediate (no subscriber) {cpp:.2f} s incl. start-up: "
                  f"ratio {cpp / took:.2f}x")
     print(line, flush=True)
-    # timing at rate 1: 3 s of 1 kHz
-    timed = _small_bag(folder / "timed.bag", 3000, 1000.0)
-    player = Player([timed], PlayOptions(delay=0), sink)
-    player.run()
-    late = sorted(player.lateness)
-    p50, p99, worst = late[len(late) // 2], late[int(len(late) * 0.99)], late[-1]
+    # timing at rate 1: 3 s of 1 kHz, at the publisher and at a subscriber in another process
+    n_timed = 3000
+    timed = _small_bag(folder / "timed.bag", n_timed, 1000.0, topic="/timed")
+    arrivals = subprocess.Popen(
+        [sys.executable, "-c", _ARRIVALS, "/timed", str(n_timed)],
+        env=env,
+        stdout=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    try:
+        assert arrivals.stdout is not None
+        arrivals.stdout.readline()
+        player = Player([timed], PlayOptions(delay=0.5), sink)
+        load = os.getloadavg()[0]
+        player.run()
+        arrived = json.loads(arrivals.stdout.readline() or "[]")
+    finally:
+        arrivals.kill()
+        arrivals.wait(timeout=10)
     print(
-        f"play rate 1       3,000 msgs at 1 kHz: lateness p50 {p50 * 1e3:.3f} ms, p99 {p99 * 1e3:.3f} ms "
-        f"(goal < 2 ms), max {worst * 1e3:.3f} ms",
+        f"play rate 1       {n_timed:,} msgs at 1 kHz (load {load:.2f}, nice {os.nice(0)}): publish lateness "
+        f"{_percentiles(list(player.lateness))}",
         flush=True,
     )
+    at_sub = [t - (player.started + i * 1e-3) for i, t in enumerate(arrived) if t is not None]
+    if at_sub:
+        print(
+            f"play rate 1       arrival at a subscriber process ({len(at_sub):,}/{n_timed:,} received): "
+            f"lateness {_percentiles(at_sub)}",
+            flush=True,
+        )
     sink.close()
 
 

@@ -8,21 +8,30 @@ Several bags are merged in time order (the C++ player's full sort). Messages are
 bag's raw bytes with the connection's own type, md5 and definition, so types we do not know still
 replay; latched connections are re-latched.
 
-Timing: each message is due at ``wall start + (stamp - bag start) / rate``; the player sleeps until
-about a millisecond before that and spins the rest, which keeps lateness well under 2 ms.
+Timing: each message is due at ``wall start + (stamp - bag start) / rate`` on the monotonic
+``perf_counter`` clock. A read-ahead thread reads, copies and looks up the next messages (up to
+:data:`AHEAD` messages or :data:`AHEAD_BYTES`) while the player waits, so a slow chunk (bz2, a disk
+miss) never delays a publication; the player sleeps until :data:`SPIN` before the due time, then
+spins, and between waking up and publishing does nothing but compare the clock. During timed play
+the objects that exist are frozen out of the garbage collector (a full collection of them takes
+tens of ms) and the interpreter's thread switch interval is shortened, so neither the collector nor
+the read-ahead thread holding the GIL can make a message late.
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import gc
 import heapq
 import os
 import select
 import struct
 import sys
+import threading
 import time
 from array import array
+from collections import deque
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,8 +40,12 @@ from typing import Any, Protocol
 from .reader import Connection, Reader
 from .records import BagError, exit_now
 
-SPIN = 0.001  # the last stretch before a message is due is spun, not slept
+SPIN = 0.0005  # the last stretch before a message is due is spun, not slept
+AHEAD = 1000  # messages read ahead of the schedule at most ...
+AHEAD_BYTES = 64 << 20  # ... and bytes
+_SWITCH_INTERVAL = 0.0002  # GIL hand-over during timed play (the default 5 ms would be lateness)
 Publish = Callable[[bytes], None]
+Item = tuple[float, Publish, bytes]  # (due offset from the schedule's start in s, publisher, data)
 
 
 @dataclass
@@ -147,6 +160,90 @@ class Keyboard:
         return out
 
 
+class ReadAhead:
+    """Iterates ``items`` in a thread, :data:`AHEAD` messages (or :data:`AHEAD_BYTES`) in advance.
+
+    The queue is a deque (appends and pops are atomic); each counter is written by one thread
+    only, so no lock is taken per message. The reader refills in bursts once the queue is half
+    empty; an error in reading is raised by ``__next__`` in the player's thread.
+    """
+
+    def __init__(self, items: Iterator[Item]) -> None:
+        self._items = items
+        self._queue: deque[Item] = deque()
+        self._ready = threading.Event()
+        self._space = threading.Event()
+        self._put = self._put_bytes = 0  # reader thread only
+        self._got = self._got_bytes = 0  # player thread only
+        self._done = False
+        self._stop = False
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._run, name="bag-play-read-ahead", daemon=True)
+        self._thread.start()
+
+    def _full(self) -> bool:
+        return self._put - self._got >= AHEAD or self._put_bytes - self._got_bytes >= AHEAD_BYTES
+
+    def _run(self) -> None:
+        queue, ready, space = self._queue, self._ready, self._space
+        try:
+            for item in self._items:
+                queue.append(item)
+                self._put += 1
+                self._put_bytes += len(item[2])
+                ready.set()
+                while self._full() and not self._stop:
+                    space.clear()
+                    if not self._full():  # the player made room between the test and the clear
+                        break
+                    space.wait(0.5)
+                if self._stop:
+                    return
+        except BaseException as exc:  # handed to the player thread
+            self._error = exc
+        finally:
+            self._done = True
+            ready.set()
+
+    def __iter__(self) -> ReadAhead:
+        return self
+
+    def __next__(self) -> Item:
+        queue = self._queue
+        while True:
+            try:
+                item = queue.popleft()
+                break
+            except IndexError:
+                if self._done:
+                    if queue:
+                        continue
+                    if self._error is not None:
+                        raise self._error from None
+                    raise StopIteration from None
+                self._ready.clear()
+                if not queue and not self._done:
+                    self._ready.wait(0.5)
+        self._got += 1
+        self._got_bytes += len(item[2])
+        if self._put - self._got < AHEAD // 2 and self._put_bytes - self._got_bytes < AHEAD_BYTES // 2:
+            self._space.set()
+        return item
+
+    def prime(self, timeout: float = 5.0) -> None:
+        """Wait until the read-ahead is full (or the stream ended), so the schedule starts ahead."""
+        deadline = time.monotonic() + timeout
+        while not self._done and not self._full() and time.monotonic() < deadline:
+            self._ready.clear()
+            if not self._done and not self._full():
+                self._ready.wait(0.01)
+
+    def close(self) -> None:
+        self._stop = True
+        self._space.set()
+        self._thread.join(5.0)
+
+
 class Player:
     """Plays bags into a sink; ``lateness`` holds how late each message was published (seconds)."""
 
@@ -162,7 +259,8 @@ class Player:
         self.paths = [Path(b) for b in bags]
         self.options = options
         self.sink = sink
-        self.lateness = array("d")
+        self.lateness = array("d")  # publish returned minus due time, per timed publication
+        self.started = 0.0  # perf_counter at the start of the last timed pass's schedule
         self.published = 0
         self.paused = options.pause
         self._step = False
@@ -204,8 +302,11 @@ class Player:
 
     def _stream(
         self, readers: list[Reader], tables: list[dict[int, Publish]], start: int, stop: int | None
-    ) -> Iterator[tuple[int, Publish, bytes]]:
-        def one(i: int) -> Iterator[tuple[int, Publish, bytes]]:
+    ) -> Iterator[Item]:
+        """(due offset in s, publisher, bytes) of every message to play, merged in time order."""
+        scale = 1e-9 / self.options.rate
+
+        def one(i: int) -> Iterator[tuple[int, Publish, bytes | memoryview]]:
             table = tables[i]
             conns = [readers[i].connection(cid) for cid in table]
             if not conns:
@@ -214,9 +315,10 @@ class Player:
                 yield t, table[conn.id], data
 
         streams = [one(i) for i in range(len(readers))]
-        if len(streams) == 1:
-            return streams[0]
-        return heapq.merge(*streams, key=lambda item: item[0])
+        merged = streams[0] if len(streams) == 1 else heapq.merge(*streams, key=lambda item: item[0])
+        for t, publish, data in merged:
+            # publishers take bytes: views of big messages are copied here, off the schedule
+            yield (t - start) * scale, publish, data if data.__class__ is bytes else bytes(data)
 
     def _play(self, readers: list[Reader]) -> None:
         opts = self.options
@@ -229,26 +331,55 @@ class Player:
         stop = None if opts.duration is None else start + round(opts.duration * 1e9)
         if opts.delay > 0:
             time.sleep(opts.delay)  # let subscribers connect to the new publishers
-        rate = opts.rate
-        lateness = self.lateness
         while True:
-            wall0 = time.perf_counter()
-            for t, publish, data in self._stream(readers, tables, start, stop):
-                if not opts.immediate:
-                    wall0 = self._wait(wall0 + (t - start) / 1e9 / rate, t, start, wall0)
-                    due = wall0 + (t - start) / 1e9 / rate
-                    publish(data)
-                    lateness.append(time.perf_counter() - due)
-                else:
-                    publish(data)
-                    if opts.clock:
-                        self._tick_clock(t)
-                self.published += 1
+            if opts.immediate:
+                self._play_immediate(self._stream(readers, tables, start, stop), start)
+            else:
+                feed = ReadAhead(self._stream(readers, tables, start, stop))
+                try:
+                    self._play_timed(feed, start)
+                finally:
+                    feed.close()
             if not opts.loop:
                 break
         if self._tty:
             sys.stdout.write("\n")
             sys.stdout.flush()
+
+    def _play_immediate(self, items: Iterator[Item], start: int) -> None:
+        clock, rate = self.options.clock, self.options.rate
+        for offset, publish, data in items:
+            publish(data)
+            if clock:
+                self._tick_clock(start + round(offset * 1e9 * rate))
+            self.published += 1
+
+    def _play_timed(self, feed: ReadAhead, start: int) -> None:
+        """Publish each message at its time; the slow path (``_wait``) only when there is time."""
+        opts = self.options
+        lateness = self.lateness
+        clock = time.perf_counter
+        # keys, /clock and the status line need the slow path at every message
+        always_wait = self._keyboard.fd is not None or opts.clock or self._tty or self.paused
+        saved_interval = sys.getswitchinterval()
+        sys.setswitchinterval(_SWITCH_INTERVAL)
+        gc.freeze()
+        try:
+            feed.prime()
+            wall0 = self.started = clock()
+            for offset, publish, data in feed:
+                due = wall0 + offset
+                if always_wait or self.paused or clock() < due - SPIN:
+                    wall0 = self._wait(due, start, offset, wall0)
+                    due = wall0 + offset
+                while clock() < due:
+                    pass
+                publish(data)
+                lateness.append(clock() - due)
+                self.published += 1
+        finally:
+            gc.unfreeze()
+            sys.setswitchinterval(saved_interval)
 
     def _tick_clock(self, stamp: int) -> None:
         now = time.perf_counter()
@@ -267,11 +398,12 @@ class Player:
         )
         sys.stdout.flush()
 
-    def _wait(self, due: float, stamp: int, start: int, wall0: float) -> float:
-        """Wait until ``due``, handling keys, /clock and the status line; returns the schedule's wall0.
+    def _wait(self, due: float, start: int, offset: float, wall0: float) -> float:
+        """Wait until ``SPIN`` before ``due``, handling keys, /clock and the status line.
 
-        A pause shifts the schedule by its length; a step publishes at once and continues the
-        schedule from there.
+        Returns the schedule's start (``wall0``): a pause shifts it by its length; a step
+        publishes at once and continues the schedule from there. After the last sleep it returns
+        at once, so nothing is done between waking up and publishing.
         """
         opts = self.options
         rate = opts.rate
@@ -295,7 +427,7 @@ class Player:
                 self._status(bag_now, start, now)
                 if self._step:
                     self._step = False
-                    return now - (stamp - start) / 1e9 / rate
+                    return now - offset
                 time.sleep(0.01)
                 continue
             if paused_at is not None:
@@ -303,11 +435,7 @@ class Player:
                 due += now - paused_at
                 paused_at = None
             left = due - now
-            if left <= 0:
-                return wall0
             if left <= SPIN:
-                while time.perf_counter() < due:
-                    pass
                 return wall0
             bag_now = start + round((now - wall0) * rate * 1e9)
             nap = left - SPIN
@@ -319,6 +447,9 @@ class Player:
                 nap = min(nap, self._status_at - now)
             if self._keyboard.fd is not None:
                 nap = min(nap, 0.01)
+            if nap >= left - SPIN and nap <= 0.05:
+                time.sleep(nap)  # the last sleep: straight back to publish
+                return wall0
             time.sleep(max(0.0, min(nap, 0.05)))
 
 
