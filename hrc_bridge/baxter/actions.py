@@ -650,6 +650,7 @@ class Robot:
         self.buttons = {(side, b): 0 for side in ("left", "right") for b in ("upper", "lower")}
         self.button_listeners: list[Callable[[str, str, int], None]] = []
         self._asleep = False  # quiescent and idle: steps only advance the clock until an input arrives
+        self._still = False  # the last step moved nothing (no physics step)
 
     @property
     def time(self) -> float:
@@ -659,6 +660,11 @@ class Robot:
     def asleep(self) -> bool:
         """True while nothing moves and no request is pending (steps only advance the clock)."""
         return self._asleep
+
+    @property
+    def still(self) -> bool:
+        """True when the last step moved nothing (quiescent: only the clock advanced), busy or not."""
+        return self._still
 
     def internal_recovery(self) -> bool:
         """The ``/action_provider/internal_recovery`` parameter, read at the start of every action."""
@@ -785,7 +791,8 @@ class Robot:
         for side in ("left", "right"):
             self.arms[side].tick()
             self.grippers[side].tick()
-        if self._quiescent():
+        self._still = self._quiescent()
+        if self._still:
             self.world.advance()
             self._asleep = not any(c.busy() or c.queue or c._pending_reply for c in self.controllers.values())
         else:

@@ -97,6 +97,7 @@ class RobotNode:
         self.pub_speech = pub("/svox_tts/speech_output", M("std_msgs/String"), queue_size=10)
         self._sent_commands = {a: 0 for a in ARMS}
         self._last_objects = ""
+        self._camera_msgs: dict[str, tuple[bytes, Any, Any]] = {}  # arm -> (frame key, image, info)
         # listeners from the simulation thread
         robot.state_listeners.append(self._on_state)
         robot.wait_listeners.append(self._on_wait)
@@ -361,6 +362,11 @@ class RobotNode:
             self.pub_objects.publish(_msg("std_msgs/String")(data=text))
 
     def publish_cameras(self) -> None:
+        """Both hand cameras' image and camera_info, for a camera only while somebody subscribes.
+
+        A view that did not change (``World.frame_key``: camera and the objects in view still) is
+        neither rendered nor converted again: the last message goes out with the new stamp.
+        """
         for arm in ARMS:
             if (
                 self.pub_image[arm].get_num_connections() == 0
@@ -368,13 +374,20 @@ class RobotNode:
             ):
                 continue
             stamp = self.stamp()
-            camera = self.robot.world.cameras[arm]
-            frame = f"{arm}_hand_camera"
-            rgb = self.robot.world.camera_image(arm)
-            self.pub_image[arm].publish(
-                array_to_image(cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), "bgr8", stamp, frame)
-            )
-            self.pub_info[arm].publish(camera_info_message(camera, stamp, frame))
+            world = self.robot.world
+            key = world.frame_key(arm)
+            cached = self._camera_msgs.get(arm)
+            if cached is None or cached[0] != key:
+                camera = world.cameras[arm]
+                frame = f"{arm}_hand_camera"
+                rgb = world.camera_image(arm)
+                image = array_to_image(cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), "bgr8", stamp, frame)
+                cached = (key, image, camera_info_message(camera, stamp, frame))
+                self._camera_msgs[arm] = cached
+            _, image, info = cached
+            image.header.stamp = info.header.stamp = stamp
+            self.pub_image[arm].publish(image)
+            self.pub_info[arm].publish(info)
 
     def publish_display(self) -> None:
         with self._lock:
@@ -397,6 +410,7 @@ class RobotNode:
         rtf = a.real_time_factor
         wall0, sim0 = time.monotonic(), self.robot.time
         tick = 0
+        was_still = False
         self.publish_clock()
         last_clock = time.monotonic()
         while not self.rospy.is_shutdown():
@@ -411,10 +425,12 @@ class RobotNode:
                 self.publish_clock()
                 last_clock = now
             self.publish_commands()
-            # robot states: at --robot-rate while anything moves, 1 Hz (sim) while the robot sleeps
-            asleep = self.robot.asleep
-            if tick % (every["slow"] if asleep else every["robot"]) == 0:
+            # robot states: at --robot-rate while anything moves, at 1 Hz (sim) while nothing does
+            # (the robot sleeps, or an arm waits for the human), and once as it comes to rest
+            still = self.robot.still
+            if tick % (every["slow"] if still else every["robot"]) == 0 or (still and not was_still):
                 self.publish_robot()
+            was_still = still
             if tick % every["camera"] == 0:
                 self.publish_cameras()
             if tick % 10 == 0:

@@ -27,6 +27,7 @@ Nothing is ever teleported after the scene is built.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from dataclasses import dataclass, field
@@ -158,6 +159,26 @@ def pose_matrix(pos, quat) -> np.ndarray:
     T[:3, :3] = np.asarray(p.getMatrixFromQuaternion(quat)).reshape(3, 3)
     T[:3, 3] = pos
     return T
+
+
+@functools.cache
+def _bounding_radius(name: str) -> float:
+    """Radius of a sphere about an object's body origin that contains all of its visuals (its parts,
+    and the marker on its top face), plus 5 mm."""
+    parts = _box_parts(spec(name))
+    return max(float(np.linalg.norm(np.abs(offset) + np.abs(half))) for half, offset, _ in parts) + 0.005
+
+
+@functools.cache
+def _frustum_normals(camera: PinholeCamera) -> np.ndarray:
+    """Outward unit normals (4, 3), in the optical frame, of the four side planes of a camera's view
+    frustum (through the optical centre and the image's outer pixel edges)."""
+    w, h = camera.width - 0.5, camera.height - 0.5
+    corners = camera.pixel_to_ray(np.array([[-0.5, -0.5], [w, -0.5], [w, h], [-0.5, h]]))
+    normals = np.cross(corners, np.roll(corners, -1, axis=0))
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    # outward: the optical axis (inside the frustum) is on the negative side of every plane
+    return np.where((normals[:, 2] > 0)[:, None], -normals, normals)
 
 
 @dataclass
@@ -406,24 +427,49 @@ class World:
     def camera_image(self, arm: str, camera: PinholeCamera | None = None) -> np.ndarray:
         """RGB image of an arm's hand camera (by default its 640x400 model), rendered now.
 
-        When neither the camera nor any object moved (to 0.1 mm / 1e-4) since this camera's last
-        frame, that frame is returned again: a still scene costs no rendering.
+        When neither the camera nor any object in its view moved (to 0.1 mm / 1e-4) since this
+        camera's last frame, that frame is returned again: a still view costs no rendering. Objects
+        outside the view (``visible_objects``: their bounding spheres lie beyond the frustum, so no
+        pixel of theirs can be drawn) do not count, so the human assembling a leg on the table does
+        not make the camera over the pool render the same picture again.
         """
         camera = camera or self.cameras[arm]
-        T = self.camera_pose(arm)
-        key_parts = [np.round(T[:3, :], 4).tobytes()]
-        for body in self.objects.values():
-            pos, quat = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
-            key_parts.append(np.round(np.asarray((*pos, *quat)), 4).tobytes())
-        key = b"".join(key_parts)
+        key = self.frame_key(arm, camera)
         cache_id = (arm, camera.width, camera.height)
         cached = self._frames.get(cache_id)
         if cached is not None and cached[0] == key:
             return cached[1]
         self.renders += 1
-        image = self.renderer.image(camera, T)
+        image = self.renderer.image(camera, self.camera_pose(arm))
         self._frames[cache_id] = (key, image)
         return image
+
+    def frame_key(self, arm: str, camera: PinholeCamera | None = None) -> bytes:
+        """What a hand-camera frame depends on: the camera pose and the poses of the objects in view
+        (rounded to 0.1 mm / 1e-4). Equal keys mean pixel-identical renders."""
+        camera = camera or self.cameras[arm]
+        T = self.camera_pose(arm)
+        parts = [np.round(T[:3, :], 4).tobytes()]
+        for name in self.visible_objects(camera, T):
+            pos, quat = p.getBasePositionAndOrientation(self.objects[name], physicsClientId=self.client)
+            parts.append(name.encode())
+            parts.append(np.round(np.asarray((*pos, *quat)), 4).tobytes())
+        return b"".join(parts)
+
+    def visible_objects(self, camera: PinholeCamera, T_world_camera: np.ndarray) -> list[str]:
+        """Objects whose bounding sphere reaches into the camera's view frustum (a conservative test:
+        an object left out cannot appear in the image; one kept may still be hidden)."""
+        planes = _frustum_normals(camera)
+        R, t = T_world_camera[:3, :3], T_world_camera[:3, 3]
+        names = []
+        for name, body in self.objects.items():
+            pos, _ = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
+            c = R.T @ (np.asarray(pos) - t)
+            r = _bounding_radius(name)
+            if c[2] < -r or (planes @ c > r).any():
+                continue
+            names.append(name)
+        return names
 
     def close(self) -> None:
         """Disconnect both pybullet clients."""
