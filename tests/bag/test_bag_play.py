@@ -159,3 +159,56 @@ def test_bag_play_empty_bag_and_bad_rate(tmp_path):
 
     with pytest.raises(BagError, match="rate"):
         Player([empty], PlayOptions(rate=0), CollectingSink())
+
+
+def _read_ahead_threads() -> list[threading.Thread]:
+    return [t for t in threading.enumerate() if t.name == "bag-play-read-ahead" and t.is_alive()]
+
+
+def test_bag_play_reads_ahead_and_restores_the_interpreter(tmp_path):
+    import gc
+    import sys
+
+    from hrc_bridge.bag.reader import VIEW_BYTES
+    from hrc_bridge.msg import get_message_class, serialize
+
+    image = get_message_class("sensor_msgs/Image")
+    path = tmp_path / "img.bag"
+    frames = [bytes([i]) * (2 * VIEW_BYTES) for i in range(4)]
+    with Writer(path, compression="lz4") as w:
+        cam = w.add_connection("/cam", "sensor_msgs/Image")
+        for i, pixels in enumerate(frames):
+            img = image(height=2, width=VIEW_BYTES, encoding="mono8", step=VIEW_BYTES, data=pixels)
+            w.write(cam, 10**9 + i * 5_000_000, serialize(img))
+    interval = sys.getswitchinterval()
+    sink = CollectingSink()
+    player = Player([path], PlayOptions(delay=0), sink)
+    assert player.run() == 4
+    # big messages arrive as the reader's views copied to bytes, in order, and nothing is left over
+    assert all(type(d) is bytes for _, _, d in sink.got)
+    assert [image().deserialize(d).data for _, _, d in sink.got] == frames
+    assert len(player.lateness) == 4 and player.started > 0
+    assert sys.getswitchinterval() == interval and gc.get_freeze_count() == 0
+    assert _read_ahead_threads() == []
+    # a sink that fails mid-play stops the read-ahead thread too
+    long_bag = spaced_bag(tmp_path / "s.bag", n=3000, step_ms=1)
+    with pytest.raises(Enough):
+        Player([long_bag], PlayOptions(delay=0), CollectingSink(limit=5)).run()
+    assert _read_ahead_threads() == [] and gc.get_freeze_count() == 0
+
+
+def test_bag_play_corrupt_chunk_is_raised_not_hung(tmp_path):
+    from hrc_bridge.bag import BagError, Reader
+
+    path = write_small_bag(tmp_path / "c.bag", "lz4", n=80)
+    with Reader(path) as r:
+        victim = r.chunks[3]
+    data = bytearray(path.read_bytes())
+    mid = victim.data_pos + victim.data_len // 2
+    data[mid : mid + 8] = b"\xde\xad\xbe\xef" * 2
+    path.write_bytes(bytes(data))
+    sink = CollectingSink()
+    t0 = time.monotonic()
+    with pytest.raises(BagError, match=f"chunk at offset {victim.pos}"):
+        Player([path], PlayOptions(delay=0, rate=20.0), sink).run()
+    assert time.monotonic() - t0 < 10 and 0 < len(sink.got) and _read_ahead_threads() == []
