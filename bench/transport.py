@@ -2,13 +2,25 @@
 
     python bench/transport.py [--small N] [--images N] [--calls N] [--repeat N] [--no-rospy]
 
-Every figure is measured between two separate processes on loopback, started by this script:
-pub/sub throughput of 100-byte messages (std_msgs/String, msgs/s at the subscriber, deserialized
-for hrc_bridge and rospy), 640x400 rgb8 sensor_msgs/Image (MB/s), and service round trips of
-``human_robot_collaboration_msgs/DoAction`` (p50/p99 over N sequential calls; rospy both with a
-persistent proxy and with the default one, which opens a connection per call). rospy runs under
-``/usr/bin/python3`` with a private rosmaster on a free port (skipped when not installed).
-The table ends with the ratios hrc_bridge/raw zenoh and hrc_bridge/rospy and the issue's goals.
+Every figure is measured between two separate processes on loopback, started by this script.
+
+- Pub/sub: every implementation sends the same N messages, and the figure counts only messages
+  RECEIVED by the subscriber process, over one window (the publisher's first ``publish`` to the
+  subscriber's last receipt, wall clock); lost messages are printed as drops. 100-byte messages are
+  ``std_msgs/String`` (4-byte length + 96 chars), images 640x400 rgb8 ``sensor_msgs/Image``.
+  hrc_bridge and rospy deserialize every message into a message object and run a Python callback;
+  raw Zenoh (the ceiling: the same keys and serialized payloads with no rospy layer) only takes the
+  payload bytes. Publisher queues are comparable and lossless: rospy ``queue_size=None``
+  (synchronous publish), hrc_bridge ``queue_size=None`` (Zenoh ``CongestionControl.BLOCK``).
+- Services: ``human_robot_collaboration_msgs/DoAction`` round trips, p50/p99 over N sequential
+  calls; rospy with a persistent proxy (one TCPROS connection for every call: the script checks
+  and prints that it is one connection between two processes) and with its default proxy (a new
+  connection per call); raw Zenoh with a querier (what an hrc_bridge proxy uses). The floor of any
+  Python IPC is printed too: a plain Python ping-pong of the same request/response bytes over a
+  loopback TCP socket and a Unix socket (``TCP_NODELAY``, blocking ``recv``, two processes).
+
+rospy runs under ``/usr/bin/python3`` with a private rosmaster on a free port (skipped when not
+installed). The table ends with the ratios hrc_bridge/raw zenoh and hrc_bridge/rospy and the goals.
 """
 
 from __future__ import annotations
@@ -68,8 +80,77 @@ def _recv_loop(n: int, out: str, ready: str, stamp: list[float], size: list[int]
     _finish(out, stamp, size[0] if size else 0)
 
 
+def _write_atomic(path: str, text: str) -> None:
+    tmp = Path(path + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+
+
+def _ipc(mode: str, n: int, out: str, ready: str) -> None:
+    """The floor of Python IPC: DoAction request/response bytes ping-ponged over a plain socket.
+
+    Framed as TCPROS frames a message (4-byte length + body); blocking ``recv`` on both sides, no
+    threads, ``TCP_NODELAY``: what rospy's persistent proxy does, minus its rospy layer.
+    """
+    import socket
+    import struct
+
+    from hrc_bridge.msg import serialize
+
+    _, _, DoAction, DoActionResponse = _hrc_classes()
+    request = serialize(DoAction._request_class("hold", [1]))
+    response = serialize(DoActionResponse(True, "hold"))
+    tcp = mode.startswith("ipc-tcp")
+
+    def read(conn: socket.socket, size: int) -> bool:
+        got = 0
+        while got < size:
+            chunk = conn.recv(65536)
+            if not chunk:
+                return False
+            got += len(chunk)
+        return True
+
+    if mode.endswith("-srv"):
+        if tcp:
+            server = socket.create_server(("127.0.0.1", 0))
+            address = str(server.getsockname()[1])
+        else:
+            address = ready + ".sock"
+            server = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+            server.bind(address)
+            server.listen(1)
+        _write_atomic(ready, address)
+        conn, _ = server.accept()
+        if tcp:
+            conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        frame = struct.pack("<I", len(response)) + response
+        while read(conn, 4 + len(request)):
+            conn.sendall(frame)
+        return
+    address = Path(ready).read_text()
+    if tcp:
+        conn = socket.create_connection(("127.0.0.1", int(address)))
+        conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+    else:
+        conn = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        conn.connect(address)
+    frame = struct.pack("<I", len(request)) + request
+    lat = []
+    for _ in range(n + 50):
+        t = time.perf_counter()
+        conn.sendall(frame)
+        read(conn, 4 + len(response))
+        lat.append(time.perf_counter() - t)
+    conn.close()
+    Path(out).write_text(json.dumps({"lat": lat[50:]}))
+
+
 def worker(args: argparse.Namespace) -> None:
     mode, n = args.worker, args.n
+    if mode.startswith("ipc-"):
+        _ipc(mode, n, args.out, args.ready)
+        return
     if mode.startswith("hrc"):
         from hrc_bridge import rospy
 
@@ -161,7 +242,7 @@ def worker(args: argparse.Namespace) -> None:
             query.drop()
     elif mode == "raw-cli":
         skey = keys.data_key(DoAction._type, DoAction._md5sum, "/bench_srv")
-        querier = sess.declare_querier(skey, timeout=10)
+        querier = sess.declare_querier(skey, timeout=10, consolidation=zenoh.ConsolidationMode.NONE)
         req = serialize(DoAction._request_class("hold", [1]))
         lat = []
         for _ in range(n + 50):
@@ -174,7 +255,7 @@ def worker(args: argparse.Namespace) -> None:
 
 
 ROSPY_WORKER = r'''
-import json, sys, time
+import json, os, sys, time
 from pathlib import Path
 import rospy
 from std_msgs.msg import String
@@ -213,17 +294,23 @@ elif mode.startswith("pub"):
     time.sleep(3)
 elif mode == "srv":
     rospy.Service("/bench_srv", DoAction, lambda req: DoActionResponse(True, req.action))
-    Path(ready).write_text("ready")
+    Path(ready + ".tmp").write_text(str(os.getpid()))
+    Path(ready + ".tmp").replace(ready)
     time.sleep(300)
 else:
     rospy.wait_for_service("/bench_srv", timeout=30)
     proxy = rospy.ServiceProxy("/bench_srv", DoAction, persistent=(mode == "cli-persistent"))
-    lat = []
+    lat, ends = [], set()
     for i in range(n + 50):
         t = time.perf_counter()
         proxy("hold", [i % 100])
         lat.append(time.perf_counter() - t)
-    Path(out).write_text(json.dumps({"lat": lat[50:]}))
+        if proxy.transport is not None:  # persistent: the connection the next call reuses
+            sock = proxy.transport.socket
+            peer = "%s:%d" % sock.getpeername()[:2]
+            ends.add((type(proxy.transport).__name__, sock.getsockname()[1], peer))
+    conn = {"pid": os.getpid(), "connections": sorted(ends)}
+    Path(out).write_text(json.dumps({"lat": lat[50:], "conn": conn}))
 '''
 
 # --- orchestration --------------------------------------------------------------------------------------
@@ -257,11 +344,12 @@ def _pair(first_cmd: list[str], second_cmd: list[str], env: dict[str, str], tmp:
                                       stderr=open(tmp / f"{tag}.first.err", "wb")))
         _wait_file(ready, procs, 60)
         err = open(tmp / f"{tag}.second.err", "wb")
-        procs.append(subprocess.Popen([*second_cmd, outs[1], unused + ".ready"], env=env,
+        procs.append(subprocess.Popen([*second_cmd, outs[1], str(ready)], env=env,
                                       stdout=subprocess.DEVNULL, stderr=err))
         _wait_file(out, procs, timeout)
         time.sleep(0.05)
         result = json.loads(out.read_text())
+        result["ready"] = ready.read_text()
         if not result_from_second and Path(outs[1]).exists():
             result.update(json.loads(Path(outs[1]).read_text()))
         return result
@@ -332,18 +420,21 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  {impl:<14} {metric:<28} {value:12.3f}", flush=True)
 
     def pubsub(impl: str, recv: list[str], send: list[str], env_of, kind: str, n: int) -> None:
-        rates, mbs = [], []
+        rates, mbs, lost = [], [], 0
         for rep in range(args.repeat):
             res = _pair(recv, send, env_of(), tmp, f"{impl}-{kind}-{rep}")
             rate, mbps = _throughput(res)
             secs = res["last"] - res.get("start", res["last"])
-            print(f"  {impl:<14} {kind}: received {res['count']} of {n} in {secs:.2f} s", flush=True)
+            lost += n - res["count"]
+            print(f"  {impl:<14} {kind}: received {res['count']} of {n} in {secs:.3f} s "
+                  f"({n - res['count']} dropped)", flush=True)
             rates.append(rate)
             mbs.append(mbps)
         if kind == "small":
             record(impl, "small msgs/s", statistics.median(rates))
         else:
             record(impl, "image MB/s", statistics.median(mbs))
+        results.setdefault(f"{kind} dropped (all runs)", {})[impl] = lost
 
     def service(impl: str, srv: list[str], cli: list[str], env_of, label: str = "") -> None:
         p50s, p99s = [], []
@@ -352,6 +443,13 @@ def main(argv: list[str] | None = None) -> int:
             p50, p99 = _percentiles(res["lat"])
             p50s.append(p50)
             p99s.append(p99)
+            if res.get("conn", {}).get("connections"):  # rospy: the persistent proxy is one TCPROS connection
+                conn = res["conn"]
+                ends = ", ".join(f"{kind} local port {port} -> {peer}"
+                                 for kind, port, peer in conn["connections"])
+                print(f"  {impl:<14} client pid {conn['pid']} -> server pid {res['ready']}: "
+                      f"{len(conn['connections'])} connection(s) over {len(res['lat'])} calls ({ends})",
+                      flush=True)
         p50, p99 = statistics.median(p50s), statistics.median(p99s)
         record(impl, f"service{label} p50 ms", p50)
         record(impl, f"service{label} p99 ms", p99)
@@ -371,6 +469,9 @@ def main(argv: list[str] | None = None) -> int:
                    zenv, "image", args.images)
         if "service" in only:
             service(impl, _own(f"{prefix}-srv", 0), _own(f"{prefix}-cli", args.calls), zenv)
+    if "service" in only:
+        for impl, kind in (("py tcp", "tcp"), ("py unix", "unix")):
+            service(impl, _own(f"ipc-{kind}-srv", 0), _own(f"ipc-{kind}-cli", args.calls), dict)
 
     if not args.no_rospy and _rospy_available():
         sys.path.insert(0, str(ROOT / "tests"))
@@ -381,9 +482,9 @@ def main(argv: list[str] | None = None) -> int:
             def env() -> dict[str, str]:
                 return ros_env
 
-            small = min(args.small, 50_000)
             if "small" in only:
-                pubsub("rospy", _ros("sub-small", small), _ros("pub-small", small), env, "small", small)
+                pubsub("rospy", _ros("sub-small", args.small), _ros("pub-small", args.small), env, "small",
+                       args.small)
             if "image" in only:
                 pubsub("rospy", _ros("sub-image", args.images), _ros("pub-image", args.images), env, "image",
                        args.images)
@@ -394,11 +495,17 @@ def main(argv: list[str] | None = None) -> int:
     else:
         print("  rospy baseline skipped (Debian rospy not available or --no-rospy)")
 
-    impls = ["hrc_bridge", "raw zenoh", "rospy"]
-    print("\n" + f"{'metric':<30}" + "".join(f"{i:>14}" for i in impls) + f"{'vs zenoh':>10}{'vs rospy':>10}")
-    lower_better = ("p50", "p99")
+    _table(results)
+    return 0
+
+
+def _table(results: dict[str, dict[str, float]]) -> None:
+    """The figures side by side, the ratios, the goals and what the IPC floor allows."""
+    impls = ["hrc_bridge", "raw zenoh", "rospy", "py tcp", "py unix"]
+    print("\n" + f"{'metric':<30}" + "".join(f"{i:>12}" for i in impls) + f"{'vs zenoh':>10}{'vs rospy':>10}")
+    lower_better = ("p50", "p99", "dropped")
     for metric, row in results.items():
-        cells = "".join(f"{row[i]:14.3f}" if i in row else f"{'-':>14}" for i in impls)
+        cells = "".join(f"{row[i]:12.3f}" if i in row else f"{'-':>12}" for i in impls)
         ratios = ""
         ours = row.get("hrc_bridge")
         for base in ("raw zenoh", "rospy"):
@@ -410,13 +517,28 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{metric:<30}{cells}{ratios}")
     print("(ratios: how many times better hrc_bridge is; < 1 means slower. 'service' compares with rospy's"
           " persistent proxy, 'service (new conn)' with its default proxy, which connects per call; an"
-          " hrc_bridge proxy is the same either way)")
+          " hrc_bridge proxy is the same either way. py tcp / py unix: a bare Python socket ping-pong of"
+          " the same bytes, the floor of any Python IPC)")
     hrc = {m: r.get("hrc_bridge", 0.0) for m, r in results.items()}
+    rospy_rate = results.get("small msgs/s", {}).get("rospy")
+    rospy_p50 = results.get("service p50 ms", {}).get("rospy")
     print("\ngoals: service p50 < 0.5 ms: {}; >= 30,000 small msgs/s: {}; >= 300 MB/s images: {}".format(
         "met" if hrc.get("service p50 ms", 9) < 0.5 else "NOT met",
         "met" if hrc.get("small msgs/s", 0) >= 30_000 else "NOT met",
         "met" if hrc.get("image MB/s", 0) >= 300 else "NOT met"))
-    return 0
+    raw_rate = results.get("small msgs/s", {}).get("raw zenoh")
+    if rospy_rate and raw_rate:
+        print(f"small msgs: 2x rospy = {2 * rospy_rate:,.0f}/s; the raw zenoh ceiling (no rospy layer, no "
+              f"deserialization) = {raw_rate:,.0f}/s = {raw_rate / rospy_rate:.2f}x rospy"
+              + ("" if raw_rate >= 2 * rospy_rate else ": 2x rospy is above the ceiling"))
+    floors = [results.get("service p50 ms", {}).get(i) for i in ("py tcp", "py unix")]
+    floors = [f for f in floors if f]
+    if rospy_p50 and floors:
+        floor = min(floors)
+        print(f"service: 2x rospy's persistent proxy = p50 {rospy_p50 / 2:.3f} ms; the floor of Python IPC "
+              f"(bare socket ping-pong) = p50 {floor:.3f} ms: "
+              + ("reachable in principle" if floor <= rospy_p50 / 2 else
+                 "NOT reachable by any Python IPC (below a bare socket round trip)"))
 
 
 if __name__ == "__main__":
