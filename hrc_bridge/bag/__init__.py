@@ -84,7 +84,7 @@ class Bag:
     ) -> None:
         self.filename = os.fspath(f)
         self.mode = mode
-        self._decoder = Decoder()
+        self._decoder = Decoder(views=False)  # uint8[] as bytes, as genpy
         self._reader: Reader | None = None
         self._writer: Writer | None = None
         self._conns: dict[tuple[str, str, str, tuple[tuple[str, bytes], ...]], Connection] = {}

@@ -180,6 +180,10 @@ class Reader:
             self._f = None
         self._cache.clear()
 
+    def _source(self) -> Any:
+        """What records are read from: the mapping (no system call per record) or the file."""
+        return self._map if self._map is not None else self._f
+
     def _err(self, problem: str) -> BagError:
         return BagError(f"{self.path}: {problem}")
 
@@ -240,7 +244,7 @@ class Reader:
 
     # indexed bags -------------------------------------------------------------------------
     def _read_index(self, index_pos: int, conn_count: int, chunk_count: int) -> None:
-        f, size = self._f, self.size
+        f, size = self._source(), self.size
         if index_pos > size or (index_pos == size and conn_count + chunk_count):
             raise RecordError(f"index position {index_pos} is past the end of the file ({size})")
         # each record takes at least 8 bytes: bound the counts before looping over them
@@ -281,7 +285,7 @@ class Reader:
             self._read_chunk_index(chunk)
 
     def _read_chunk_index(self, chunk: ChunkInfo) -> None:
-        f, size = self._f, self.size
+        f, size = self._source(), self.size
         fields, data_pos, dlen, _ = read_record(f, chunk.pos, size, with_data=False)
         if op_of(fields) != Op.CHUNK:
             raise RecordError(f"expected a chunk at offset {chunk.pos}")
@@ -315,7 +319,7 @@ class Reader:
     # unindexed / damaged bags -------------------------------------------------------------
     def _scan(self, pos: int) -> None:
         """Walk the records from ``pos``, rebuilding the index from the chunks' own contents."""
-        f, size = self._f, self.size
+        f, size = self._source(), self.size
         while pos < size:
             try:
                 fields, data_pos, dlen, _ = read_record(f, pos, size, with_data=False)
@@ -353,7 +357,7 @@ class Reader:
 
     def _scan_cut_chunk(self, pos: int) -> None:
         """Keep the complete messages of an uncompressed chunk cut off by the end of the file."""
-        f, size = self._f, self.size
+        f, size = self._source(), self.size
         try:
             f.seek(pos)
             (hlen,) = U32.unpack(f.read(4))

@@ -153,6 +153,48 @@ def test_bag_big_messages_are_zero_copy_views(tmp_path, compression):
     assert all(type(d) is bytes for d in raws) and raws == [bytes(d) for d in big]
 
 
+def test_bag_decoder_gives_views_of_big_byte_arrays(tmp_path):
+    from hrc_bridge.bag import Decoder
+    from hrc_bridge.bag.reader import VIEW_BYTES
+
+    cloud_cls, field_cls = (
+        get_message_class("sensor_msgs/PointCloud2"),
+        get_message_class("sensor_msgs/PointField"),
+    )
+    payload = bytes(range(251)) * (VIEW_BYTES // 100)
+    cloud = cloud_cls(
+        height=1,
+        width=len(payload) // 16,
+        point_step=16,
+        row_step=len(payload),
+        data=payload,
+        fields=[field_cls(name=n, offset=4 * i, datatype=7, count=1) for i, n in enumerate("xyz")],
+        is_dense=True,
+    )
+    cloud.header.frame_id = "base"
+    jpeg = get_message_class("sensor_msgs/CompressedImage")(format="jpeg", data=payload[::-1])
+    path = tmp_path / "big.bag"
+    with Writer(path, compression="bz2") as w:
+        for topic, msg in (("/cloud", cloud), ("/jpeg", jpeg)):
+            w.write(w.add_connection(topic, msg._type), 10**9, serialize(msg))
+    with Reader(path) as r:
+        got = {c.topic: (c, d) for c, _, d in r.messages()}
+    decoder = Decoder()
+    for topic, original in (("/cloud", cloud), ("/jpeg", jpeg)):
+        conn, data = got[topic]
+        msg = decoder.decode(conn, data)
+        assert isinstance(msg.data, memoryview) and msg.data == original.data
+        assert msg == original and serialize(msg) == serialize(original)  # every other field intact
+        plain = Decoder(views=False).decode(conn, data)
+        assert type(plain.data) is bytes and plain == msg
+    # a damaged payload still fails with the named error, not a half-decoded message
+    conn, data = got["/cloud"]
+    with pytest.raises(BagError, match="does not decode as sensor_msgs/PointCloud2"):
+        decoder.decode(conn, memoryview(bytes(data)[:-3]))
+    with Bag(path) as bag:
+        assert all(type(m.message.data) is bytes for m in bag.read_messages())
+
+
 def test_bag_info_cli(tmp_path):
     path = write_small_bag(tmp_path / "i.bag", "lz4")
     out = run_cli("info", str(path))
