@@ -3,9 +3,12 @@
     python bench/vision.py            # full tables (about a minute)
     python bench/vision.py --quick    # fewer views
 
-Timing: each detector on pybullet-rendered frames of the Baxter hand camera, against a baseline
-measured in the same run on the same frames (ArUco: plain ``cv2.aruco`` detection, no refinement,
-no pose; HSV: the original's minAreaRect corners). Goal of issue 5: under 5 ms per frame each.
+Timing: each detector on pybullet-rendered 640x400 frames of the Baxter hand camera, OpenCV on one
+thread (``cv2.setNumThreads(1)``: both hand cameras at 30 Hz on one core), as wall time
+(``time.perf_counter``; minimum and median over the passes, the machine may be shared) beside CPU
+time, against a baseline measured in the same run on the same frames (ArUco: plain ``cv2.aruco``
+detection, no refinement, no pose; HSV: the original's minAreaRect corners). Goal of issue 5: under
+5 ms wall per frame each.
 
 Accuracy: pose errors against the pybullet ground truth over tilts 0-60 deg and in-plane rotations,
 for each distance; ArUco also with 2x supersampled (anti-aliased) renders; HSV with our side-line
@@ -20,6 +23,7 @@ import math
 import statistics
 import sys
 import time
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -30,24 +34,38 @@ from hrc_bridge.vision.hsv import HSVDetector
 from hrc_bridge.vision.sim import Scene, camera_pose, pose_error
 
 
-def _time_ms(fn, frames: list[np.ndarray], repeat: int) -> float:
-    """Best-of-``repeat`` CPU milliseconds per frame of this process (OpenCV on one thread), which
-    is what "both hand cameras at 30 Hz on one core" needs, and less disturbed than wall time by
-    the other processes sharing the machine."""
+@dataclass(frozen=True)
+class Timing:
+    """Milliseconds per frame over ``repeat`` passes over the frames: wall (min, median), CPU (min)."""
+
+    wall_min: float
+    wall_median: float
+    cpu_min: float
+
+    def row(self) -> str:
+        return f"wall min {self.wall_min:5.2f}  median {self.wall_median:5.2f} | CPU min {self.cpu_min:5.2f}"
+
+
+def _time_ms(fn, frames: list[np.ndarray], repeat: int) -> Timing:
+    """Per-frame times of ``fn`` over ``repeat`` passes: wall time (``time.perf_counter``, what a
+    30 Hz camera needs) and this process's CPU time. OpenCV runs on one thread (``bench_timing``),
+    as one core serves both hand cameras. The machine may be shared: the minimum is the idle-core
+    figure, the median shows the spread."""
     for f in frames[:2]:
         fn(f)
-    best = math.inf
+    walls, cpus = [], []
     for _ in range(repeat):
-        t0 = time.process_time()
+        w0, c0 = time.perf_counter(), time.process_time()
         for f in frames:
             fn(f)
-        best = min(best, (time.process_time() - t0) / len(frames))
-    return best * 1000.0
+        walls.append((time.perf_counter() - w0) / len(frames) * 1000.0)
+        cpus.append((time.process_time() - c0) / len(frames) * 1000.0)
+    return Timing(min(walls), statistics.median(walls), min(cpus))
 
 
 def bench_timing(repeat: int) -> None:
     cv2.setNumThreads(1)
-    print(f"== CPU time per 640x400 frame, one thread (best of {repeat} runs) ==")
+    print(f"== ms per 640x400 frame, one OpenCV thread ({repeat} passes; goal < 5 ms wall each) ==")
     with Scene() as scene:
         places = ((-0.1, -0.06), (0.1, -0.06), (-0.1, 0.06), (0.1, 0.06), (0, 0))
         for marker_id, (x, y) in zip((150, 151, 152, 153, 200), places, strict=True):
@@ -72,31 +90,32 @@ def bench_timing(repeat: int) -> None:
     cam = baxter_hand_camera("left")
     ours = ArucoDetector(cam)
     plain = cv2.aruco.ArucoDetector(dictionary(), cv2.aruco.DetectorParameters())
-    gray_baseline = _time_ms(
-        lambda f: plain.detectMarkers(cv2.cvtColor(f, cv2.COLOR_RGB2GRAY)), marker_frames, repeat
-    )
+    base = _time_ms(lambda f: plain.detectMarkers(cv2.cvtColor(f, cv2.COLOR_RGB2GRAY)), marker_frames, repeat)
     t_aruco = _time_ms(ours.detect, marker_frames, repeat)
     t_one = _time_ms(ours.detect, one_marker_frames, repeat)
+    t_none = _time_ms(ours.detect, empty_scene_frames * 3, repeat)
     n = min(len(ours.detect(f)) for f in marker_frames)
-    print(f"aruco  ours (detect + line refinement + IPPE/LM pose), 1 marker:  {t_one:6.2f} ms")
-    print(f"aruco  ours (detect + line refinement + IPPE/LM pose), {n}+ markers: {t_aruco:6.2f} ms")
+    print(f"aruco  ours, 1 marker:                         {t_one.row()}")
+    print(f"aruco  ours, {n} markers:                        {t_aruco.row()}")
+    print(f"aruco  ours, no marker:                        {t_none.row()}")
     print(
-        f"aruco  baseline cv2.aruco detectMarkers, no refinement:   {gray_baseline:6.2f} ms"
-        f"  ratio {t_aruco / gray_baseline:.2f}"
+        f"aruco  baseline plain detectMarkers, {n} markers: {base.row()}"
+        f"  ratio {t_aruco.wall_min / base.wall_min:.2f}"
     )
     hsv_ours = HSVDetector(baxter_hand_camera("right"), area_threshold=250)
     hsv_rect = HSVDetector(baxter_hand_camera("right"), area_threshold=250, corner_method="rect")
     t_hsv = _time_ms(hsv_ours.detect, object_frames, repeat)
     t_rect = _time_ms(hsv_rect.detect, object_frames, repeat)
     t_empty = _time_ms(hsv_ours.detect, empty_scene_frames * 3, repeat)
-    print(f"hsv    ours (side-line corners), 3 objects:              {t_hsv:6.2f} ms")
+    print(f"hsv    ours (side-line corners), 3 objects:    {t_hsv.row()}")
     print(
-        f"hsv    baseline original minAreaRect corners:            {t_rect:6.2f} ms"
-        f"  ratio {t_hsv / t_rect:.2f}"
+        f"hsv    baseline minAreaRect corners, 3 objects: {t_rect.row()}"
+        f"  ratio {t_hsv.wall_min / t_rect.wall_min:.2f}"
     )
-    print(f"hsv    ours on a frame with no object:                   {t_empty:6.2f} ms")
-    goal = "met" if max(t_one, t_hsv) < 5.0 else "NOT met"
-    print(f"goal < 5 ms per frame per detector (1 marker / 3 objects): {goal}\n")
+    print(f"hsv    ours, no object:                       {t_empty.row()}")
+    worst = max(t_one.wall_min, t_aruco.wall_min, t_hsv.wall_min)
+    goal = "met" if worst < 5.0 else "NOT met"
+    print(f"goal < 5 ms wall per frame per detector (idle-core minimum, worst {worst:.2f} ms): {goal}\n")
 
 
 def _summary(values: list[float]) -> str:

@@ -51,8 +51,15 @@ DICTIONARY_ID: int = cv2.aruco.DICT_ARUCO_ORIGINAL
 DEFAULT_MARKER_SIZE: float = 0.05
 #: OpenCV marker axes -> aruco_ros marker axes (``R_ros = R_cv @ ROS_AXES``); see module doc.
 ROS_AXES: np.ndarray = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+#: Two IPPE/LM candidate poses whose RMS reprojection errors are within this ratio are ambiguous
+#: (``ArucoDetector.estimate_pose`` returns their midpoint). 1.5: the ambiguous near-frontal views
+#: measured had ratios under 1.05; thresholds 1.2-2 gave identical results on a 15-45 cm grid of
+#: tilts 0-60 deg and rolls 0-90 deg, while 3 averaged a wrong mirror pose into a 45 cm view.
+AMBIGUITY_RATIO: float = 1.5
 #: Cells across a DICT_ARUCO_ORIGINAL marker: 5 data bits plus a one-cell black border each side.
 MARKER_CELLS: int = 7
+#: Index of the next corner along the outline (TL -> TR -> BR -> BL -> TL).
+_NEXT_CORNER: np.ndarray = np.array([1, 2, 3, 0])
 
 
 def dictionary() -> cv2.aruco.Dictionary:
@@ -130,8 +137,11 @@ def refine_corners_lines(gray: np.ndarray, corners: np.ndarray, cells: int = MAR
     cell's third keep their input value.
     """
     c = np.asarray(corners, dtype=np.float64).reshape(4, 2)
-    side = float(np.mean(np.linalg.norm(c - np.roll(c, -1, axis=0), axis=1)))
-    cell = side / cells
+    edges = c[_NEXT_CORNER] - c
+    lengths = np.sqrt((edges * edges).sum(axis=1))
+    if lengths.min() < 4:
+        return c
+    cell = float(lengths.mean()) / cells
     half = float(np.clip(0.4 * cell, 1.0, 4.0))
     # work on the marker's bounding box only (float conversion of the whole frame costs more)
     x0 = max(int(np.floor(c[:, 0].min() - half - 2)), 0)
@@ -139,23 +149,21 @@ def refine_corners_lines(gray: np.ndarray, corners: np.ndarray, cells: int = MAR
     x1 = min(int(np.ceil(c[:, 0].max() + half + 3)), gray.shape[1])
     y1 = min(int(np.ceil(c[:, 1].max() + half + 3)), gray.shape[0])
     img = gray[y0:y1, x0:x1].astype(np.float32)
-    origin = np.array([x0, y0], dtype=np.float64)
     offsets = np.arange(-half, half + 1e-9, 0.25)
     # sample points along all four sides at once (one remap, one vectorised crossing search)
-    ends = np.roll(c, -1, axis=0)
-    lengths = np.linalg.norm(ends - c, axis=1)
-    if lengths.min() < 4:
-        return c
-    dirs = (ends - c) / lengths[:, None]
+    dirs = edges / lengths[:, None]
     outs = np.stack([dirs[:, 1], -dirs[:, 0]], axis=1)  # TL, TR, BR, BL run clockwise (y down)
-    ts = [np.arange(1.5 * half, length - 1.5 * half, 1.0) for length in lengths]
-    if min(len(t) for t in ts) < 4:
+    counts = np.maximum(np.ceil(lengths - 3.0 * half), 0).astype(np.intp)
+    if counts.min() < 4:
         return c
-    side = np.concatenate([np.full(len(t), k) for k, t in enumerate(ts)])
-    base = np.concatenate([c[k] + t[:, None] * dirs[k] for k, t in enumerate(ts)])
+    side = np.repeat(np.arange(4), counts)
+    t = 1.5 * half + (np.arange(len(side)) - np.repeat(np.cumsum(counts) - counts, counts))
+    base = c[side] + t[:, None] * dirs[side] - (x0, y0)
     normal = outs[side]
-    grid = (base[:, None, :] + offsets[None, :, None] * normal[:, None, :] - origin).astype(np.float32)
-    prof = cv2.remap(img, grid[..., 0], grid[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    # one x map and one y map (sample, offset): contiguous along the offsets, as remap wants them
+    map_x = (base[:, :1] + normal[:, :1] * offsets).astype(np.float32)
+    map_y = (base[:, 1:] + normal[:, 1:] * offsets).astype(np.float32)
+    prof = cv2.remap(img, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
     lo, hi = prof.min(axis=1), prof.max(axis=1)
     p = prof - ((lo + hi) / 2.0)[:, None]
     # dark (inside) to bright (outside) crossings; per sample, the one nearest the guess
@@ -167,7 +175,7 @@ def refine_corners_lines(gray: np.ndarray, corners: np.ndarray, cells: int = MAR
     j, rows = j[ok], rows[ok]
     p0, p1 = p[rows, j], p[rows, j + 1]
     off = offsets[j] + p0 / (p0 - p1) * (offsets[j + 1] - offsets[j])
-    points = base[rows] + off[:, None] * normal[rows]
+    points = base[rows] + off[:, None] * normal[rows] + (x0, y0)
     fitted = fit_lines(points, side[rows], 4)
     if fitted is None:
         return c
@@ -177,6 +185,15 @@ def refine_corners_lines(gray: np.ndarray, corners: np.ndarray, cells: int = MAR
     # a corner the lines moved implausibly far (a wrong edge) keeps its input value
     moved = np.linalg.norm(corners_new - c, axis=1) <= max(1.0, cell / 3.0)
     return np.where(moved[:, None], corners_new, c)
+
+
+def _midpoint(Ta: np.ndarray, Tb: np.ndarray) -> np.ndarray:
+    """Pose halfway between two poses: rotation at half the geodesic, mean translation."""
+    w = cv2.Rodrigues(Ta[:3, :3].T @ Tb[:3, :3])[0]
+    T = np.eye(4)
+    T[:3, :3] = Ta[:3, :3] @ cv2.Rodrigues(0.5 * w)[0]
+    T[:3, 3] = 0.5 * (Ta[:3, 3] + Tb[:3, 3])
+    return T
 
 
 def _transform(rvec: np.ndarray, tvec: np.ndarray) -> np.ndarray:
@@ -206,6 +223,13 @@ class ArucoDetector:
         # the original's minimum perimeter (aruco 1.x: 0.04 of the image size); OpenCV's 0.03 let a
         # 6-pixel square inside a far marker's own pattern decode as a second, bogus marker
         params.minMarkerPerimeterRate = 0.04
+        # adaptive threshold windows 3 and 13 px (OpenCV: 3, 13, 23). The 23 px window found no
+        # marker the others missed on the test renders (15-60 cm) and cost a third of detectMarkers;
+        # the 3 px one is needed: it alone separates a marker's border from a dark object touching
+        # it (tests/vision: occluded quiet zone)
+        params.adaptiveThreshWinSizeMin = 3
+        params.adaptiveThreshWinSizeMax = 13
+        params.adaptiveThreshWinSizeStep = 10
         self._detector = cv2.aruco.ArucoDetector(dictionary(), params)
         self._object_points = marker_object_points(self.marker_size)
 
@@ -226,6 +250,14 @@ class ArucoDetector:
         refinement matters on near-frontal markers: IPPE alone left 2-9 deg of tilt error at a
         0.08 px reprojection error where the refined pose is within 0.1-0.2 deg (measured on
         pybullet renders, tests/vision).
+
+        When the two refined candidates are distinct poses that reproject almost equally well
+        (RMS ratio under ``AMBIGUITY_RATIO``), the corners cannot tell the marker's tilt from its
+        mirror tilt (the planar-pose ambiguity of a small near-frontal square), and the truth
+        lies between them: the pose returned is then their midpoint (rotation halfway along the
+        geodesic, mean translation), whose error is at most half their separation. Measured on
+        the aliased pybullet render of a frontal marker at 45 deg in plane at 35 cm: candidates
+        at 4.0 and 3.4 deg (RMS ratio 1.02), midpoint 0.3 deg.
         """
         img_pts = np.asarray(corners, dtype=np.float64).reshape(4, 1, 2)
         K, dist = self.camera.K, self.camera.dist_coeffs
@@ -234,18 +266,31 @@ class ArucoDetector:
         )
         if not n:
             raise ValueError("solvePnP failed on the marker corners")
-        best: tuple[float, np.ndarray] | None = None
+        candidates: list[tuple[float, np.ndarray]] = []
         for rvec0, tvec0 in zip(rvecs, tvecs, strict=True):
             rvec, tvec = cv2.solvePnPRefineLM(
                 self._object_points, img_pts, K, dist, rvec0.copy(), tvec0.copy()
             )
-            proj, _ = cv2.projectPoints(self._object_points, rvec, tvec, K, dist)
-            err = float(np.sqrt(np.mean(np.sum((proj.reshape(4, 2) - img_pts.reshape(4, 2)) ** 2, axis=1))))
-            if float(tvec.reshape(3)[2]) > 0 and (best is None or err < best[0]):
-                best = (err, _transform(rvec, tvec))
-        if best is None:
+            if float(tvec.reshape(3)[2]) > 0:
+                T = _transform(rvec, tvec)
+                candidates.append((self._reprojection_rms(T, img_pts), T))
+        if not candidates:
             raise ValueError("solvePnP put the marker behind the camera")
-        return best[1], best[0]
+        candidates.sort(key=lambda c: c[0])
+        err, best = candidates[0]
+        if len(candidates) > 1:
+            err2, other = candidates[1]
+            separation = np.linalg.norm(cv2.Rodrigues(best[:3, :3].T @ other[:3, :3])[0])
+            if err2 < AMBIGUITY_RATIO * err + 1e-9 and separation > 1e-4:
+                best = _midpoint(best, other)
+                err = self._reprojection_rms(best, img_pts)
+        return best, err
+
+    def _reprojection_rms(self, T: np.ndarray, img_pts: np.ndarray) -> float:
+        rvec = cv2.Rodrigues(T[:3, :3])[0]
+        cam = self.camera
+        proj, _ = cv2.projectPoints(self._object_points, rvec, T[:3, 3], cam.K, cam.dist_coeffs)
+        return float(np.sqrt(np.mean(np.sum((proj.reshape(-1, 2) - img_pts.reshape(-1, 2)) ** 2, axis=1))))
 
     def detect(self, image: np.ndarray) -> list[MarkerDetection]:
         """Markers found in ``image`` with their camera-frame poses, sorted by id."""
