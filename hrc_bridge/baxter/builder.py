@@ -16,10 +16,16 @@ Assemble leg i to top    [table_top on the first], screwdriver,          V      
 Behaviour, all in simulated time (``/clock``) and seeded (``--seed``):
 
 - **Parts and tools.** At the start of a subtask the builder checks ``/sim/objects``. What is missing
-  and not on its way (no arm is WORKING on a ``get_pass`` of it) it fetches itself: it takes
-  ``--fetch-time`` seconds and its hand carries the object from the pool to the workspace
-  (``/sim/human``), never while the robot arm of that pool is picking there. It waits at most
-  ``--patience`` seconds for something the robot is bringing.
+  it fetches itself, once the robot is not helping: while an arm is WORKING on a ``get``,
+  ``get_pass`` or ``pass`` (bringing something: the missing object or another one, which may be
+  followed by the missing one), and for ``--grace`` seconds after the last such action, it waits,
+  at most ``--patience`` seconds since the last of its needs arrived. This is the paper's model,
+  where the human fetches what is missing at the subtask transition, when the robot stops
+  bringing. (A builder that fetched at once emptied the pools under the planner, whose next
+  ``bring`` then found nothing: "No object detected" for the brackets box at step 3 of every demo
+  run.) A fetch takes ``--fetch-time`` seconds, after which its hand carries the object from the
+  pool to the workspace (``/sim/human``), never while the robot arm of that pool is picking there,
+  and not at all if the robot has brought it (or is bringing it) meanwhile.
 - **Taking what the robot passes.** When an arm waits at a ``pass`` (``/sim/<arm>/waiting``), the
   builder presses that arm's upper cuff after ``--reaction`` seconds: the robot's hand-over, "the
   human took it" (the robot's simulation moves the object to the workspace).
@@ -58,6 +64,8 @@ from hrc_bridge.msg import Time, get_message_class
 LEGS = ("leg_1", "leg_2", "leg_3", "leg_4")
 ASK_DONE = "Tell me when you are done."
 ASK_HOLD = "Do you want me to hold?"
+#: actions by which the robot brings the builder something
+BRINGING = ("get", "get_pass", "pass")
 
 
 @dataclass(frozen=True)
@@ -92,6 +100,7 @@ class Settings:
     reaction: float = 1.0
     answer_delay: float = 1.5
     patience: float = 60.0
+    grace: float = 10.0
     jitter: float = 0.15
     repeat_answers: bool = False
     repeat_gap: float = 11.0
@@ -310,11 +319,15 @@ class Builder:
     def _free_legs(self) -> list[str]:
         return [leg for leg in LEGS if self._present(leg) and leg not in self.state.assembled]
 
-    def _robot_bringing(self, need: str) -> bool:
+    def _robot_bringing(self, need: str | None = None) -> bool:
+        """An arm is bringing ``need`` (a get_pass of it), or anything at all (``need`` None)."""
         for state, action, obj in self.arm_state.values():
-            if state == "WORKING" and action == "get_pass":
-                if obj == need or (need == "leg" and obj.startswith("leg_")):
-                    return True
+            if state != "WORKING":
+                continue
+            if need is None and action in BRINGING:
+                return True
+            if action == "get_pass" and (obj == need or (need == "leg" and obj.startswith("leg_"))):
+                return True
         return False
 
     def _missing(self, task: Subtask) -> list[str]:
@@ -351,9 +364,15 @@ class Builder:
         pool_arm = {"left_pool": "left", "right_pool": "right"}
         while True:
             with self._lock:
-                arm = pool_arm.get(self.objects.get(name, ""))
+                where = self.objects.get(name, "")
+                arm = pool_arm.get(where)
                 state, action, _ = self.arm_state[arm] if arm else ("", "", "")
                 busy = state == "WORKING" and action in ("get", "get_pass", "cleanup")
+                bringing = self._robot_bringing(need)
+            if where == "workspace":
+                return True  # the robot brought it meanwhile
+            if bringing or where in ("left_gripper", "right_gripper", "human"):
+                return False  # on its way, or in a hand: look again
             if not busy:
                 break
             yield
@@ -366,17 +385,30 @@ class Builder:
 
     def _gather(self, task: Subtask) -> Generator[None, None, None]:
         waited_since: dict[str, float] = {}
+        start = last_help = self.now()
+        left = len(task.needs)
         while True:
             missing = self._missing(task)
             if not missing:
                 return
             need = missing[0]
-            if self._robot_bringing(need):
-                start = waited_since.setdefault(need, self.now())
-                if self.now() - start < self.s.patience:
+            now = self.now()
+            if len(missing) < left:  # something arrived: her patience starts again
+                left, start = len(missing), now
+            with self._lock:
+                bringing_need, helping = self._robot_bringing(need), self._robot_bringing()
+            if helping:
+                last_help = now
+            if bringing_need:
+                since = waited_since.setdefault(need, now)
+                if now - since < self.s.patience:
                     self.state.phase = f"waiting for {need}"
                     yield
                     continue
+            elif now - last_help < self.s.grace and now - start < self.s.patience:
+                self.state.phase = "waiting for the robot"
+                yield
+                continue
             ok = yield from self._fetch(need)
             if not ok:
                 yield  # somebody else has it right now: look again
@@ -468,6 +500,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="sim s to wait for an object the robot is bringing before fetching it",
     )
     parser.add_argument(
+        "--grace",
+        type=float,
+        default=d.grace,
+        help="sim s after the robot's last bring (get, get_pass, pass) before fetching a missing object",
+    )
+    parser.add_argument(
         "--jitter", type=float, default=d.jitter, help="relative random variation of durations"
     )
     parser.add_argument("--repeat-answers", action="store_true", help="say every answer twice")
@@ -484,7 +522,16 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     ros_argv = [a for a in argv if ":=" in a]
     args = build_parser().parse_args([a for a in argv if ":=" not in a])
-    for name in ("leg_time", "top_time", "fetch_time", "reaction", "answer_delay", "patience", "repeat_gap"):
+    for name in (
+        "leg_time",
+        "top_time",
+        "fetch_time",
+        "reaction",
+        "answer_delay",
+        "patience",
+        "grace",
+        "repeat_gap",
+    ):
         if getattr(args, name) < 0:
             print(f"hrc-bridge builder: --{name.replace('_', '-')} must be >= 0", file=sys.stderr)
             return 2

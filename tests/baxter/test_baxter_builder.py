@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import threading
 import time
 
 import pytest
@@ -29,14 +30,14 @@ FAST = [
 
 
 class Session:
-    def __init__(self, tmp, condition: str) -> None:
+    def __init__(self, tmp, condition: str, builder: bool = True) -> None:
         self.graph = RosGraph(tmp, core=True)
+        self.condition = condition
         self.robot = self.graph.spawn(
             ["hrc-bridge", "action-provider", "--real-time-factor", "10"], name="robot"
         )
-        self.builder = self.graph.spawn(
-            ["hrc-bridge", "builder", "--condition", condition, *FAST], name="builder"
-        )
+        if builder:
+            self.start_builder()
         from hrc_bridge import rospy
         from hrc_bridge.msg import get_message_class, get_service_class
 
@@ -59,6 +60,11 @@ class Session:
         DoAction = get_service_class("human_robot_collaboration_msgs/DoAction")
         self.right = rospy.ServiceProxy("/action_provider/service_right", DoAction)
         self.say = rospy.ServiceProxy("/svox_tts/speech", get_service_class("svox_tts/Speech"))
+
+    def start_builder(self) -> None:
+        self.builder = self.graph.spawn(
+            ["hrc-bridge", "builder", "--condition", self.condition, *FAST], name="builder"
+        )
 
     def ask(self, question: str) -> str:
         n = len(self.heard)
@@ -104,6 +110,36 @@ def test_condition_a_takes_holds_and_finishes(session_a):
     msg = s.rospy.wait_for_message("/sim/objects", get_message_class("std_msgs/String"), timeout=10)
     objects = json.loads(msg.data)
     assert all(objects[name] == "workspace" for name in ("table_top", "leg_1", "screwdriver", "screws_box"))
+
+
+def test_builder_leaves_in_the_pool_what_the_robot_is_about_to_bring(tmp_path, request):
+    """The demo's step 3: the robot brings the screws box, the screwdriver, then the brackets box,
+    each request sent as soon as the previous one answered. The builder, who needs all three for
+    her first subtask, starts while the first is on its way. She used to fetch the brackets box
+    herself in the gap between two of the robot's actions, so the third get_pass found the pool
+    empty ("No object detected")."""
+    from hrc_bridge.msg import get_message_class
+
+    s = Session(tmp_path, "A", builder=False)
+    request.addfinalizer(s.close)
+    states: list[tuple[str, str]] = []
+    s.rospy.Subscriber(
+        "/action_provider/right/state",
+        get_message_class("human_robot_collaboration_msgs/ArmState"),
+        lambda m: states.append((m.state, m.action)),
+    )
+    replies = []
+    first = threading.Thread(target=lambda: replies.append(s.right("get_pass", [2])))
+    first.start()
+    s.graph.wait_for(lambda: ("WORKING", "get_pass") in states, 30, "the first get_pass working")
+    s.start_builder()
+    first.join(60)
+    for oid in (1, 3):
+        replies.append(s.right("get_pass", [oid]))
+    assert [(r.success, r.response) for r in replies] == [(True, "")] * 3, (replies, s.state)
+    s.graph.wait_for(lambda: "brackets_box" in s.state.get("taken", []), 10, "the brackets box taken")
+    assert {"screws_box", "screwdriver", "brackets_box"} <= set(s.state["taken"])
+    assert not {"screws_box", "screwdriver", "brackets_box"} & set(s.state["fetched"])
 
 
 def test_condition_b_refuses_holds_with_the_lower_cuff(session_b):
