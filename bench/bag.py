@@ -14,7 +14,9 @@ Play: ``bag play --immediate`` of 100,000 small messages (goal 50,000 msgs/s), a
 each publication against the bag's schedule at rate 1 (goal p99 < 2 ms): when ``publish`` returned
 in the player, and when the message arrived at a subscriber in another process (both on the
 system-wide monotonic clock). Millisecond timing needs a quiet machine: the load average and nice
-value are printed beside it (``nice -n -5 python bench/bag.py --only play`` helps on a shared one).
+value are printed beside it, and how long the player thread waited for a CPU (run queue) during the
+timed play; ``nice -n -5`` helps on a shared machine, ``chrt -f 1`` (real-time priority) isolates the
+player's own timing from the other processes.
 Record: ``bag record`` of 1 kHz small messages plus two 30 Hz 640x400 image streams for 10 s;
 nothing may be dropped.
 """
@@ -238,6 +240,19 @@ print(json.dumps(arrived), flush=True)
 """
 
 
+def _run_queue_seconds() -> float:
+    """Time this thread has spent runnable but not running (Linux schedstat; 0 elsewhere).
+
+    Lateness that matches it is the machine's, not the player's: on a shared machine the OS can
+    hold a runnable thread off the CPU for tens of ms, whatever the player does.
+    """
+    try:
+        with open("/proc/thread-self/schedstat") as f:
+            return int(f.read().split()[1]) / 1e9
+    except (OSError, IndexError, ValueError):
+        return 0.0
+
+
 def _percentiles(values: list[float]) -> str:
     late = sorted(values)
     p50, p99, worst = late[len(late) // 2], late[int(len(late) * 0.99)], late[-1]
@@ -338,14 +353,17 @@ def bench_play(folder: Path) -> None:
         arrivals.stdout.readline()
         player = Player([timed], PlayOptions(delay=0.5), sink)
         load = os.getloadavg()[0]
+        waited = _run_queue_seconds()
         player.run()
+        waited = _run_queue_seconds() - waited
         arrived = json.loads(arrivals.stdout.readline() or "[]")
     finally:
         arrivals.kill()
         arrivals.wait(timeout=10)
     print(
         f"play rate 1       {n_timed:,} msgs at 1 kHz (load {load:.2f}, nice {os.nice(0)}): publish lateness "
-        f"{_percentiles(list(player.lateness))}",
+        f"{_percentiles(list(player.lateness))}; the player thread waited {waited * 1e3:.1f} ms in all "
+        "for a CPU (run queue)",
         flush=True,
     )
     at_sub = [t - (player.started + i * 1e-3) for i, t in enumerate(arrived) if t is not None]
