@@ -25,8 +25,8 @@ Differences from the original, by measurement (tests/vision, bench/vision.py):
   boundary pixels). Measured on pybullet renders up to 35 cm and 40 deg of tilt: position error
   max 2.6 mm against 19 mm with minAreaRect corners, plane normal max 5 deg against 77 deg.
   ``corner_method="rect"`` keeps the original's corners.
-- **PnP start**: the original's ITERATIVE solution plus IPPE's two planar candidates, each refined
-  by Levenberg-Marquardt, the best reprojection kept (``HSVDetector._solve_pnp``).
+- **PnP start**: the original's ITERATIVE solution plus IPPE's two planar candidates; the best
+  reprojection is refined by Levenberg-Marquardt (``HSVDetector._solve_pnp``).
 - **Rectangle swap** (a bug, fixed): the original swaps width and height when height > width
   without changing the angle, which rotates the fitted rectangle 90 deg off the blob, so the yaw of a
   non-square object was 90 deg wrong for half of the orientations. We order the corners so the
@@ -93,6 +93,16 @@ RENDER_HSV: dict[str, tuple[int, int, int]] = {
 DEFAULT_HEIGHTS: dict[str, float] = {"screwdriver": 0.03, "screws_box": 0.05, "brackets_box": 0.05}
 
 _KERNEL = np.ones((3, 3), np.uint8)
+#: Pixels beyond which the filter's result cannot differ from 0 around an in-range blob, with
+#: a margin: dilate x4 reaches 4 px, the erosions after it look 2 px further.
+_FILTER_REACH = 8
+
+
+def _filter(mask: np.ndarray) -> np.ndarray:
+    """The original's 3x3 morphology, one iteration per call: erode x2, dilate x4, erode x2."""
+    mask = cv2.erode(mask, _KERNEL, iterations=2)
+    mask = cv2.dilate(mask, _KERNEL, iterations=4)
+    return cv2.erode(mask, _KERNEL, iterations=2)
 
 
 @dataclass(frozen=True)
@@ -324,10 +334,7 @@ class HSVDetector:
 
     def segment(self, hsv: np.ndarray, spec: ObjectSpec) -> np.ndarray:
         """Filtered mask of one object: threshold, then erode x2, dilate x4, erode x2."""
-        mask = spec.hsv.mask(hsv)
-        mask = cv2.erode(mask, _KERNEL, iterations=2)
-        mask = cv2.dilate(mask, _KERNEL, iterations=4)
-        return cv2.erode(mask, _KERNEL, iterations=2)
+        return _filter(spec.hsv.mask(hsv))
 
     def detect(self, bgr: np.ndarray) -> list[ObjectDetection]:
         """Objects found in a BGR image, in alphabetical order of name."""
@@ -343,10 +350,21 @@ class HSVDetector:
         union = np.zeros((h, w), np.uint8)
         found = []
         for spec in self.objects:
-            mask = self.segment(hsv, spec)
+            raw = spec.hsv.mask(hsv)
+            # filter and trace only the box around the in-range pixels: the filter cannot reach
+            # beyond _FILTER_REACH of them, so the result is the full-frame one (0.1-0.3 ms less
+            # per object on a 640x400 frame, bench/vision.py)
+            bx, by, bw, bh = cv2.boundingRect(raw)
+            if bw == 0:
+                continue
+            x0, y0 = max(bx - _FILTER_REACH, 0), max(by - _FILTER_REACH, 0)
+            x1, y1 = min(bx + bw + _FILTER_REACH, w), min(by + bh + _FILTER_REACH, h)
+            mask = _filter(raw[y0:y1, x0:x1])
             # CHAIN_APPROX_NONE instead of the original's SIMPLE: the same contours, areas and
             # rectangle, plus every boundary pixel for the side-line fits
-            contours, hierarchy = cv2.findContours(mask, cv2.RETR_TREE, cv2.CHAIN_APPROX_NONE)
+            contours, hierarchy = cv2.findContours(
+                mask, cv2.RETR_TREE, cv2.CHAIN_APPROX_NONE, offset=(x0, y0)
+            )
             keep = [i for i, c in enumerate(contours) if int(cv2.contourArea(c)) > self.area_threshold]
             kept = [contours[i] for i in keep]
             # outer boundaries (no parent) only for the side-line fits: the rim of a hole (an open
@@ -389,10 +407,13 @@ class HSVDetector:
         )
 
     def _solve_pnp(self, spec: ObjectSpec, corners: np.ndarray) -> np.ndarray | None:
-        """Levenberg-Marquardt PnP: the original's ITERATIVE solution plus IPPE's two planar
-        candidates, each refined with ``solvePnPRefineLM``; the best reprojection wins. ITERATIVE
-        alone fell into a wrong local minimum on thin objects seen obliquely (79 deg off at 0.6 m,
-        40 deg tilt, where the IPPE start gives 2 deg)."""
+        """Levenberg-Marquardt PnP: the original's ITERATIVE solution and IPPE's two planar
+        candidates; the one that reprojects best is refined with ``solvePnPRefineLM`` (ITERATIVE
+        is LM-refined already). ITERATIVE alone fell into a wrong local minimum on thin objects
+        seen obliquely (79 deg off at 0.6 m, 40 deg tilt, where the IPPE start gives 2 deg).
+        Refining only the best start instead of all three gave the same poses on the bench views
+        (line corners; within 0.05 mm and 0.05 deg with minAreaRect corners) with two LM runs
+        less per object."""
         obj, img = spec.object_points, corners.reshape(4, 1, 2)
         K, dist = self.camera.K, self.camera.dist_coeffs
         starts = []
@@ -401,20 +422,24 @@ class HSVDetector:
             starts.append((rvec, tvec))
         n, rvecs, tvecs, _ = cv2.solvePnPGeneric(obj, img, K, dist, flags=cv2.SOLVEPNP_IPPE)
         starts.extend(zip(rvecs[:n], tvecs[:n], strict=True))
-        best: tuple[float, np.ndarray, np.ndarray] | None = None
-        for rvec0, tvec0 in starts:
-            rvec, tvec = cv2.solvePnPRefineLM(obj, img, K, dist, rvec0.copy(), tvec0.copy())
+
+        def error(rvec: np.ndarray, tvec: np.ndarray) -> float:
             if not (np.all(np.isfinite(tvec)) and float(tvec.reshape(3)[2]) > 0):
-                continue
+                return math.inf
             proj, _ = cv2.projectPoints(obj, rvec, tvec, K, dist)
-            err = float(np.sum((proj.reshape(4, 2) - corners) ** 2))
-            if best is None or err < best[0]:
-                best = (err, rvec, tvec)
-        if best is None:
+            return float(np.sum((proj.reshape(4, 2) - corners) ** 2))
+
+        scored = [(error(r, t), r, t) for r, t in starts]
+        scored = [s for s in scored if math.isfinite(s[0])]
+        if not scored:
             return None
+        err0, rvec0, tvec0 = min(scored, key=lambda s: s[0])
+        rvec, tvec = cv2.solvePnPRefineLM(obj, img, K, dist, rvec0.copy(), tvec0.copy())
+        if not error(rvec, tvec) <= err0:
+            rvec, tvec = rvec0, tvec0
         T = np.eye(4)
-        T[:3, :3] = cv2.Rodrigues(best[1])[0]
-        T[:3, 3] = best[2].reshape(3)
+        T[:3, :3] = cv2.Rodrigues(rvec)[0]
+        T[:3, 3] = np.asarray(tvec).reshape(3)
         return T
 
     def draw(self, bgr: np.ndarray, detections: Sequence[ObjectDetection]) -> np.ndarray:
