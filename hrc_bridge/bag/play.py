@@ -438,19 +438,24 @@ class Player:
             if left <= SPIN:
                 return wall0
             bag_now = start + round((now - wall0) * rate * 1e9)
-            nap = left - SPIN
             if opts.clock:
                 self._tick_clock(bag_now)
-                nap = min(nap, self._clock_at - now)
             if self._tty:
                 self._status(bag_now, start, now)
+            now = time.perf_counter()  # after the duties: the nap is measured from here
+            last = due - SPIN - now
+            nap = min(last, 0.05)
+            if opts.clock:
+                nap = min(nap, self._clock_at - now)
+            if self._tty:
                 nap = min(nap, self._status_at - now)
             if self._keyboard.fd is not None:
                 nap = min(nap, 0.01)
-            if nap >= left - SPIN and nap <= 0.05:
-                time.sleep(nap)  # the last sleep: straight back to publish
+            if nap <= 0 and last <= 0:
                 return wall0
-            time.sleep(max(0.0, min(nap, 0.05)))
+            time.sleep(max(0.0, nap))
+            if nap >= last:  # the last sleep: straight back to publish
+                return wall0
 
 
 def _split_args(argv: list[str]) -> tuple[list[str], dict[str, str]]:
