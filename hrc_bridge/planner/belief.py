@@ -48,16 +48,19 @@ class ExactFilter:
             if p.p_change_preference > 0:
                 self._flips.append((idx ^ (1 << (model.shift_pref + i)), p.p_change_preference))
         self._effect: dict[tuple[int, int], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._reward: dict[tuple[int, int], np.ndarray] = {}
         for a in range(model.n_actions):
-            rows: dict[int, tuple[list[int], list[int], list[float]]] = {}
+            rows: dict[int, tuple[list[int], list[int], list[float], list[float]]] = {}
             for st in range(n):
-                for pr, s2, o, _ in model.effects(a, st):
-                    src, dst, prob = rows.setdefault(o, ([], [], []))
+                for pr, s2, o, r in model.effects(a, st):
+                    src, dst, prob, rew = rows.setdefault(o, ([], [], [], []))
                     src.append(st)
                     dst.append(s2)
                     prob.append(pr)
-            for o, (src, dst, prob) in rows.items():
+                    rew.append(r)
+            for o, (src, dst, prob, rew) in rows.items():
                 self._effect[(a, o)] = (np.array(src), np.array(dst), np.array(prob))
+                self._reward[(a, o)] = np.array(rew)
 
     def initial(self) -> np.ndarray:
         return self.model.start_distribution()
@@ -75,6 +78,21 @@ class ExactFilter:
         src, dst, prob = eff
         bn = self.noise(b)
         return np.bincount(dst, weights=bn[src] * prob, minlength=self.model.n_states)
+
+    def outcomes(self, b: np.ndarray, a: int) -> dict[int, tuple[float, float]]:
+        """Per observation of ``a`` in belief ``b``: ``(P(o | b, a), E[reward | b, a, o])``."""
+        bn = self.noise(b)
+        out = {}
+        for o in range(self.model.n_observations):
+            eff = self._effect.get((a, o))
+            if eff is None:
+                continue
+            src, _, prob = eff
+            w = bn[src] * prob
+            z = float(w.sum())
+            if z > 1e-12:
+                out[o] = (z, float(w @ self._reward[(a, o)]) / z)
+        return out
 
     def observation_probability(self, b: np.ndarray, a: int, o: int) -> float:
         return float(self.joint(b, a, o).sum())

@@ -57,13 +57,25 @@ Two modes (``PlannerConfig.faithful``):
     of a 20-step window that rewards rushing, and return 0 at the cap (no bootstrapping);
   - the search plans on the model without the exogenous flips (``search_noise=False``; the paper
     suggests removing such randomness from the planning model) while the exact belief keeps them,
-    and charges ``step_cost`` per simulated step so that undiscounted plans do not procrastinate;
+    and charges ``step_cost`` per simulated step in their place, so that undiscounted plans do not
+    procrastinate (a model without flips - the preference task - is searched as it is, with no
+    step cost: there a delay costs nothing, and a charged one made ``ask hold`` look worse than
+    waiting at p_H = 0.1, where asking is the better action by 1.7 return points);
   - the rollout is a belief-free task script (bring the current subtask's missing objects, hold
     in a fraction p_H of the rollouts with a guessed type, switching after a ``fail``, wait; clear
     the workspace at the end), so rollouts neither wander nor know the hidden preference;
   - pointless actions are not searched (``prune``): a bring of an object that is present, a clear
     of one that is absent, holds when the preference is almost surely absent, ``ask hold`` when it
-    is known; ties (``tie_margin``) are decided by the task script's order.
+    is known; ties (``tie_margin``) are decided by the task script's order;
+  - a question about the hold preference (the choice between ``wait``, a hold and ``ask hold``
+    while p_H is uncertain) is decided by an exact one-step lookahead: observation probabilities
+    and expected rewards from the exact filter, each posterior valued by its own search with
+    common random numbers (``lookahead_visits``; see :meth:`POMCP._lookahead`). UCB alone locked
+    on to whichever of them looked best first, so the choice depended on the seed;
+  - on a chain task (the live one) the rollout holds with the current subtask's own type: the
+    robot knows which subtask it is in there, so guessing the type (as on tasks with
+    alternatives) only added a loss that grew with the subtasks left, which biased every
+    comparison between a plan one subtask ahead and one that first asks.
 
 Both are seeded (``PlannerConfig.seed``) and make no other random calls, so a run is reproducible.
 Background planning (:class:`PolicyRunner`): while the robot executes an action the runner's
@@ -130,7 +142,8 @@ class PlannerConfig:
     prune: float = 0.03  # default mode: drop actions that are pointless with this probability
     reuse_tree: bool = True  # default mode: keep the subtree of the real (action, observation)
     tie_margin: float = 1.0  # default mode: value difference below which the task script decides
-    step_cost: float = 2.0  # default mode: search-only cost per step (time pressure; see POMCP)
+    step_cost: float = 2.0  # default mode: search cost per step standing in for the removed flips
+    lookahead_visits: int = 300  # default mode: simulations per posterior of a preference decision
     search_noise: bool = False  # default mode: simulate the exogenous flips inside the search too
     warmup: int = 0
     background_iterations: int = 0
@@ -189,7 +202,7 @@ class PlannerConfig:
 class _Node:
     """An observation node: per-action visit counts, values and children (dict obs -> node)."""
 
-    __slots__ = ("acts", "ch", "n", "na", "particles", "qa", "total")
+    __slots__ = ("acts", "ch", "n", "na", "particles", "qa", "refined", "total")
 
     def __init__(self, n_actions: int, particles: list[int] | None = None):
         self.n = 0
@@ -199,6 +212,7 @@ class _Node:
         self.ch: list[dict[int, _Node] | None] = [None] * n_actions
         self.particles = particles if particles is not None else []
         self.acts: list[int] | None = None  # default mode: the actions considered here
+        self.refined: dict[int, float] | None = None  # default mode: lookahead values (decision)
 
 
 class POMCP:
@@ -216,9 +230,14 @@ class POMCP:
         # robot cannot act on, and they drown differences of one action's cost in noise. The real
         # belief (exact filter) keeps them, so the root samples the states they lead to.
         self.search_model = model
-        if not self.config.faithful and not self.config.search_noise:
+        p = model.params
+        noisy = p.p_changed_by_human > 0 or p.p_change_preference > 0
+        # The step cost stands in for the flips the noise-free search leaves out (each step risks
+        # a needed tool moving away): with no flip removed there is nothing to stand in for.
+        self.step_cost = self.config.step_cost if noisy and not self.config.search_noise else 0.0
+        if not self.config.faithful and not self.config.search_noise and noisy:
             self.search_model = SupportivePOMDP(
-                model.htm, model.params.with_(p_changed_by_human=0.0, p_change_preference=0.0),
+                model.htm, p.with_(p_changed_by_human=0.0, p_change_preference=0.0),
                 faithful=model.faithful)
         self._seed(self.config.seed)
         self._rollout_table = _task_rollout_table(model)
@@ -227,6 +246,12 @@ class POMCP:
             list(range(model.n_actions))] * model.n_states
         holds = [h for h in model.leaf_hold if h is not None]
         self._frac_h = holds.count("h") / len(holds) if holds else 0.5
+        # On a chain (one start leaf, one successor each) the robot knows which subtask it is
+        # in - a wait or a successful hold completes it, a failed hold is observed - so the
+        # rollout may hold with the subtask's own type; with alternatives it must guess.
+        chain = len(model.htm_init) == 1 and all(len(x) == 1 for x in model.leaf_successors)
+        self._rollout_hold = ([A_HOLD_H if h == "h" else A_HOLD_V if h == "v" else -1
+                               for h in model.leaf_hold] if chain else None)
         self.reset()
 
     # ---------------------------------------------------------------------------- bookkeeping
@@ -296,8 +321,65 @@ class POMCP:
 
     def get_action(self, iterations: int | None = None) -> int:
         """Search ``iterations`` (default ``config.iterations``) simulations, then decide."""
+        self.node.refined = None
         self.search(self.config.iterations if iterations is None else iterations)
+        if not self.config.faithful:
+            self._lookahead()
         return self.choose()
+
+    def _lookahead(self) -> None:
+        """Decide a preference question by an exact one-step lookahead (value of information).
+
+        When the hold preference is uncertain and the search's choice is ``wait``, a hold or
+        ``ask hold``, the tree's values of those actions are not comparable: UCB locks on to
+        the one that looked best early, deepens its subtree, and leaves the others with a
+        handful of visits and rollout-only values (on the live task the search chose ask, hold H
+        or hold V depending on the seed). Here each candidate ``a`` is valued as
+        ``sum_o P(o | b, a) (E[r | b, a, o] - step_cost + V(b_ao))``: the observation
+        probabilities and expected rewards come from the exact filter, and each posterior
+        ``b_ao`` (the preference almost settled: ``fail``/``no`` against ``none``/``yes``) gets
+        its own search of ``lookahead_visits`` simulations from a fresh node, all with the same
+        random numbers, so that the differences between candidates are not drowned in sampling
+        noise. ``V`` is the value of the posterior search's choice. The decision is the best
+        candidate (:meth:`choose`); the tree itself is left as it was.
+        """
+        node, cfg, m = self.node, self.config, self.model
+        if node.n == 0 or node.acts is None or cfg.lookahead_visits <= 0:
+            return
+        eps = max(cfg.prune, 1e-9)
+        if not eps < self._p_hold < 1 - eps:
+            return
+        info = (A_WAIT, A_HOLD_H, A_HOLD_V, A_ASK)
+        if self.choose() not in info:
+            return
+        cands = [a for a in info if a in node.acts]
+        if len(cands) < 2:
+            return
+        saved = (self.belief, self.node, self._root_states, self._root_cum, self._root_total,
+                 self._p_hold)
+        seed = int(self._rnd() * 2**31)
+        after = int(self._rnd() * 2**31)
+        values = {}
+        try:
+            for a in cands:
+                q = 0.0
+                for o, (p_o, r_o) in self.filter.outcomes(saved[0], a).items():
+                    self.belief = self.filter.update(saved[0], a, o)[0]
+                    self._set_root_sampler()
+                    child = _Node(m.n_actions)
+                    self.node = child
+                    self.rng.seed(seed)  # common random numbers across the posteriors
+                    for _ in range(cfg.lookahead_visits):
+                        self._simulate_default(child, None)
+                    self.n_simulations += cfg.lookahead_visits
+                    best = max(child.acts, key=lambda x: (child.na[x], -x))
+                    q += p_o * (r_o - self.step_cost + child.qa[best])
+                values[a] = q
+        finally:
+            (self.belief, self.node, self._root_states, self._root_cum, self._root_total,
+             self._p_hold) = saved
+            self.rng.seed(after)
+        node.refined = values
 
     def choose(self) -> int:
         """The decision at the current node without further search."""
@@ -311,6 +393,9 @@ class POMCP:
             return max(range(len(q)), key=lambda a: (q[a], -a))
         if node.n == 0:
             return self._rollout_action_for_belief()
+        if node.refined:
+            vals = node.refined
+            return max(vals, key=lambda a: (vals[a], -a))
         acts = node.acts or range(len(na))
         best = max(acts, key=lambda a: (na[a], node.qa[a] if na[a] else -math.inf, -a))
         # Ties: actions whose values differ by less than tie_margin (e.g. the order in which the
@@ -472,7 +557,7 @@ class POMCP:
         cap = cfg.n_particles
         useful = self._useful
         max_backup = cfg.backup == "max"
-        step_cost = cfg.step_cost
+        step_cost = self.step_cost
         s = self._sample_root()
         hz = cfg.horizon
         steps = cfg.max_steps
@@ -603,7 +688,8 @@ class POMCP:
         uniform = cfg.rollout == "uniform"
         n_actions = m.n_actions
         frac_h = self._frac_h
-        step_cost = cfg.step_cost
+        own = self._rollout_hold
+        step_cost = self.step_cost
         attempt = rnd() < self._p_hold
         cur_q, tried, first = -1, 0, A_HOLD_H
         ret, disc = 0.0, 1.0
@@ -616,6 +702,8 @@ class POMCP:
                 if q != cur_q:
                     cur_q, tried = q, 0
                     first = A_HOLD_H if rnd() < frac_h else A_HOLD_V
+                    if own is not None and q < len(own) and own[q] >= 0:
+                        first = own[q]
                 a = table[s]
                 if a == _HOLD:
                     if not attempt or tried == 3:

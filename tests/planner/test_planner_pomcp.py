@@ -167,3 +167,37 @@ def test_runner_api_names():
     with pytest.raises(ValueError):
         r.update("maybe")
     assert issubclass(htm.HTMError, ValueError)
+
+
+def _preference_decision(p_h, seed):
+    """The planner's choice after the four brings of the preference task at p_H."""
+    m = sp.SupportivePOMDP(htm.load_task("preference"), sp.preference_params(p_h))
+    p = pomcp.POMCP(m, pomcp.PlannerConfig(iterations=300, seed=seed))
+    for a in ("bring screws", "bring screwdriver", "bring joints", "bring leg"):
+        p.step(m.action_index(a), m.observation_index("none"))
+    return m.actions[p.get_action()], p
+
+
+def test_preference_question_is_decided_by_its_value_of_information():
+    # exact values at the leaf (planner.md 2.4, preference job): wait 10 + 28 (1 - p); a hold
+    # first 38 p + 36 (1 - p); asking costs 1 and its answer is uninformative 10 % / 5 % of the
+    # time, so at p_H = 0.1 asking is best by about 0.7 over a hold and 1.7 over a wait
+    for seed in (0, 1, 2):
+        action, p = _preference_decision(0.1, seed)
+        assert action == "ask hold", (seed, p.node.refined)
+        assert p.step_cost == 0.0  # no flips to stand in for: the search sees the true objective
+    assert _preference_decision(0.9, 0)[0] == "hold H"  # a failed hold costs 2 (1 - p) = 0.2
+    assert _preference_decision(0.01, 0)[0] == "wait"  # asking costs 1, waiting 28 p = 0.28
+
+
+def test_exact_filter_outcomes_match_the_model():
+    m = sp.SupportivePOMDP(htm.load_task("live"), sp.live_params())
+    p = pomcp.POMCP(m, pomcp.PlannerConfig(seed=0))
+    assert p.step_cost == 2.0
+    b = p.filter.initial()
+    for a in range(m.n_actions):
+        out = p.filter.outcomes(b, a)
+        assert abs(sum(z for z, _ in out.values()) - 1) < 1e-9
+        bn = p.filter.noise(b)
+        mean = sum(bn[s] * pr * r for s in np.nonzero(bn)[0] for pr, _, _, r in m.effects(a, int(s)))
+        assert abs(sum(z * r for z, r in out.values()) - mean) < 1e-9
