@@ -13,11 +13,12 @@ Every figure is measured between two separate processes on loopback, started by 
   payload bytes. Publisher queues are comparable and lossless: rospy ``queue_size=None``
   (synchronous publish), hrc_bridge ``queue_size=None`` (Zenoh ``CongestionControl.BLOCK``).
 - Services: ``human_robot_collaboration_msgs/DoAction`` round trips, p50/p99 over N sequential
-  calls; rospy with a persistent proxy (one TCPROS connection for every call: the script checks
-  and prints that it is one connection between two processes) and with its default proxy (a new
-  connection per call); raw Zenoh with a querier (what an hrc_bridge proxy uses). The floor of any
-  Python IPC is printed too: a plain Python ping-pong of the same request/response bytes over a
-  loopback TCP socket and a Unix socket (``TCP_NODELAY``, blocking ``recv``, two processes).
+  calls, persistent proxies against each other (hrc_bridge: a direct Unix-socket connection to the
+  same-host server; rospy: one TCPROS connection for every call, which the script checks and prints;
+  raw Zenoh: a querier), then default proxies (hrc_bridge: a Zenoh querier; rospy: a new TCPROS
+  connection per call). The floor of any Python IPC is printed too: a plain Python ping-pong of the
+  same request/response bytes over a loopback TCP socket and a Unix socket (``TCP_NODELAY``,
+  blocking ``recv``, two processes).
 
 rospy runs under ``/usr/bin/python3`` with a private rosmaster on a free port (skipped when not
 installed). The table ends with the ratios hrc_bridge/raw zenoh and hrc_bridge/rospy and the goals.
@@ -183,9 +184,9 @@ def worker(args: argparse.Namespace) -> None:
             rospy.Service("/bench_srv", DoAction, lambda req: DoActionResponse(True, req.action))
             Path(args.ready).write_text("ready")
             time.sleep(300)
-        elif mode == "hrc-cli":
+        elif mode in ("hrc-cli", "hrc-cli-persistent"):
             rospy.wait_for_service("/bench_srv", timeout=30)
-            proxy = rospy.ServiceProxy("/bench_srv", DoAction)
+            proxy = rospy.ServiceProxy("/bench_srv", DoAction, persistent=mode.endswith("persistent"))
             lat = []
             for i in range(n + 50):
                 t = time.perf_counter()
@@ -453,9 +454,6 @@ def main(argv: list[str] | None = None) -> int:
         p50, p99 = statistics.median(p50s), statistics.median(p99s)
         record(impl, f"service{label} p50 ms", p50)
         record(impl, f"service{label} p99 ms", p99)
-        if impl == "hrc_bridge":  # one code path for persistent and default proxies: no connection set-up
-            for metric, value in ((" (new conn) p50 ms", p50), (" (new conn) p99 ms", p99)):
-                results.setdefault(f"service{metric}", {})[impl] = value
 
     print(f"transport bench: {args.small} small msgs, {args.images} images, {args.calls} calls, "
           f"median of {args.repeat} runs each", flush=True)
@@ -468,7 +466,10 @@ def main(argv: list[str] | None = None) -> int:
             pubsub(impl, _own(f"{prefix}-sub-image", args.images), _own(f"{prefix}-pub-image", args.images),
                    zenv, "image", args.images)
         if "service" in only:
-            service(impl, _own(f"{prefix}-srv", 0), _own(f"{prefix}-cli", args.calls), zenv)
+            persistent = "-persistent" if prefix == "hrc" else ""
+            service(impl, _own(f"{prefix}-srv", 0), _own(f"{prefix}-cli{persistent}", args.calls), zenv)
+            if prefix == "hrc":
+                service(impl, _own("hrc-srv", 0), _own("hrc-cli", args.calls), zenv, " (new conn)")
     if "service" in only:
         for impl, kind in (("py tcp", "tcp"), ("py unix", "unix")):
             service(impl, _own(f"ipc-{kind}-srv", 0), _own(f"ipc-{kind}-cli", args.calls), dict)
@@ -515,10 +516,11 @@ def _table(results: dict[str, dict[str, float]]) -> None:
             else:
                 ratios += f"{'-':>10}"
         print(f"{metric:<30}{cells}{ratios}")
-    print("(ratios: how many times better hrc_bridge is; < 1 means slower. 'service' compares with rospy's"
-          " persistent proxy, 'service (new conn)' with its default proxy, which connects per call; an"
-          " hrc_bridge proxy is the same either way. py tcp / py unix: a bare Python socket ping-pong of"
-          " the same bytes, the floor of any Python IPC)")
+    print("(ratios: how many times better hrc_bridge is; < 1 means slower. 'service': persistent proxies"
+          " (hrc_bridge: its direct Unix socket to a same-host server; rospy: one TCPROS connection; raw"
+          " zenoh: a querier); 'service (new conn)': default proxies (hrc_bridge: a Zenoh querier, no"
+          " connection set-up; rospy: a new TCPROS connection per call). py tcp / py unix: a bare Python"
+          " socket ping-pong of the same bytes, the floor of any Python IPC)")
     hrc = {m: r.get("hrc_bridge", 0.0) for m, r in results.items()}
     rospy_rate = results.get("small msgs/s", {}).get("rospy")
     rospy_p50 = results.get("service p50 ms", {}).get("rospy")

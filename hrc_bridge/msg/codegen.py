@@ -58,6 +58,8 @@ def _fixed_bytes(value: Any, length: int, what: str) -> bytes:
 
 def _pack_array(code: str, value: Any) -> bytes:
     """A primitive array's elements (no length prefix); numpy arrays without a Python loop."""
+    if value.__class__ is list:
+        return struct.pack(f"<{len(value)}{code}", *value)
     if hasattr(value, "dtype") and hasattr(value, "tobytes"):
         return value.astype("<" + _NUMPY_CODES[code], copy=False).tobytes()
     return struct.pack(f"<{len(value)}{code}", *value)
@@ -122,10 +124,10 @@ class _Writer:
 
 
 def is_flat(spec: MsgSpec, class_of: Callable[[str], type[Message]]) -> bool:
-    """True when the serializer needs no loop: every array is bytes or a fixed-size primitive one."""
+    """True when the serializer needs no loop: every array is of a primitive type."""
     for f in spec.fields:
         if f.array:
-            if f.base in _BYTE_TYPES or (f.base in PRIMITIVE_CODES and f.length is not None):
+            if f.base in PRIMITIVE_CODES:
                 continue
             return False
         if not f.is_builtin and not is_flat(class_of(f.base)._spec, class_of):
@@ -205,16 +207,17 @@ class _SerializeGen(_Writer):
             self.codes.append(f"{f.length}{PRIMITIVE_CODES[f.base]}")
             self.args.append(f"*{expr}")
             return
-        self.flush(depth)
         seq = self.var("_a")
         self.emit(depth, f"{seq} = {expr}")
-        if f.length is None:
-            self.emit(depth, f"_w(_S_I.pack(len({seq})))")
-        else:
+        if f.length is None:  # the count joins the pending fixed-size group
+            self.codes.append("I")
+            self.args.append(f"len({seq})")
+        self.flush(depth)
+        if f.length is not None:
             self.emit(depth, f"if len({seq}) != {f.length}:")
             self.emit(depth + 1, f"raise ValueError('{what} needs {f.length} elements, got %d' % len({seq}))")
         if f.base in PRIMITIVE_CODES:
-            self.emit(depth, f"_w(_pack_array({PRIMITIVE_CODES[f.base]!r}, {seq}))")
+            self.write(depth, f"_pack_array({PRIMITIVE_CODES[f.base]!r}, {seq})")
             return
         item = self.var("_e")
         self.emit(depth, f"for {item} in {seq}:")

@@ -133,13 +133,17 @@ class Node:
 
     # --- endpoints ------------------------------------------------------------------------------
     def register(self, kind: str, name: str, type_name: str, md5sum: str, definition: str,
-                 latched: bool = False, beacon: str | None = None) -> int:
-        """Announce an endpoint (liveliness token, metadata, bridge beacon); returns its id."""
+                 latched: bool = False, beacon: str | None = None,
+                 extra: dict[str, Any] | None = None) -> int:
+        """Announce an endpoint (liveliness token, metadata, bridge beacon); returns its id.
+
+        ``extra`` adds fields to the endpoint's metadata (a service's direct ``socket``).
+        """
         uid = next(_uids)
         token_key = keys.endpoint_token(kind, name, self.name, type_name, md5sum, latched, str(uid))
         with self._lock:
             self._endpoints[uid] = {"kind": kind, "name": name, "type": type_name, "md5sum": md5sum,
-                                    "definition": definition, "latched": bool(latched)}
+                                    "definition": definition, "latched": bool(latched), **(extra or {})}
             self._tokens[uid] = self.session.liveliness().declare_token(token_key)
             if beacon:
                 self._beacons[uid] = keys.discovery_key(beacon, type_name, md5sum, name, self.bridge_ns)

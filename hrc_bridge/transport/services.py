@@ -24,6 +24,7 @@ from __future__ import annotations
 import os
 import sys
 import threading
+import time
 import traceback
 from collections.abc import Callable
 from typing import Any
@@ -31,6 +32,7 @@ from typing import Any
 import zenoh
 
 from hrc_bridge import msg as _msg
+from hrc_bridge.transport import direct as _direct
 from hrc_bridge.transport import graph, keys
 from hrc_bridge.transport.exceptions import ROSException, ROSInterruptException, ServiceException
 from hrc_bridge.transport.node import Node, get_node
@@ -39,6 +41,7 @@ from hrc_bridge.transport.topics import Publisher, build_message
 
 ENV_TIMEOUT = "HRC_BRIDGE_SERVICE_TIMEOUT"
 WORKERS = 4
+DIRECT_RETRY = 1.0  # seconds between attempts of a persistent proxy to connect directly
 
 
 def default_timeout() -> float:
@@ -93,17 +96,26 @@ class Service:
         self._announce()
 
     def _serve_queries(self) -> None:
-        """Declare the queryable on ``self.name`` and start its worker threads."""
+        """Declare the queryable on ``self.name``, start its worker threads and the direct socket."""
         self.key = keys.data_key(self.type, self.md5sum, self.name, self._node.bridge_ns)
         self._queryable = self._node.session.declare_queryable(self.key, zenoh.handlers.FifoChannel(256))
         self._threads = [threading.Thread(target=self._run, args=(self._queryable,),
                                           name=f"hrc-srv{self.name}", daemon=True) for _ in range(WORKERS)]
         for t in self._threads:
             t.start()
+        self._direct: _direct.DirectServer | None = None
+        if _direct.supported():
+            try:
+                self._direct = _direct.DirectServer(self.name, self.md5sum, str(self._node.session.zid()),
+                                                    self._answer)
+            except OSError:  # no abstract sockets here: persistent proxies use the queryable
+                self._direct = None
 
     def _announce(self) -> None:
         definition = f"{self.request_class._full_text}\n---\n{self.response_class._full_text}"
-        self._uid = self._node.register("srv", self.name, self.type, self.md5sum, definition, beacon="srv")
+        extra = {"socket": self._direct.public_address} if self._direct is not None else None
+        self._uid = self._node.register("srv", self.name, self.type, self.md5sum, definition, beacon="srv",
+                                        extra=extra)
         self._node.add_closable(self)
 
     def _rebind(self, node: Node) -> None:
@@ -116,13 +128,15 @@ class Service:
         self._node = node
         new_name = node.resolve_name(self._given_name)
         if new_name != self.name:
-            old_queryable = self._queryable
+            old_queryable, old_direct = self._queryable, self._direct
             self.resolved_name = self.name = new_name
             self._serve_queries()
             try:
                 old_queryable.undeclare()
             except Exception:  # session already closed
                 pass
+            if old_direct is not None:
+                old_direct.close()
         self._mirror_req._rebind(node, self.name + "/request")
         self._mirror_resp._rebind(node, self.name + "/response")
         self._announce()
@@ -145,25 +159,30 @@ class Service:
 
     def _serve(self, query: zenoh.Query) -> None:
         payload = query.payload
-        data = payload.to_bytes() if payload is not None else b""
+        ok, body = self._answer(payload.to_bytes() if payload is not None else b"")
+        if ok:
+            query.reply(query.key_expr, body)
+        else:
+            query.reply_err(body)
+
+    def _answer(self, data: bytes) -> tuple[bool, bytes]:
+        """One call, for the queryable and the direct socket: ``(True, response body)`` or
+        ``(False, error text)``. The call is mirrored on ``<name>/request|response`` first."""
         try:
             request = _msg.deserialize(self.request_class, data)
         except Exception as exc:  # a malformed request is the caller's error, answered as such
-            query.reply_err(
-                f"error processing request: cannot deserialize [{self.request_class._type}]: {exc}")
-            return
+            return False, (f"error processing request: cannot deserialize "
+                           f"[{self.request_class._type}]: {exc}").encode()
         try:
             response = convert_return_to_response(self.handler(request), self.response_class)
             body = _msg.serialize(response)
         except ServiceException as exc:
-            query.reply_err(f"service cannot process request: {exc}")
-            return
+            return False, f"service cannot process request: {exc}".encode()
         except Exception as exc:  # rospy: report through error_handler, answer with the error
             self.error_handler(exc, *sys.exc_info())
-            query.reply_err(f"error processing request: {exc}")
-            return
-        query.reply(query.key_expr, body)
+            return False, f"error processing request: {exc}".encode()
         self._mirror(request, response)
+        return True, body
 
     def _mirror(self, request: Any, response: Any) -> None:
         try:
@@ -189,6 +208,8 @@ class Service:
             self._queryable.undeclare()
         except Exception:  # session already closed
             pass
+        if self._direct is not None:
+            self._direct.close()
         self._mirror_req.unregister()
         self._mirror_resp.unregister()
 
@@ -210,7 +231,10 @@ def _declare_querier(session: zenoh.Session, key: str, timeout: float) -> zenoh.
 class ServiceProxy:
     """``rospy.ServiceProxy(name, service_class, persistent=False)``; call with a request or its fields.
 
-    ``timeout`` (seconds) bounds every call; see the module docstring.
+    ``timeout`` (seconds) bounds every call; see the module docstring. A persistent proxy keeps one
+    direct connection to a server on the same host (``transport``, as in rospy; see
+    :mod:`hrc_bridge.transport.direct`) and falls back to Zenoh when there is none, when the server
+    closed it between calls, or while another thread's call is using it.
     """
 
     def __init__(self, name: str, service_class: Any, persistent: bool = False, headers: dict | None = None,
@@ -224,6 +248,10 @@ class ServiceProxy:
         self.timeout = float(timeout) if timeout is not None else default_timeout()
         self.key = keys.data_key(self.type, self.md5sum, self.name, "*")
         self._querier = _declare_querier(self._node.session, self.key, self.timeout)
+        #: a persistent proxy's direct connection (``None``: calls go through Zenoh)
+        self.transport: _direct.DirectClient | None = None
+        self._direct_lock = threading.Lock()
+        self._direct_retry = 0.0  # time.monotonic() before which no new direct connection is tried
         self._closed = False
         self._node.add_follower(self)
 
@@ -236,6 +264,8 @@ class ServiceProxy:
             self.resolved_name = self.name = new_name
             self.key = keys.data_key(self.type, self.md5sum, self.name, "*")
             self._querier = _declare_querier(node.session, self.key, self.timeout)
+            self._drop_direct()
+            self._direct_retry = 0.0
         self._node = node
         node.add_follower(self)
         if old_querier is not None:
@@ -256,19 +286,18 @@ class ServiceProxy:
             data = _msg.serialize(request)
         except (TypeError, ValueError, AttributeError) as exc:
             raise ServiceException(f"service [{self.name}]: bad request: {exc}") from None
+        if self.persistent:
+            answer = self._call_direct(data)
+            if answer is not None:
+                return self._response(*answer)
         for reply in self._querier.get(payload=data):
             ok = reply.ok
             if ok is None:
-                err = reply.err.payload.to_bytes().decode(errors="replace") if reply.err else ""
-                if err == "Timeout":
-                    raise ServiceException(f"service [{self.name}] did not respond within {self.timeout:g} s")
-                raise ServiceException(f"service [{self.name}] responded with an error: {err}")
-            body = ok.payload.to_bytes()
-            try:
-                return _msg.deserialize(self.response_class, body)
-            except Exception:  # a bridged ROS 1 error arrives as a plain text reply
-                text = body.decode(errors="replace")
-                raise ServiceException(f"service [{self.name}] responded with an error: {text}") from None
+                err = reply.err.payload.to_bytes() if reply.err else b""
+                if err == b"Timeout":
+                    raise self._timed_out()
+                return self._response(False, err)
+            return self._response(True, ok.payload.to_bytes())
         servers = self._node.graph.find("srv", self.name)
         other = [t for t in servers if t.md5sum != self.md5sum]
         if other:
@@ -277,9 +306,82 @@ class ServiceProxy:
                 f"by [{other[0].node}] "
                 f"but this proxy expects [{self.type}/{self.md5sum}]: md5sums do not match")
         if servers:
-            raise ServiceException(
-                f"service [{self.name}] returned no response (server died or dropped the call)")
+            raise self._no_response()
         raise ServiceException(f"service [{self.name}] unavailable")
+
+    def _timed_out(self) -> ServiceException:
+        return ServiceException(f"service [{self.name}] did not respond within {self.timeout:g} s")
+
+    def _no_response(self) -> ServiceException:
+        return ServiceException(
+            f"service [{self.name}] returned no response (server died or dropped the call)")
+
+    def _response(self, ok: bool, body: bytes) -> Any:
+        """The response message of an answer, or the server's error as ``ServiceException``."""
+        if ok:
+            try:
+                return _msg.deserialize(self.response_class, body)
+            except Exception:  # a bridged ROS 1 error arrives as a plain text reply
+                pass
+        text = body.decode(errors="replace")
+        raise ServiceException(f"service [{self.name}] responded with an error: {text}") from None
+
+    def _call_direct(self, data: bytes) -> tuple[bool, bytes] | None:
+        """The answer over the direct connection; ``None``: this call goes through Zenoh instead."""
+        conn = self.transport
+        if conn is None:
+            conn = self._connect_direct()
+            if conn is None:
+                return None
+        if not conn.lock.acquire(blocking=False):  # another thread's call is on it
+            return None
+        try:
+            answer = conn.call(data)
+        except _direct.NotSent:  # the server closed the connection just now: nothing was asked
+            self._drop_direct(conn)
+            return None
+        except TimeoutError:
+            self._drop_direct(conn)
+            raise self._timed_out() from None
+        except OSError:
+            answer = None
+        finally:
+            conn.lock.release()
+        if answer is None:
+            self._drop_direct(conn)
+            raise self._no_response()
+        return answer
+
+    def _connect_direct(self) -> _direct.DirectClient | None:
+        """Connect to the only server of this md5 if it has a direct socket this host can reach."""
+        if time.monotonic() < self._direct_retry or not self._direct_lock.acquire(blocking=False):
+            return None
+        try:
+            self._drop_direct()
+            servers = [t for t in self._node.graph.find("srv", self.name) if t.md5sum == self.md5sum]
+            if len(servers) != 1:
+                return None
+            (server,) = servers
+            meta = graph.metadata(server.node, session=self._node.session, timeout=min(self.timeout, 1.0))
+            address = next((ep.get("socket") for ep in meta.get("endpoints", [])
+                            if ep.get("kind") == "srv" and ep.get("name") == self.name
+                            and ep.get("md5sum") == self.md5sum and ep.get("socket")), None)
+            try:
+                if address is None:
+                    raise OSError("no direct socket")
+                self.transport = _direct.DirectClient(address, self.name, self.md5sum, self.timeout)
+            except OSError:  # another host, a bridge, a socket gone: Zenoh, and look again later
+                self._direct_retry = time.monotonic() + DIRECT_RETRY
+                return None
+            return self.transport
+        finally:
+            self._direct_lock.release()
+
+    def _drop_direct(self, conn: _direct.DirectClient | None = None) -> None:
+        current = self.transport
+        if current is not None and (conn is None or conn is current):
+            self.transport = None
+            current.close()
 
     def wait_for_service(self, timeout: float | None = None) -> None:
         wait_for_service(self.name, timeout, node=self._node)
@@ -287,6 +389,7 @@ class ServiceProxy:
     def close(self) -> None:
         if not self._closed:
             self._closed = True
+            self._drop_direct()
             try:
                 self._querier.undeclare()
             except Exception:  # session already closed

@@ -121,3 +121,39 @@ def test_service_traffic_mirrored_while_subscribed(ros_graph):
     ros_graph.wait_for(lambda: requests and responses, 10, "mirrored call")
     assert requests[0].action == "bring" and list(requests[0].objects) == [3]
     assert responses[0].response == "bring:3"
+
+
+def test_persistent_proxy_direct_connection_errors_death_and_restart(ros_graph):
+    """A persistent proxy calls over its direct socket; errors, a dying server and a new one behave as
+    over Zenoh."""
+    server = _server(ros_graph)
+    rospy.init_node("steady", anonymous=True)
+    rospy.wait_for_service("/action_provider/service_left", timeout=10)
+    proxy = rospy.ServiceProxy("/action_provider/service_left", DoAction, persistent=True, timeout=20)
+    assert proxy("get", [1, 2]).response == "get:1,2"
+    conn = proxy.transport
+    assert conn is not None and conn.address.startswith("@hrc_bridge/")
+    assert [proxy("p", [i]).response for i in range(3)] == ["p:0", "p:1", "p:2"]
+    assert proxy.transport is conn  # one connection for every call
+    with pytest.raises(rospy.ServiceException, match="responded with an error: error processing request: "
+                                                     "cannot do that"):
+        proxy("fail", [])
+    assert proxy("tuple", []).response == "as tuple" and proxy.transport is conn
+    start = time.monotonic()
+    with pytest.raises(rospy.ServiceException, match=r"service_left\] returned no response"):
+        proxy("die", [])
+    assert time.monotonic() - start < 5.0 and proxy.transport is None
+    assert server.wait(10) == 3
+    with pytest.raises(rospy.ServiceException, match="service_left"):  # nobody serves it now
+        proxy("get", [])
+    _server(ros_graph)  # a new server process: the proxy connects to it
+    # through Zenoh at first, directly once the proxy looks again (services.DIRECT_RETRY)
+    ros_graph.wait_for(lambda: _answers(proxy) and proxy.transport is not None, 10, "the new server")
+    assert proxy("again", [5]).response == "again:5" and proxy.transport not in (None, conn)
+
+
+def _answers(proxy) -> bool:
+    try:
+        return proxy("probe", []).response == "probe:"
+    except rospy.ServiceException:
+        return False
