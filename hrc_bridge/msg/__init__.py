@@ -108,8 +108,19 @@ def serialize(msg: Message) -> bytes:
 
 def deserialize(cls: type[Message], data: bytes | bytearray | memoryview) -> Message:
     """A new ``cls`` message read from ``data``; :class:`DeserializationError` names the type on bad input."""
+    if cls._deserialize_into is not _UNREAD:  # generated reader: run it, checks only on failure
+        msg = _new(cls)
+        try:
+            if msg._deserialize_into(data) == len(data):
+                return msg
+        except Exception:  # named by deserialize_into below
+            pass
     if issubclass(cls, AnyMsg):
         return cls().deserialize(data)
     msg = cls.__new__(cls)
     deserialize_into(msg, data)
     return msg
+
+
+_new = object.__new__
+_UNREAD = Message._deserialize_into  # AnyMsg and the base class keep it: no generated reader
