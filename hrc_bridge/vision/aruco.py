@@ -60,6 +60,8 @@ AMBIGUITY_RATIO: float = 1.5
 MARKER_CELLS: int = 7
 #: Index of the next corner along the outline (TL -> TR -> BR -> BL -> TL).
 _NEXT_CORNER: np.ndarray = np.array([1, 2, 3, 0])
+#: Most line fits per marker in ``refine_corners_lines`` (more than one only for corners far off).
+_MAX_LINE_PASSES: int = 4
 
 
 def dictionary() -> cv2.aruco.Dictionary:
@@ -133,14 +135,43 @@ def refine_corners_lines(gray: np.ndarray, corners: np.ndarray, cells: int = MAR
     interpolation, a line is fitted through those crossings, and adjacent lines are intersected.
     Averaging along a whole side removes most of the staircase error of an aliased edge, which is
     what limits the tilt accuracy of corner-based PnP on near-frontal markers (measured in
-    tests/vision and bench/vision.py). Corners whose refinement fails or moves them more than a
-    cell's third keep their input value.
+    tests/vision and bench/vision.py).
+
+    A corner may come in several pixels off: ``cornerSubPix`` slid one 7.4 px along a side of a
+    marker seen 60 deg obliquely at 15 cm (2.4 deg pose error). The lines still find the edges
+    from the rest of the sides; when they move a corner by more than a pixel, the fit is repeated
+    from the moved corners (up to ``_MAX_LINE_PASSES`` fits) until it moves no corner by more than
+    half a pixel (that view: 0.02 px from the truth after two fits; with noise and blur a 6 px
+    error took three). Corners that do not settle, move by more than a cell, or whose fit fails
+    keep their input value.
     """
     c = np.asarray(corners, dtype=np.float64).reshape(4, 2)
+    new = _line_corners(gray, c, cells)
+    if new is None:
+        return c
+    step = np.linalg.norm(new - c, axis=1)
+    if step.max() <= 1.0:
+        return new
+    # a corner far off: refit from the moved corners until the fit stops moving
+    for _ in range(_MAX_LINE_PASSES - 1):
+        again = _line_corners(gray, new, cells)
+        if again is None:
+            return np.where((np.linalg.norm(new - c, axis=1) <= 1.0)[:, None], new, c)
+        step = np.linalg.norm(again - new, axis=1)
+        new = again
+        if step.max() <= 0.5:
+            break
+    cell = float(np.linalg.norm(c - c[_NEXT_CORNER], axis=1).mean()) / cells
+    accept = (step <= 0.5) & (np.linalg.norm(new - c, axis=1) <= max(1.0, cell))
+    return np.where(accept[:, None], new, c)
+
+
+def _line_corners(gray: np.ndarray, c: np.ndarray, cells: int) -> np.ndarray | None:
+    """One pass of ``refine_corners_lines`` from corners ``c`` (4, 2); None when a fit fails."""
     edges = c[_NEXT_CORNER] - c
     lengths = np.sqrt((edges * edges).sum(axis=1))
     if lengths.min() < 4:
-        return c
+        return None
     cell = float(lengths.mean()) / cells
     half = float(np.clip(0.4 * cell, 1.0, 4.0))
     # work on the marker's bounding box only (float conversion of the whole frame costs more)
@@ -155,7 +186,7 @@ def refine_corners_lines(gray: np.ndarray, corners: np.ndarray, cells: int = MAR
     outs = np.stack([dirs[:, 1], -dirs[:, 0]], axis=1)  # TL, TR, BR, BL run clockwise (y down)
     counts = np.maximum(np.ceil(lengths - 3.0 * half), 0).astype(np.intp)
     if counts.min() < 4:
-        return c
+        return None
     side = np.repeat(np.arange(4), counts)
     t = 1.5 * half + (np.arange(len(side)) - np.repeat(np.cumsum(counts) - counts, counts))
     base = c[side] + t[:, None] * dirs[side] - (x0, y0)
@@ -178,13 +209,8 @@ def refine_corners_lines(gray: np.ndarray, corners: np.ndarray, cells: int = MAR
     points = base[rows] + off[:, None] * normal[rows] + (x0, y0)
     fitted = fit_lines(points, side[rows], 4)
     if fitted is None:
-        return c
-    corners_new = intersect_consecutive(*fitted)
-    if corners_new is None:
-        return c
-    # a corner the lines moved implausibly far (a wrong edge) keeps its input value
-    moved = np.linalg.norm(corners_new - c, axis=1) <= max(1.0, cell / 3.0)
-    return np.where(moved[:, None], corners_new, c)
+        return None
+    return intersect_consecutive(*fitted)
 
 
 def _midpoint(Ta: np.ndarray, Tb: np.ndarray) -> np.ndarray:
