@@ -1,6 +1,6 @@
 """Vision benchmark: milliseconds per 640x400 frame for each detector, and accuracy by distance.
 
-    python bench/vision.py            # full tables (about a minute)
+    python bench/vision.py            # full tables (a few minutes)
     python bench/vision.py --quick    # fewer views
 
 Timing: each detector on pybullet-rendered 640x400 frames of the Baxter hand camera, OpenCV on one
@@ -11,7 +11,9 @@ detection, no refinement, no pose; HSV: the original's minAreaRect corners). Goa
 5 ms wall per frame each.
 
 Accuracy: pose errors against the pybullet ground truth over tilts 0-60 deg and in-plane rotations,
-for each distance; ArUco also with 2x supersampled (anti-aliased) renders; HSV with our side-line
+for each distance; ArUco over tilts 0-60 deg towards four azimuths and in-plane rotations 0-90 deg
+in 22.5 deg steps, with the simulation's aliased renders and with 2x supersampled (anti-aliased)
+ones, listing the views over the goal (tilt/roll/azimuth:angle error); HSV with our side-line
 corners and with the original's minAreaRect corners.
 """
 
@@ -122,17 +124,20 @@ def _summary(values: list[float]) -> str:
     return f"{statistics.mean(values):6.2f} {max(values):6.2f}" if values else "     -      -"
 
 
-def bench_aruco_accuracy(distances, tilts, rolls) -> None:
-    print(f"== ArUco pose error vs ground truth (5 cm marker; tilts {list(tilts)}, rolls {list(rolls)}) ==")
-    print("distance | render | found |  pos mm mean  max | angle deg mean  max")
+def bench_aruco_accuracy(distances, tilts, rolls, azimuths) -> None:
+    print(
+        f"== ArUco pose error vs ground truth (5 cm marker; tilts {list(tilts)} towards azimuths "
+        f"{list(azimuths)}, in-plane {list(rolls)}) =="
+    )
+    print("distance | render  | found |  pos mm mean  max | angle deg mean  max | over goal (5 mm, 2 deg)")
     with Scene() as scene:
         truth_w = scene.add_marker(200, [0, 0, 0])
         det = ArucoDetector(scene.camera)
         for d in distances:
             for ss in (1, 2):
-                pos, ang, found, total = [], [], 0, 0
-                for tilt, roll in itertools.product(tilts, rolls):
-                    T = camera_pose(truth_w[:3, 3], d, tilt, 30, roll)
+                pos, ang, over, found, total = [], [], [], 0, 0
+                for tilt, roll, az in itertools.product(tilts, rolls, azimuths):
+                    T = camera_pose(truth_w[:3, 3], d, tilt, az, roll)
                     total += 1
                     res = det.detect(scene.render(T, ss))
                     if res:
@@ -140,10 +145,13 @@ def bench_aruco_accuracy(distances, tilts, rolls) -> None:
                         e = pose_error(res[0].T_camera_marker, np.linalg.inv(T) @ truth_w)
                         pos.append(e[0])
                         ang.append(e[1])
+                        if e[0] >= 5.0 or e[1] >= 2.0:
+                            over.append(f"t{tilt:g}/r{roll:g}/a{az:g}:{e[1]:.1f}")
                 label = "aliased" if ss == 1 else "2x SSAA"
+                shown = " ".join(over[:4]) + (" ..." if len(over) > 4 else "")
                 print(
                     f"  {d:4.2f} m | {label} | {found:2d}/{total:2d} |      {_summary(pos)} |"
-                    f"         {_summary(ang)}"
+                    f"         {_summary(ang)} | {len(over):2d} {shown}"
                 )
     print()
 
@@ -204,7 +212,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.only in (None, "timing"):
         bench_timing(3 if args.quick else 10)
     if args.only in (None, "aruco"):
-        bench_aruco_accuracy(distances, tilts, rolls)
+        if args.quick:
+            bench_aruco_accuracy(distances, (0, 30), (0, 45), (30,))
+        else:
+            bench_aruco_accuracy(distances, (0, 10, 15, 30, 45, 60), (0, 22.5, 45, 67.5, 90), (0, 30, 60, 90))
     if args.only in (None, "hsv"):
         bench_hsv_accuracy(distances, tilts[:3], rolls[:3])
     return 0

@@ -64,11 +64,18 @@ def test_texture_is_the_original_dictionary():
         marker_texture(1024)
 
 
+#: The accuracy grid: camera tilts (deg from the marker normal, towards azimuth 30 deg) and
+#: in-plane rotations (deg); 0 and 45 deg put the marker's edges on the pixel grid's axes and
+#: diagonals, where an aliased render's staircase carries the least sub-pixel information.
+TILTS = (0, 15, 30, 45, 60)
+ROLLS = (0, 22.5, 45)
+
+
 @pytest.mark.parametrize("distance", [0.15, 0.25, 0.35])
 def test_accuracy_up_to_35cm(renders, detector, distance):
-    """Position < 5 mm, angle < 2 deg for tilts 0-60 deg and in-plane rotations 0-70 deg."""
+    """Position < 5 mm and angle < 2 deg on every view of the grid (aliased renders)."""
     worst = (0.0, 0.0)
-    for tilt, roll in itertools.product((0, 30, 60), (0, 20, 70)):
+    for tilt, roll in itertools.product(TILTS, ROLLS):
         img, truth = renders(distance, tilt, roll)
         found = detector.detect(img)
         assert [d.marker_id for d in found] == [200], (tilt, roll)
@@ -76,6 +83,39 @@ def test_accuracy_up_to_35cm(renders, detector, distance):
         assert dt < 5.0 and dr < 2.0, (distance, tilt, roll, dt, dr)
         worst = max(worst[0], dt), max(worst[1], dr)
     assert worst[0] > 0.0  # real measurements, not a copy of the truth
+
+
+def test_ambiguous_frontal_pose_is_the_midpoint(renders, detector):
+    """Frontal marker at exactly 45 deg in plane, 35 cm: the corners fit two mirror tilts almost
+    equally well, each over 3 deg off; their midpoint, which estimate_pose returns, is not."""
+    img, truth = renders(0.35, 0, 45)
+    corners = detector.detect_corners(img)[0][0]
+    obj, K, dist = marker_object_points(0.05), detector.camera.K, detector.camera.dist_coeffs
+    img_pts = corners.reshape(4, 1, 2).astype(np.float64)
+    n, rvecs, tvecs, _ = cv2.solvePnPGeneric(obj, img_pts, K, dist, flags=cv2.SOLVEPNP_IPPE_SQUARE)
+    assert n == 2
+    for rvec, tvec in zip(rvecs, tvecs, strict=True):
+        rvec, tvec = cv2.solvePnPRefineLM(obj, img_pts, K, dist, rvec.copy(), tvec.copy())
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = cv2.Rodrigues(rvec)[0], tvec.reshape(3)
+        assert pose_error(T, truth)[1] > 3.0
+    T_mid, _ = detector.estimate_pose(corners)
+    assert pose_error(T_mid, truth)[1] < 1.0
+
+
+def test_corner_far_off_is_refitted(renders, detector):
+    """60 deg oblique at 15 cm (azimuth 0): cornerSubPix slides one corner 8 px along a side; the
+    repeated line fit brings it back to within 0.1 px."""
+    img, truth = renders(0.15, 60, 22.5, azimuth=0.0)
+    cam = detector.camera
+    true_px = cam.project((truth @ np.c_[marker_object_points(0.05), np.ones(4)].T).T[:, :3])
+    gray = cv2.cvtColor(img, cv2.COLOR_RGB2GRAY)
+    raw, _, _ = detector._detector.detectMarkers(gray)
+    assert np.linalg.norm(raw[0].reshape(4, 2) - true_px, axis=1).max() > 5.0
+    refined = detector.detect_corners(gray)[0][0]
+    assert np.linalg.norm(refined - true_px, axis=1).max() < 0.1
+    dt, dr = pose_error(detector.estimate_pose(refined)[0], truth)
+    assert dt < 1.0 and dr < 0.5
 
 
 @pytest.mark.parametrize("distance", [0.45, 0.6])
