@@ -15,8 +15,9 @@ each publication against the bag's schedule at rate 1 (goal p99 < 2 ms): when ``
 in the player, and when the message arrived at a subscriber in another process (both on the
 system-wide monotonic clock). Millisecond timing needs a quiet machine: the load average and nice
 value are printed beside it, and how long the player thread waited for a CPU (run queue) during the
-timed play; ``nice -n -5`` helps on a shared machine, ``chrt -f 1`` (real-time priority) isolates the
-player's own timing from the other processes.
+timed play; ``nice -n -5`` helps on a shared machine. Where permitted (root, CAP_SYS_NICE or an
+rtprio limit) the timed play is run a second time with the player under SCHED_FIFO priority 1,
+which isolates the player's own timing from the other processes.
 Record: ``bag record`` of 1 kHz small messages plus two 30 Hz 640x400 image streams for 10 s;
 nothing may be dropped.
 """
@@ -339,6 +340,38 @@ def bench_play(folder: Path) -> None:
                  f"ratio {cpp / took:.2f}x")
     print(line, flush=True)
     # timing at rate 1: 3 s of 1 kHz, at the publisher and at a subscriber in another process
+    for realtime in (False, True):
+        if realtime and not _realtime(True):
+            print("play rate 1       (real-time priority not permitted: the SCHED_FIFO run is skipped)")
+            break
+        try:
+            _timed_play(folder, env, sink, "SCHED_FIFO 1" if realtime else f"nice {os.nice(0)}")
+        finally:
+            if realtime:
+                _realtime(False)
+    sink.close()
+
+
+def _realtime(on: bool) -> bool:
+    """Put this thread under SCHED_FIFO priority 1 (``on``) or back to normal; False if not permitted.
+
+    The player's threads then run whenever they are runnable, so the figure is the player's own
+    timing, free of the other processes on a shared machine (rosbag play has no such mode).
+    """
+    try:
+        if on:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+        else:
+            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+        return True
+    except (AttributeError, OSError):
+        return False
+
+
+def _timed_play(folder: Path, env: dict[str, str], sink, how: str) -> None:
+    """3 s of 1 kHz at rate 1: lateness at the publisher and at a subscriber in another process."""
+    from hrc_bridge.bag.play import Player, PlayOptions
+
     n_timed = 3000
     timed = _small_bag(folder / "timed.bag", n_timed, 1000.0, topic="/timed")
     arrivals = subprocess.Popen(
@@ -361,7 +394,7 @@ def bench_play(folder: Path) -> None:
         arrivals.kill()
         arrivals.wait(timeout=10)
     print(
-        f"play rate 1       {n_timed:,} msgs at 1 kHz (load {load:.2f}, nice {os.nice(0)}): publish lateness "
+        f"play rate 1       {n_timed:,} msgs at 1 kHz (load {load:.2f}, {how}): publish lateness "
         f"{_percentiles(list(player.lateness))}; the player thread waited {waited * 1e3:.1f} ms in all "
         "for a CPU (run queue)",
         flush=True,
@@ -369,8 +402,8 @@ def bench_play(folder: Path) -> None:
     at_sub = [t - (player.started + i * 1e-3) for i, t in enumerate(arrived) if t is not None]
     if at_sub:
         print(
-            f"play rate 1       arrival at a subscriber process ({len(at_sub):,}/{n_timed:,} received): "
-            f"lateness {_percentiles(at_sub)}",
+            f"play rate 1       arrival at a subscriber process ({len(at_sub):,}/{n_timed:,} received, "
+            f"subscriber at normal priority): lateness {_percentiles(at_sub)}",
             flush=True,
         )
     sink.close()
