@@ -524,10 +524,17 @@ def _table(results: dict[str, dict[str, float]]) -> None:
     hrc = {m: r.get("hrc_bridge", 0.0) for m, r in results.items()}
     rospy_rate = results.get("small msgs/s", {}).get("rospy")
     rospy_p50 = results.get("service p50 ms", {}).get("rospy")
-    print("\ngoals: service p50 < 0.5 ms: {}; >= 30,000 small msgs/s: {}; >= 300 MB/s images: {}".format(
-        "met" if hrc.get("service p50 ms", 9) < 0.5 else "NOT met",
-        "met" if hrc.get("small msgs/s", 0) >= 30_000 else "NOT met",
-        "met" if hrc.get("image MB/s", 0) >= 300 else "NOT met"))
+    goals = [("service p50 ms", "service p50 < 0.5 ms", lambda v: v < 0.5),
+             ("small msgs/s", ">= 30,000 small msgs/s", lambda v: v >= 30_000),
+             ("image MB/s", ">= 300 MB/s images", lambda v: v >= 300)]
+    print("\ngoals: " + "; ".join(f"{text}: {'met' if ok(hrc[metric]) else 'NOT met'}"
+                                   for metric, text, ok in goals if metric in hrc))
+    for metric, _, _ in goals:
+        row = results.get(metric, {})
+        if "hrc_bridge" in row and row.get("rospy"):
+            ours, base = row["hrc_bridge"], row["rospy"]
+            ratio = base / ours if "ms" in metric else ours / base
+            print(f"  {metric}: {ratio:.2f}x rospy (goal 2x): {'met' if ratio >= 2 else 'NOT met'}")
     raw_rate = results.get("small msgs/s", {}).get("raw zenoh")
     if rospy_rate and raw_rate:
         print(f"small msgs: 2x rospy = {2 * rospy_rate:,.0f}/s; the raw zenoh ceiling (no rospy layer, no "
