@@ -200,6 +200,14 @@ def main(argv: list[str]) -> int:
               f"x{lo * 1000 / r['ms_per_decision']:.0f}-{hi * 1000 / r['ms_per_decision']:.0f}   "
               f"vs faithful paper settings here x{pf['s_per_decision'] * 1000 / r['ms_per_decision']:.0f}"
               f"   mean return {r['mean_return']:.1f} over {r['episodes']} episodes")
+
+    b = sequence_bound(1000 if q else 4000)
+    print("\nsequence: what any policy can reach (exact optimum of the factored belief MDP, planner.exact):")
+    print(f"  optimal expected return {b['optimum']:.2f} (solved in {b['solve_s']:.2f} CPU-s; "
+          f"noise-free 344; the original POMCP's 328.5 on 2 episodes is above it)")
+    print(f"  on the evaluation's 100 episodes: optimal policy {b['optimal_100']:.2f} +- "
+          f"{b['optimal_100_sem']:.2f}, repeat {b['repeat_100']:.2f}; repeat's expected return "
+          f"{b['repeat_expected']:.2f} +- {b['repeat_expected_sem']:.2f} ({b['expected_episodes']} episodes)")
     return 0
 
 
