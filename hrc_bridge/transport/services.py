@@ -14,9 +14,13 @@ default ``HRC_BRIDGE_SERVICE_TIMEOUT`` seconds from the environment, else 300 s 
 fit; nothing blocks forever).
 
 Calls are handled by a few worker threads per service (rospy: one thread per connection), so a
-slow call does not block a concurrent one. Each call's request and response are also published on
-``<name>/request`` and ``<name>/response`` (types ``<srv>Request``/``<srv>Response``) while someone
-subscribes to them, so ``bag record -a`` records the service traffic.
+slow call does not block a concurrent one. A **persistent** proxy (``persistent=True``) to a server
+on the same host calls over a direct Unix-socket connection instead (:mod:`.direct`: ~0.015 ms
+instead of a Zenoh round trip's ~0.1-0.2 ms, like rospy's persistent TCPROS connection), answered
+by that connection's own server thread, with the same answers, errors and failure modes; it falls
+back to Zenoh whenever there is no such connection. Each call's request and response are also
+published on ``<name>/request`` and ``<name>/response`` (types ``<srv>Request``/``<srv>Response``)
+while someone subscribes to them, so ``bag record -a`` records the service traffic.
 """
 
 from __future__ import annotations
