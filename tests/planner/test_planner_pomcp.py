@@ -201,3 +201,21 @@ def test_exact_filter_outcomes_match_the_model():
         bn = p.filter.noise(b)
         mean = sum(bn[s] * pr * r for s in np.nonzero(bn)[0] for pr, _, _, r in m.effects(a, int(s)))
         assert abs(sum(z * r for z, r in out.values()) - mean) < 1e-9
+
+
+def test_live_preference_question_ask_and_hold_h_are_a_near_tie_above_the_rest():
+    # by the model, asking first is better than holding H first by about 0.3 (Monte Carlo with
+    # a Bayes-filter script as continuation): a near-tie, far above a wait or a hold V on the
+    # first subtask (a hold H one)
+    for seed in (0, 1):
+        r = pomcp.make_runner("live", seed=seed)
+        r.warm_up()
+        for _ in range(8):
+            a = r.get_action()
+            if r.planner.node.refined:
+                break
+            r.update("none")
+        vals = {r.model.actions[k]: v for k, v in r.planner.node.refined.items()}
+        assert a in ("ask hold", "hold H"), (seed, vals)
+        assert abs(vals["ask hold"] - vals["hold H"]) < 3, vals
+        assert min(vals["ask hold"], vals["hold H"]) > max(vals["wait"], vals["hold V"]) + 10, vals
