@@ -17,6 +17,11 @@ spec's figures for the original code and against the faithful mode measured here
    (:mod:`hrc_bridge.planner.exact`), its optimal policy and *repeat* on the evaluation's 100
    episodes, and *repeat*'s expected return; the original POMCP's 328.5 (2 episodes) is above the
    optimum.
+6. The live task's preference question (not a speed figure): after the brings of the first
+   subtask (p_H 0.32), ``ask hold`` first against ``hold H`` first, each followed by the same
+   Bayes-filter script (bring what is missing, hold the subtask's type while p_H >= 0.2, clear
+   at the end), on the model itself with common random numbers: the paired difference says how
+   far apart the two are by the model, next to the default planner's lookahead values.
 """
 
 from __future__ import annotations
@@ -154,6 +159,60 @@ def sequence_bound(expected_episodes: int) -> dict[str, float]:
             "expected_episodes": expected_episodes}
 
 
+def live_question(episodes: int) -> dict[str, float]:
+    """Paired Monte Carlo of ask-first against hold-H-first on the live model (section 6)."""
+    from hrc_bridge.planner.belief import ExactFilter
+
+    m = sp.SupportivePOMDP(htm.load_task("live"), sp.live_params())
+    filt = ExactFilter(m)
+    low = np.arange(m.n_states)
+
+    def script(b: np.ndarray) -> int:
+        q = int(np.argmax(m.htm_marginal(b)))
+        present = [float(b[((low >> i) & 1) == 1].sum()) for i in range(m.n_objects)]
+        if q < m.n_leaves:
+            for _, i in reversed(m.leaf_conditions[q]):
+                if present[i] < 0.5:
+                    return m.bring_action[i]
+            if m.preference_marginals(b)[0] >= 0.2:
+                return sp.A_HOLD_H if m.leaf_hold[q] == "h" else sp.A_HOLD_V
+            return sp.A_WAIT
+        if q == m.htm_clean:
+            for i in reversed(range(m.n_objects)):
+                if present[i] > 0.5 and m.clear_action[i] >= 0:
+                    return m.clear_action[i]
+        return sp.A_WAIT
+
+    b0 = filt.initial()
+    for a in ("bring leg", "bring screws", "bring screwdriver", "bring joints"):
+        b0 = filt.update(b0, m.action_index(a), 0)[0]
+    rets: dict[int, list[float]] = {sp.A_ASK: [], sp.A_HOLD_H: []}
+    for e in range(episodes):
+        for first in rets:
+            rs = np.random.RandomState(e)
+            s = int(rs.choice(m.n_states, p=b0))
+            b, a, total = b0, first, 0.0
+            for _ in range(150):
+                s, o, r = m.world_step(s, a, rs)
+                total += r
+                b = filt.update(b, a, o)[0]
+                if m.is_final(s):
+                    break
+                a = script(b)
+            rets[first].append(total)
+    d = np.array(rets[sp.A_ASK]) - np.array(rets[sp.A_HOLD_H])
+    p = pomcp.POMCP(m, pomcp.PlannerConfig.live(seed=0))
+    p.search(p.config.warmup)
+    for a in ("bring leg", "bring screws", "bring screwdriver", "bring joints"):
+        p.search(p.config.iterations)
+        p.step(m.action_index(a), 0)
+    choice = m.actions[p.get_action()]
+    vals = {m.actions[k]: v for k, v in (p.node.refined or {}).items()}
+    return {"p_h": m.preference_marginals(b0)[0], "diff": float(d.mean()),
+            "diff_sem": float(d.std(ddof=1) / np.sqrt(episodes)), "episodes": episodes,
+            "choice": choice, "lookahead": vals}
+
+
 def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer episodes and decisions")
@@ -208,6 +267,13 @@ def main(argv: list[str]) -> int:
     print(f"  on the evaluation's 100 episodes: optimal policy {b['optimal_100']:.2f} +- "
           f"{b['optimal_100_sem']:.2f}, repeat {b['repeat_100']:.2f}; repeat's expected return "
           f"{b['repeat_expected']:.2f} +- {b['repeat_expected_sem']:.2f} ({b['expected_episodes']} episodes)")
+
+    lq = live_question(1000 if q else 4000)
+    print(f"\nlive task, preference question at p_H {lq['p_h']:.2f} (after the first subtask's brings):")
+    print(f"  by the model, ask first - hold H first = {lq['diff']:+.2f} +- {lq['diff_sem']:.2f} "
+          f"({lq['episodes']} paired episodes, Bayes-filter script after the first action)")
+    looks = ", ".join(f"{k} {v:.1f}" for k, v in lq["lookahead"].items())
+    print(f"  default planner (seed 0): {lq['choice']}; lookahead values {looks}")
     return 0
 
 
