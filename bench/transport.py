@@ -533,7 +533,7 @@ def _table(results: dict[str, dict[str, float]]) -> None:
         row = results.get(metric, {})
         if "hrc_bridge" in row and row.get("rospy"):
             ours, base = row["hrc_bridge"], row["rospy"]
-            ratio = base / ours if "ms" in metric else ours / base
+            ratio = base / ours if metric.endswith(" ms") else ours / base
             print(f"  {metric}: {ratio:.2f}x rospy (goal 2x): {'met' if ratio >= 2 else 'NOT met'}")
     raw_rate = results.get("small msgs/s", {}).get("raw zenoh")
     if rospy_rate and raw_rate:
