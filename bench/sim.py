@@ -3,9 +3,10 @@
 Three parts (``--part`` selects; default: all):
 
 ``rtf``
-    The robot process (``hrc-bridge action-provider --real-time-factor 0``, i.e. as fast as it can)
+    The robot process (``hrc-bridge action-provider --real-time-factor 0 --still-factor 0``, i.e. as
+    fast as it can, also while nothing moves; the hand-camera frames are rendered by its worker process)
     on a private graph with both detector nodes subscribed to the hand cameras (so both cameras are
-    rendered and streamed at 10 sim Hz), first idle, then while both arms run ``get_pass`` actions
+    streamed: rendered at 2 sim Hz while their view changes), first idle, then while both arms run ``get_pass`` actions
     concurrently. Prints sim seconds per wall second for each phase, and the same phases with no
     camera subscriber as the baseline measured in the same run.
 ``durations``
@@ -154,9 +155,19 @@ def _free_port() -> int:
 
 
 def _cpu_seconds(pid: int) -> float:
-    """User + system CPU seconds of a process (Linux /proc)."""
+    """User + system CPU seconds of a process and its live children (the render worker; Linux /proc)."""
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    total = (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    try:
+        children = Path(f"/proc/{pid}/task/{pid}/children").read_text().split()
+    except OSError:
+        children = []
+    for child in children:
+        try:
+            total += _cpu_seconds(int(child))
+        except (OSError, IndexError, ValueError):
+            pass
+    return total
 
 
 def part_rtf(window: float) -> None:
@@ -179,7 +190,7 @@ def part_rtf(window: float) -> None:
 
     core = Core().start()
     try:
-        robot_proc = spawn("robot", ["action-provider", "--real-time-factor", "0"])
+        robot_proc = spawn("robot", ["action-provider", "--real-time-factor", "0", "--still-factor", "0"])
         from hrc_bridge import rospy
         from hrc_bridge.msg import get_message_class, get_service_class
 
@@ -233,7 +244,8 @@ def part_rtf(window: float) -> None:
             return ratio
 
         print("\n== real-time factor of the robot process (as fast as it can) ==")
-        print("(wall ratios depend on the machine's load; sim s per CPU s of the robot process do not)")
+        print("(wall ratios depend on the machine's load; sim s per CPU s of the robot process and its")
+        print(" render worker do not)")
         base_idle = measure("idle, no camera subscriber (baseline)", False)
         base_busy = measure("both arms get_pass, no camera subscriber (baseline)", True)
         spawn("aruco", ["aruco-detector", "--arm", "left"])

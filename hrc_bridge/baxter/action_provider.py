@@ -70,6 +70,15 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="X",
         help="simulated seconds per wall second (0: as fast as possible; default 20)",
     )
+    parser.add_argument(
+        "--still-factor",
+        type=float,
+        default=100.0,
+        metavar="X",
+        help="while nothing moves (the robot idle or waiting for the human), at most X simulated "
+        "seconds per wall second, also with --real-time-factor 0: the other processes react in wall "
+        "time (0: no limit; default 100)",
+    )
     parser.add_argument("--seed", type=int, default=0, help="seed of the robot's random choices and faults")
     parser.add_argument(
         "--robot-rate",
@@ -106,6 +115,12 @@ def build_parser() -> argparse.ArgumentParser:
             metavar="P",
             help=f"probability per action of {text} (default 0)",
         )
+    parser.add_argument(
+        "--no-render-worker",
+        action="store_true",
+        help="render the published hand-camera frames in the simulation thread instead of a worker "
+        "process (the same images, without using a second core)",
+    )
     parser.add_argument("--no-tts", action="store_true", help="do not serve /svox_tts/speech")
     parser.add_argument(
         "--espeak", action="store_true", help="also speak aloud with espeak-ng when installed"
@@ -127,8 +142,8 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args([a for a in argv if ":=" not in a])
     try:
         probabilities = {f: _probability(getattr(args, f"fault_{f}"), f.replace("_", "-")) for f in FAULTS}
-        if args.real_time_factor < 0 or args.robot_rate <= 0 or args.camera_rate <= 0:
-            raise ValueError("--real-time-factor must be >= 0 and the rates > 0")
+        if min(args.real_time_factor, args.still_factor) < 0 or min(args.robot_rate, args.camera_rate) <= 0:
+            raise ValueError("--real-time-factor and --still-factor must be >= 0 and the rates > 0")
     except ValueError as exc:
         print(f"hrc-bridge action-provider: {exc}", file=sys.stderr)
         return 2
@@ -175,5 +190,6 @@ def main(argv: list[str] | None = None) -> int:
         pass
     finally:
         rospy.signal_shutdown("action provider stopped")
+        node.close()
         robot.close()
     return 0

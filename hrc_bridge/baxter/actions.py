@@ -651,6 +651,7 @@ class Robot:
         self.button_listeners: list[Callable[[str, str, int], None]] = []
         self._asleep = False  # quiescent and idle: steps only advance the clock until an input arrives
         self._still = False  # the last step moved nothing (no physics step)
+        self._still_commands: tuple = ()  # ``_commands()`` when that was established
 
     @property
     def time(self) -> float:
@@ -782,21 +783,37 @@ class Robot:
         While nothing can move (``_quiescent``) the physics step is skipped and only the clock
         advances: waiting for the human costs almost no CPU.
         """
-        if self._drain() == 0 and self._asleep:
+        inputs = self._drain()
+        if inputs == 0 and self._asleep:
             self.world.advance()  # nothing happened and nothing moves: only the clock goes on
             return
         self._asleep = False
         for controller in self.controllers.values():
             controller.tick()
-        for side in ("left", "right"):
-            self.arms[side].tick()
-            self.grippers[side].tick()
-        self._still = self._quiescent()
-        if self._still:
+        if self._still and inputs == 0 and self._commands() == self._still_commands:
+            # still, and no input or controller changed a command since the quiescence check: the
+            # physics is in the state that check saw (no step since), so it still holds
             self.world.advance()
-            self._asleep = not any(c.busy() or c.queue or c._pending_reply for c in self.controllers.values())
         else:
-            self.world.step()
+            for side in ("left", "right"):
+                self.arms[side].tick()
+                self.grippers[side].tick()
+            self._still = self._quiescent()
+            if not self._still:
+                self.world.step()
+                return
+            self._still_commands = self._commands()
+            self.world.advance()
+        self._asleep = not any(c.busy() or c.queue or c._pending_reply for c in self.controllers.values())
+
+    def _commands(self) -> tuple:
+        """What the control ticks set and the physics reads: arm goals, finger and vacuum commands,
+        grasps, the human's hands."""
+        sig: list = [len(self.world.hands)]
+        for side in ("left", "right"):
+            g = self.grippers[side]
+            sig += [tuple(self.arms[side].goal), g.finger, g.held, g.sucking, g.closing, g._attempt_left]
+        return tuple(sig)
 
     def run_until(self, condition: Callable[[], bool], timeout: float) -> bool:
         """Step until ``condition()`` or ``timeout`` simulated seconds; returns the condition."""

@@ -18,6 +18,7 @@ from hrc_bridge.baxter import actions as act
 from hrc_bridge.baxter import arm as arm_mod
 from hrc_bridge.baxter import gripper as grip_mod
 from hrc_bridge.baxter.display import Display
+from hrc_bridge.baxter.render_worker import RenderWorker, RenderWorkerError
 from hrc_bridge.baxter.tts import Speech
 from hrc_bridge.baxter.world import DT, pose_matrix
 from hrc_bridge.msg import Time, get_message_class, get_service_class
@@ -25,6 +26,8 @@ from hrc_bridge.vision.messages import array_to_image, camera_info_message, tf_m
 
 ARMS = ("left", "right")
 ROOT = "/action_provider"
+#: wall seconds between two frames of an unchanged hand-camera view (a real camera's 20 fps)
+STILL_FRAME_PERIOD = 0.05
 
 
 def _msg(name: str) -> type:
@@ -98,6 +101,14 @@ class RobotNode:
         self._sent_commands = {a: 0 for a in ARMS}
         self._last_objects = ""
         self._camera_msgs: dict[str, tuple[bytes, Any, Any]] = {}  # arm -> (frame key, image, info)
+        self._camera_sent = {a: 0.0 for a in ARMS}  # wall time of each camera's last frame
+        self._camera_pending: dict[str, tuple[bytes, Time]] = {}  # arm -> (key, stamp) being rendered
+        self.render_worker: RenderWorker | None = None
+        if not args.no_render_worker:
+            try:
+                self.render_worker = RenderWorker(list(robot.world.objects))
+            except OSError as exc:
+                rospy.logwarn(f"no render worker ({exc}): rendering the cameras in the simulation thread")
         # listeners from the simulation thread
         robot.state_listeners.append(self._on_state)
         robot.wait_listeners.append(self._on_wait)
@@ -364,30 +375,79 @@ class RobotNode:
     def publish_cameras(self) -> None:
         """Both hand cameras' image and camera_info, for a camera only while somebody subscribes.
 
-        A view that did not change (``World.frame_key``: camera and the objects in view still) is
-        neither rendered nor converted again: the last message goes out with the new stamp.
+        A changed view is rendered by the render worker (``render_worker``: the other core) and
+        published when it is ready, stamped with the sim time of the view; at most one frame per
+        camera is in flight (the next waits for it), so every due frame goes out. A view that did
+        not change (``World.frame_key``: camera and the objects in view still) is neither rendered
+        nor converted again: the last message goes out with the new stamp, and at most every
+        ``STILL_FRAME_PERIOD`` wall seconds. While nothing moves the simulation runs many times
+        faster than real time, and re-sending the same picture hundreds of times a wall second
+        would only load the detectors with identical work; a changed view always goes out.
         """
+        now = time.monotonic()
+        world = self.robot.world
         for arm in ARMS:
             if (
                 self.pub_image[arm].get_num_connections() == 0
                 and self.pub_info[arm].get_num_connections() == 0
             ):
                 continue
-            stamp = self.stamp()
-            world = self.robot.world
             key = world.frame_key(arm)
+            pending = self._camera_pending.get(arm)
+            if pending is not None and pending[0] == key:
+                continue  # this very view is being rendered
             cached = self._camera_msgs.get(arm)
-            if cached is None or cached[0] != key:
-                camera = world.cameras[arm]
-                frame = f"{arm}_hand_camera"
-                rgb = world.camera_image(arm)
-                image = array_to_image(cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), "bgr8", stamp, frame)
-                cached = (key, image, camera_info_message(camera, stamp, frame))
-                self._camera_msgs[arm] = cached
-            _, image, info = cached
-            image.header.stamp = info.header.stamp = stamp
-            self.pub_image[arm].publish(image)
-            self.pub_info[arm].publish(info)
+            if cached is not None and cached[0] == key:
+                if now - self._camera_sent[arm] >= STILL_FRAME_PERIOD:
+                    self._send_frame(arm, cached, self.stamp())
+                continue
+            if pending is not None:
+                self.collect_frames(block=True, only=arm)
+            stamp = self.stamp()
+            if self.render_worker is not None:
+                try:
+                    self.render_worker.submit(
+                        arm, world.cameras[arm], world.camera_pose(arm), world.object_poses()
+                    )
+                    self._camera_pending[arm] = (key, stamp)
+                    continue
+                except RenderWorkerError as exc:
+                    self._drop_worker(exc)
+            self._frame_ready(arm, key, stamp, cv2.cvtColor(world.camera_image(arm), cv2.COLOR_RGB2BGR))
+
+    def collect_frames(self, block: bool = False, only: str | None = None) -> None:
+        """Publish the frames the render worker has finished (waiting for them with ``block``)."""
+        for arm in [only] if only else list(self._camera_pending):
+            if arm not in self._camera_pending or self.render_worker is None:
+                continue
+            try:
+                bgr = self.render_worker.wait(arm, 30.0) if block else self.render_worker.result(arm)
+            except RenderWorkerError as exc:
+                self._drop_worker(exc)
+                return
+            if bgr is not None:
+                key, stamp = self._camera_pending.pop(arm)
+                self._frame_ready(arm, key, stamp, bgr)
+
+    def _drop_worker(self, exc: Exception) -> None:
+        """The render worker failed: render in this process from now on."""
+        self.rospy.logwarn(f"{exc}; rendering the hand cameras in the simulation thread")
+        self.render_worker = None
+        self._camera_pending.clear()
+
+    def _frame_ready(self, arm: str, key: bytes, stamp: Time, bgr: Any) -> None:
+        frame = f"{arm}_hand_camera"
+        image = array_to_image(bgr, "bgr8", stamp, frame)
+        cached = (key, image, camera_info_message(self.robot.world.cameras[arm], stamp, frame))
+        self._camera_msgs[arm] = cached
+        self._send_frame(arm, cached, stamp)
+
+    def _send_frame(self, arm: str, cached: tuple[bytes, Any, Any], stamp: Time) -> None:
+        _, image, info = cached
+        image.header.stamp = info.header.stamp = stamp
+        self.pub_image[arm].publish(image)
+        self.pub_info[arm].publish(info)
+        self._camera_sent[arm] = time.monotonic()
 
     def publish_display(self) -> None:
         with self._lock:
@@ -399,6 +459,12 @@ class RobotNode:
 
     # the loop ---------------------------------------------------------------------------------------
 
+    def close(self) -> None:
+        """Stop the render worker."""
+        if self.render_worker is not None:
+            self.render_worker.close()
+            self.render_worker = None
+
     def run(self, duration: float | None = None) -> None:
         """Step the simulation (paced at the real-time factor) until shutdown or ``duration`` sim s."""
         a = self.args
@@ -407,8 +473,9 @@ class RobotNode:
             "camera": max(1, round(1.0 / (a.camera_rate * DT))),
             "slow": round(1.0 / DT),
         }
-        rtf = a.real_time_factor
+        rtf, cap = a.real_time_factor, a.still_factor
         wall0, sim0 = time.monotonic(), self.robot.time
+        still_wall = wall0
         tick = 0
         was_still = False
         self.publish_clock()
@@ -433,15 +500,26 @@ class RobotNode:
             was_still = still
             if tick % every["camera"] == 0:
                 self.publish_cameras()
+            elif self._camera_pending:
+                self.collect_frames()
             if tick % 10 == 0:
                 self.publish_display()
             if tick % every["slow"] == 0:
                 self.publish_buttons()
                 self.publish_objects()
+            ahead = 0.0
             if rtf > 0:
                 ahead = (self.robot.time - sim0) / rtf - (time.monotonic() - wall0)
-                if ahead > 0:
-                    time.sleep(ahead)
-                    if time.monotonic() - last_clock >= 0.002:
-                        self.publish_clock()
-                        last_clock = time.monotonic()
+            if still and cap > 0 and (rtf == 0 or rtf > cap):
+                # nothing moves: at most --still-factor times real time. The planner and the
+                # builder react in wall time; a clock racing at thousands of times real time
+                # would turn their milliseconds into seconds of simulated time
+                still_wall = max(still_wall + DT / cap, time.monotonic() - 0.05)
+                ahead = max(ahead, still_wall - time.monotonic())
+            else:
+                still_wall = time.monotonic()
+            if ahead > 0.002 or (ahead > 0 and rtf > 0):
+                time.sleep(ahead)
+                if time.monotonic() - last_clock >= 0.002:
+                    self.publish_clock()
+                    last_clock = time.monotonic()

@@ -195,11 +195,14 @@ class HumanHand:
 
 
 class Renderer:
-    """Visual-only copy of the scene (tables, objects, markers) for the hand cameras."""
+    """Visual-only copy of the scene (tables, objects, markers) for the hand cameras.
 
-    def __init__(self, objects: dict[str, int], physics: int) -> None:
+    It needs no physics: ``set_poses`` places the objects (``World`` copies them from its physics
+    client; the render worker process gets them with each request).
+    """
+
+    def __init__(self, names: list[str] | tuple[str, ...]) -> None:
         self.client = p.connect(p.DIRECT)
-        self._physics = physics
         self._bodies: dict[str, int] = {}
         self._markers: dict[str, tuple[int, float]] = {}  # name -> (marker body, z offset of the face)
         # no floor: a large polygon across the image costs TinyRenderer ~50 ms a frame; beyond the
@@ -219,20 +222,17 @@ class Renderer:
                 basePosition=[*table.center, table.top_z - table.thickness / 2],
                 physicsClientId=self.client,
             )
-        for name in objects:
+        for name in names:
             obj = spec(name)
             vis = _multi_shape(self.client, obj, visual=True)
             self._bodies[name] = p.createMultiBody(0, -1, vis, physicsClientId=self.client)
             if obj.marker is not None:
                 marker = aruco.create_marker_body(self.client, obj.marker, thickness=0.001)
                 self._markers[name] = (marker, obj.size[2] / 2 + 0.0005)
-        self._objects = objects
-        self.sync()
 
-    def sync(self) -> None:
-        """Copy the physics poses of the objects into the render client."""
-        for name, body in self._objects.items():
-            pos, quat = p.getBasePositionAndOrientation(body, physicsClientId=self._physics)
+    def set_poses(self, poses: dict[str, tuple]) -> None:
+        """Place the objects: name -> (position, xyzw quaternion)."""
+        for name, (pos, quat) in poses.items():
             p.resetBasePositionAndOrientation(self._bodies[name], pos, quat, physicsClientId=self.client)
             if name in self._markers:
                 marker, dz = self._markers[name]
@@ -240,8 +240,7 @@ class Renderer:
                 p.resetBasePositionAndOrientation(marker, mpos, mquat, physicsClientId=self.client)
 
     def image(self, camera: PinholeCamera, T_world_camera: np.ndarray) -> np.ndarray:
-        """RGB image (H, W, 3) of the current scene seen from ``T_world_camera``."""
-        self.sync()
+        """RGB image (H, W, 3) of the scene as last placed, seen from ``T_world_camera``."""
         return render(self.client, T_world_camera, camera)
 
     def close(self) -> None:
@@ -304,7 +303,7 @@ class World:
         self.hands: dict[str, HumanHand] = {}
         self.holders: dict[str, str] = {}  # object -> "left_gripper" | "right_gripper" | "human"
         self.cameras = {arm: baxter_hand_camera(arm) for arm in baxter_model.ARMS}
-        self.renderer = Renderer(self.objects, self.client)
+        self.renderer = Renderer(list(self.objects))
         self.renders = 0
         self._frames: dict[tuple, tuple[bytes, np.ndarray]] = {}
         # let everything settle on the tables
@@ -440,9 +439,17 @@ class World:
         if cached is not None and cached[0] == key:
             return cached[1]
         self.renders += 1
+        self.renderer.set_poses(self.object_poses())
         image = self.renderer.image(camera, self.camera_pose(arm))
         self._frames[cache_id] = (key, image)
         return image
+
+    def object_poses(self) -> dict[str, tuple]:
+        """Every object's (position, xyzw quaternion) in /base."""
+        return {
+            name: p.getBasePositionAndOrientation(body, physicsClientId=self.client)
+            for name, body in self.objects.items()
+        }
 
     def frame_key(self, arm: str, camera: PinholeCamera | None = None) -> bytes:
         """What a hand-camera frame depends on: the camera pose and the poses of the objects in view
