@@ -147,6 +147,27 @@ def _ipc(mode: str, n: int, out: str, ready: str) -> None:
     Path(out).write_text(json.dumps({"lat": lat[50:]}))
 
 
+def _message_work(n: int = 5000) -> float:
+    """p50 (ms) of one DoAction call's message work in one process, no IPC: build and serialize the
+    request, parse it, run the handler, serialize and parse the response (what any rospy-API
+    implementation on these message classes adds to a bare socket round trip)."""
+    from hrc_bridge import msg
+
+    _, _, DoAction, DoActionResponse = _hrc_classes()
+    request_class = DoAction._request_class
+
+    def handler(req):
+        return DoActionResponse(True, req.action)
+
+    lat = []
+    for i in range(n + 100):
+        t = time.perf_counter()
+        request = msg.deserialize(request_class, msg.serialize(request_class("hold", [i % 100])))
+        msg.deserialize(DoActionResponse, msg.serialize(handler(request)))
+        lat.append(time.perf_counter() - t)
+    return _percentiles(lat[100:])[0]
+
+
 def worker(args: argparse.Namespace) -> None:
     mode, n = args.worker, args.n
     if mode.startswith("ipc-"):
@@ -473,6 +494,7 @@ def main(argv: list[str] | None = None) -> int:
     if "service" in only:
         for impl, kind in (("py tcp", "tcp"), ("py unix", "unix")):
             service(impl, _own(f"ipc-{kind}-srv", 0), _own(f"ipc-{kind}-cli", args.calls), dict)
+        record("hrc_bridge", "message work per call ms", _message_work())
 
     if not args.no_rospy and _rospy_available():
         sys.path.insert(0, str(ROOT / "tests"))
@@ -542,12 +564,15 @@ def _table(results: dict[str, dict[str, float]]) -> None:
               + ("" if raw_rate >= 2 * rospy_rate else ": 2x rospy is above the ceiling"))
     floors = [results.get("service p50 ms", {}).get(i) for i in ("py tcp", "py unix")]
     floors = [f for f in floors if f]
-    if rospy_p50 and floors:
+    work = results.get("message work per call ms", {}).get("hrc_bridge")
+    if rospy_p50 and floors and work:
         floor = min(floors)
         print(f"service: 2x rospy's persistent proxy = p50 {rospy_p50 / 2:.3f} ms; the floor of Python IPC "
-              f"(bare socket ping-pong) = p50 {floor:.3f} ms: "
-              + ("reachable in principle" if floor <= rospy_p50 / 2 else
-                 "NOT reachable by any Python IPC (below a bare socket round trip)"))
+              f"(bare socket ping-pong) = p50 {floor:.3f} ms "
+              + ("(below it: NOT reachable by any Python IPC)" if floor > rospy_p50 / 2 else
+                 f"+ the call's message work {work:.3f} ms = {floor + work:.3f} ms: "
+                 + ("reachable only with no other per-call cost" if floor + work <= rospy_p50 / 2 else
+                    "NOT reachable with these message classes")))
 
 
 if __name__ == "__main__":
