@@ -4,11 +4,11 @@ Three parts (``--part`` selects; default: all):
 
 ``rtf``
     The robot process (``hrc-bridge action-provider --real-time-factor 0 --still-factor 0``, i.e. as
-    fast as it can, also while nothing moves; the hand-camera frames are rendered by its worker process)
-    on a private graph with both detector nodes subscribed to the hand cameras (so both cameras are
-    streamed: rendered at 2 sim Hz while their view changes), first idle, then while both arms run ``get_pass`` actions
-    concurrently. Prints sim seconds per wall second for each phase, and the same phases with no
-    camera subscriber as the baseline measured in the same run.
+    fast as it can, also while nothing moves; its worker process renders the hand-camera frames) on
+    a private graph with both detector nodes subscribed to the hand cameras (so both cameras are
+    streamed: rendered at 2 sim Hz while their view changes), first idle, then while both arms run
+    ``get_pass`` actions concurrently. Prints sim seconds per wall second for each phase, and the
+    same phases with no camera subscriber as the baseline measured in the same run.
 ``durations``
     In-process (no transport): the simulated duration of every action of both arms, beside the
     original's fixed delays that bound it (0.5 s reply delay, 0.25-0.5 s pass sleeps, 1 s hold

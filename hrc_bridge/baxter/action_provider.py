@@ -6,7 +6,7 @@ at ``/action_provider/``) on a simulated Baxter (``actions.Robot``), plus the ro
 - ``/action_provider/service_left|right`` (DoAction server): blocking, as the original;
 - ``/action_provider/service_left_to_right|right_to_left`` (AskFeedback): "not implemented";
 - ``/action_provider/left|right/state`` (ArmState, latched): each state change;
-- ``/clock`` (rosgraph_msgs/Clock): every 10 ms of sim time, at least 2 ms of wall time apart;
+- ``/clock`` (rosgraph_msgs/Clock): every 10 ms of sim time, at least 4 ms of wall time apart;
 - at ``--robot-rate`` (20 sim Hz; 1 Hz while nothing moves): ``/robot/joint_states``,
   ``/robot/limb/<arm>/endpoint_state``, ``/robot/limb/<arm>/joint_command`` (while busy),
   ``/robot/limb/<arm>/collision_detection_state``,
@@ -15,7 +15,9 @@ at ``/action_provider/``) on a simulated Baxter (``actions.Robot``), plus the ro
 - ``/robot/end_effector/<arm>_gripper/properties`` (latched, once), ``.../command`` (each command);
 - ``/robot/digital_io/<arm>_<upper|lower>_button/state`` (DigitalIOState): on change, and at 1 Hz;
 - ``/cameras/<arm>_hand_camera/image`` (bgr8 640x400) + ``camera_info``: at ``--camera-rate``
-  (2 sim Hz), only while subscribed, re-rendered only when something moved;
+  (2 sim Hz), only while subscribed; re-rendered only when the camera or an object in its view
+  moved (by a render worker process, ``render_worker``), an unchanged view at most 20 times a wall
+  second;
 - ``/svox_tts/speech`` (svox_tts/Speech) + ``/svox_tts/speech_output`` (String), see ``tts.py``;
 - ``/robot/xdisplay`` (bgr8 1024x600): on change, only while subscribed.
 
@@ -39,10 +41,12 @@ Simulation interface (ours; for the simulated human and tests):
   ``{not_found, slip, ik, no_ir}`` probabilities, overriding the ``--fault-*`` options.
 
 Time: the process owns the simulated clock. Physics runs at ``--real-time-factor`` times real time
-(0 = as fast as it can); every duration of the robot (motions, sleeps, cuff timeouts, speech) is in
-simulated time. It sets ``/use_sim_time`` to true if nobody has set it, so nodes started after it
-follow ``/clock``. The ``objects_left|right`` parameters are read at start-up and set to the
-original launch file's values if missing; ``/robot_description`` is set to the model's URDF if missing.
+(0 = as fast as it can); while nothing moves, at most ``--still-factor`` (100) times real time, so
+that the other processes, which react in wall time, cost little sim time. Every duration of the
+robot (motions, sleeps, cuff timeouts, speech) is in simulated time. It sets ``/use_sim_time`` to
+true if nobody has set it, so nodes started after it follow ``/clock``. The ``objects_left|right``
+parameters are read at start-up and set to the original launch file's values if missing;
+``/robot_description`` is set to the model's URDF if missing.
 """
 
 from __future__ import annotations

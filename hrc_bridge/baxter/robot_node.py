@@ -28,6 +28,8 @@ ARMS = ("left", "right")
 ROOT = "/action_provider"
 #: wall seconds between two frames of an unchanged hand-camera view (a real camera's 20 fps)
 STILL_FRAME_PERIOD = 0.05
+#: wall seconds between two /clock messages, at least (0.04 sim s at 10x real time)
+CLOCK_PERIOD = 0.004
 
 
 def _msg(name: str) -> type:
@@ -485,10 +487,11 @@ class RobotNode:
                 break
             self.robot.step()
             tick += 1
-            # /clock every tick, but at most every 2 ms of wall time: when the simulation races
-            # (nothing moves) thousands of clock messages a second would only load the graph
+            # /clock every tick, but at most every CLOCK_PERIOD of wall time: at 10-100x real time a
+            # message per tick would be thousands a second, and every node on sim time (each loop
+            # paced by rospy.Rate in sim time) would wake for each of them
             now = time.monotonic()
-            if now - last_clock >= 0.002:
+            if now - last_clock >= CLOCK_PERIOD:
                 self.publish_clock()
                 last_clock = now
             self.publish_commands()
@@ -520,6 +523,6 @@ class RobotNode:
                 still_wall = time.monotonic()
             if ahead > 0.002 or (ahead > 0 and rtf > 0):
                 time.sleep(ahead)
-                if time.monotonic() - last_clock >= 0.002:
+                if time.monotonic() - last_clock >= CLOCK_PERIOD:
                     self.publish_clock()
                     last_clock = time.monotonic()
