@@ -354,8 +354,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--realtime",
         type=float,
-        default=20.0,
-        help="real-time factor of the robot simulation (default 20; 1 = real time; 0 = as fast as possible)",
+        default=0.0,
+        help="real-time factor of the robot simulation (default 0 = as fast as possible, at most 100x "
+        "while nothing moves; 1 = real time)",
     )
     parser.add_argument("--json", action="store_true", help="print the results as JSON instead of tables")
     parser.add_argument(
