@@ -72,6 +72,10 @@ Two modes (``PlannerConfig.faithful``):
     and expected rewards from the exact filter, each posterior valued by its own search with
     common random numbers (``lookahead_visits``; see :meth:`POMCP._lookahead`). UCB alone locked
     on to whichever of them looked best first, so the choice depended on the seed;
+  - an answer that moves p_H by more than ``stale_p`` starts a fresh tree: the kept subtree's
+    rollouts held as often as the old p_H said, so after a ``yes`` its values told the planner to
+    wait where it should bring the last tool and hold (live condition A, 40 episodes: mean
+    return 196 -> 210);
   - on a chain task (the live one) the rollout holds with the current subtask's own type: the
     robot knows which subtask it is in there, so guessing the type (as on tasks with
     alternatives) only added a loss that grew with the subtasks left, which biased every
@@ -144,6 +148,7 @@ class PlannerConfig:
     tie_margin: float = 1.0  # default mode: value difference below which the task script decides
     step_cost: float = 2.0  # default mode: search cost per step standing in for the removed flips
     lookahead_visits: int = 300  # default mode: simulations per posterior of a preference decision
+    stale_p: float = 0.25  # default mode: a real step moving p_H by more than this drops the subtree
     search_noise: bool = False  # default mode: simulate the exogenous flips inside the search too
     warmup: int = 0
     background_iterations: int = 0
@@ -737,6 +742,7 @@ class POMCP:
         m, cfg = self.model, self.config
         prev = self.node
         self.history.append((a, o))
+        p_before = self._p_hold
         self.belief, _ = self.filter.update(self.belief, a, o)
         self._set_root_sampler()
         chd = prev.ch[a]
@@ -750,7 +756,12 @@ class POMCP:
                 prev.ch[a][o] = child
             self.node = child
             return
-        if child is None or not cfg.reuse_tree:
+        # The rollouts below the kept subtree held in a fraction p_H of them, p_H as it was at the
+        # root then: after an answer that moved p_H (a 'yes', a 'no', a failed hold) those values
+        # are stale - a bring valued by rollouts that seldom held looks worse than a wait that the
+        # tree had deepened - so the search starts afresh there.
+        stale = abs(self._p_hold - p_before) > cfg.stale_p
+        if child is None or not cfg.reuse_tree or stale:
             child = _Node(m.n_actions)
         child.acts = None  # recomputed from the new real belief at the next search
         # re-root: the rest of the tree is dropped (the original kept the whole history tree)
