@@ -219,3 +219,14 @@ def test_live_preference_question_ask_and_hold_h_are_a_near_tie_above_the_rest()
         assert a in ("ask hold", "hold H"), (seed, vals)
         assert abs(vals["ask hold"] - vals["hold H"]) < 3, vals
         assert min(vals["ask hold"], vals["hold H"]) > max(vals["wait"], vals["hold V"]) + 10, vals
+
+
+def test_an_answer_that_moves_p_h_starts_a_fresh_tree():
+    m = sp.SupportivePOMDP(htm.load_task("live"), sp.live_params())
+    p = pomcp.POMCP(m, pomcp.PlannerConfig.live(seed=2))
+    p.search(400, m.action_index("bring leg"))
+    p.step(m.action_index("bring leg"), m.observation_index("none"))
+    assert p.node.n > 0  # p_H barely moved: the searched subtree is kept
+    p.search(400, m.action_index("ask hold"))
+    p.step(m.action_index("ask hold"), m.observation_index("yes"))
+    assert p.p_preference > 0.9 and p.node.n == 0  # its values were estimated at p_H 0.3
