@@ -129,17 +129,22 @@ def bench_aruco_accuracy(distances, tilts, rolls, azimuths) -> None:
         f"== ArUco pose error vs ground truth (5 cm marker; tilts {list(tilts)} towards azimuths "
         f"{list(azimuths)}, in-plane {list(rolls)}) =="
     )
-    print("distance | render  | found |  pos mm mean  max | angle deg mean  max | over goal (5 mm, 2 deg)")
+    print(
+        "distance | render  |   found | false |  pos mm mean  max | angle deg mean  max |"
+        " over goal (5 mm, 2 deg)"
+    )
     with Scene() as scene:
         truth_w = scene.add_marker(200, [0, 0, 0])
         det = ArucoDetector(scene.camera)
         for d in distances:
             for ss in (1, 2):
-                pos, ang, over, found, total = [], [], [], 0, 0
+                pos, ang, over, found, total, false = [], [], [], 0, 0, 0
                 for tilt, roll, az in itertools.product(tilts, rolls, azimuths):
                     T = camera_pose(truth_w[:3, 3], d, tilt, az, roll)
                     total += 1
-                    res = det.detect(scene.render(T, ss))
+                    detections = det.detect(scene.render(T, ss))
+                    false += any(m.marker_id != 200 for m in detections)
+                    res = [m for m in detections if m.marker_id == 200]
                     if res:
                         found += 1
                         e = pose_error(res[0].T_camera_marker, np.linalg.inv(T) @ truth_w)
@@ -150,7 +155,7 @@ def bench_aruco_accuracy(distances, tilts, rolls, azimuths) -> None:
                 label = "aliased" if ss == 1 else "2x SSAA"
                 shown = " ".join(over[:4]) + (" ..." if len(over) > 4 else "")
                 print(
-                    f"  {d:4.2f} m | {label} | {found:2d}/{total:2d} |      {_summary(pos)} |"
+                    f"  {d:4.2f} m | {label} | {found:3d}/{total:3d} | {false:5d} |      {_summary(pos)} |"
                     f"         {_summary(ang)} | {len(over):2d} {shown}"
                 )
     print()

@@ -1,15 +1,36 @@
 """ArUco fiducial detection and pose, as the original's ``aruco_ros/marker_publisher`` on Baxter.
 
 Detection uses ``cv2.aruco`` with ``DICT_ARUCO_ORIGINAL`` (bit-identical to the aruco 1.x library the
-original used: ecosystem.md E.2) and the original's minimum marker perimeter (0.04 of the image;
+original used: ecosystem.md E.2), the original's minimum marker perimeter (0.04 of the image;
 OpenCV's 0.03 let a far marker's own inner pattern decode as a second marker), sub-pixel corner
-refinement (``CORNER_REFINE_SUBPIX``, then ``refine_corners_lines``: lines fitted along the four
-outer edges, the sub-pixel form of aruco 1.x's LINES refinement), and
-``solvePnP(SOLVEPNP_IPPE_SQUARE)`` against the marker side length, both candidates refined by
-Levenberg-Marquardt. Measured on pybullet renders (bench/vision.py): up to 35 cm, position error
-max 2.3 mm and angle mean 0.5 deg; the one view over 2 deg (4 deg) is a frontal marker at exactly
-45 deg in plane at 35 cm, whose aliased edges carry no sub-pixel information (0.2 deg with
-``render(supersample=2)``).
+refinement (``CORNER_REFINE_SUBPIX``), then ``refine_corners_lines`` (lines fitted to sub-pixel edge
+crossings along the four outer edges and intersected: the sub-pixel form of aruco 1.x's LINES
+refinement), and ``solvePnP(SOLVEPNP_IPPE_SQUARE)`` against the marker side length, both candidates
+refined by Levenberg-Marquardt (``solvePnPRefineLM``).
+
+Improvements over the original (aruco_ros: pixel-level LINES corners, iterative ``solvePnP``) and
+over plain OpenCV, each measured on the simulation's aliased pybullet renders (tests/vision,
+``bench/vision.py``; 15-35 cm, tilts 0-60 deg, in-plane 0/22.5/45 deg):
+
+- line-fitted corners: 0.02-0.2 px from the truth where ``cornerSubPix`` leaves 0.2-0.5 px, which
+  is what limits the tilt of a near-frontal marker (a 0.3 px corner error is a 2-4 deg tilt at
+  35 cm); a corner that comes in several pixels off (``cornerSubPix`` slid one 7.4 px along a
+  side at 60 deg and 15 cm: 2.4 deg) is refitted until it settles (0.02 px, 0.1 deg);
+- ambiguous pose: when IPPE's two candidates reproject within ``AMBIGUITY_RATIO`` of each other,
+  their midpoint (frontal marker at exactly 45 deg in plane at 35 cm: candidates 4.0 and 3.4 deg
+  off, midpoint 0.3 deg; this was the one view of the grid over 2 deg);
+- threshold windows 5 and 15 px instead of 3, 13, 23: no false id where the 3 px window read a
+  60 deg oblique marker's quiet zone as id 1023, one more far marker found, less detection time.
+
+Measured (``python bench/vision.py --only aruco``): on the test grid, position max 2.9 mm and angle
+max 1.9 deg. A denser sweep (tilt 10 deg and four tilt directions) still has views over 2 deg at
+25-35 cm on aliased renders, all near-frontal (tilt 10-15 deg) with edges near the pixel axes or
+diagonals, where the point-sampled staircase of an edge carries almost no sub-pixel position: at
+25 cm, a pose 2.6 deg off the truth renders the marker's face pixel for pixel identically. The
+same views are within 2 deg with ``render(supersample=2)`` (anti-aliased, as a camera sensor).
+Fitting all the marker's inner cell edges, or classifying every pixel against the model, did not
+do better there (they trade the edge quantisation for a spacing gradient, i.e. tilt, just as
+ill-determined).
 
 Frames and conventions (stable; other rooms rely on them):
 
@@ -249,12 +270,13 @@ class ArucoDetector:
         # the original's minimum perimeter (aruco 1.x: 0.04 of the image size); OpenCV's 0.03 let a
         # 6-pixel square inside a far marker's own pattern decode as a second, bogus marker
         params.minMarkerPerimeterRate = 0.04
-        # adaptive threshold windows 3 and 13 px (OpenCV: 3, 13, 23). The 23 px window found no
-        # marker the others missed on the test renders (15-60 cm) and cost a third of detectMarkers;
-        # the 3 px one is needed: it alone separates a marker's border from a dark object touching
-        # it (tests/vision: occluded quiet zone)
-        params.adaptiveThreshWinSizeMin = 3
-        params.adaptiveThreshWinSizeMax = 13
+        # adaptive threshold windows 5 and 15 px (OpenCV: 3, 13, 23), measured over 15-60 cm, tilts
+        # 0-60 deg, in-plane 0-90 deg: the 3 px window read the quiet zone of a marker 60 deg
+        # oblique at 35 cm as a false id 1023 and hid the real marker; the 23 px one found nothing
+        # the others missed and cost a third of detectMarkers; a small window (5 px) is still
+        # needed to part a marker's border from a dark object touching it (occluded quiet zone)
+        params.adaptiveThreshWinSizeMin = 5
+        params.adaptiveThreshWinSizeMax = 15
         params.adaptiveThreshWinSizeStep = 10
         self._detector = cv2.aruco.ArucoDetector(dictionary(), params)
         self._object_points = marker_object_points(self.marker_size)

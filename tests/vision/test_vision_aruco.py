@@ -188,9 +188,10 @@ def test_several_markers_partial_occlusion_and_ros_axes():
             assert np.allclose(R[:, 1], truth[:3, 2], atol=0.05)
             assert np.allclose(R[:, 0], truth[:3, 1], atol=0.05)
             assert np.allclose(d.center, d.corners.mean(axis=0))
-        # a box over a corner of 151: it is lost, never misreported; the others keep their poses
+        # a box resting on a corner of 151 (covering the black corner in the view): it is lost,
+        # never misreported; the others keep their poses
         corner = scene.truth["marker_151"] @ np.array([0.025, -0.025, 0.0, 1.0])
-        scene.add_occluder([corner[0], corner[1], 0.02], [0.012, 0.012, 0.002])
+        scene.add_occluder([corner[0], corner[1], 0.005], [0.012, 0.012, 0.002])
         found = detector.detect(scene.render(T))
         assert [d.marker_id for d in found] == [150, 152, 153]
         # in the reference frame: T_base_camera @ pose_ros puts the marker at its world position
