@@ -16,7 +16,7 @@ at ``/action_provider/``) on a simulated Baxter (``actions.Robot``), plus the ro
 - ``/robot/digital_io/<arm>_<upper|lower>_button/state`` (DigitalIOState): on change, and at 1 Hz;
 - ``/cameras/<arm>_hand_camera/image`` (bgr8 640x400) + ``camera_info``: at ``--camera-rate``
   (2 sim Hz), only while subscribed; re-rendered only when the camera or an object in its view
-  moved (by a render worker process, ``render_worker``), an unchanged view at most 20 times a wall
+  moved (by a render worker process, ``render_worker``), an unchanged view at most 10 times a wall
   second;
 - ``/svox_tts/speech`` (svox_tts/Speech) + ``/svox_tts/speech_output`` (String), see ``tts.py``;
 - ``/robot/xdisplay`` (bgr8 1024x600): on change, only while subscribed.

@@ -26,8 +26,9 @@ from hrc_bridge.vision.messages import array_to_image, camera_info_message, tf_m
 
 ARMS = ("left", "right")
 ROOT = "/action_provider"
-#: wall seconds between two frames of an unchanged hand-camera view (a real camera's 20 fps)
-STILL_FRAME_PERIOD = 0.05
+#: wall seconds between two frames of an unchanged hand-camera view (10 a second keep the topic
+#: and the detectors' outputs live; more would only repeat the same picture)
+STILL_FRAME_PERIOD = 0.1
 #: wall seconds between two /clock messages, at least (0.04 sim s at 10x real time)
 CLOCK_PERIOD = 0.004
 
