@@ -96,10 +96,11 @@ def bench_timing(repeat: int) -> None:
     t_aruco = _time_ms(ours.detect, marker_frames, repeat)
     t_one = _time_ms(ours.detect, one_marker_frames, repeat)
     t_none = _time_ms(ours.detect, empty_scene_frames * 3, repeat)
-    n = min(len(ours.detect(f)) for f in marker_frames)
-    print(f"aruco  ours, 1 marker:                         {t_one.row()}")
+    counts = [len(ours.detect(f)) for f in marker_frames]
+    n = f"{min(counts)}-{max(counts)}"
+    print(f"aruco  ours, 1 marker:                           {t_one.row()}")
     print(f"aruco  ours, {n} markers:                        {t_aruco.row()}")
-    print(f"aruco  ours, no marker:                        {t_none.row()}")
+    print(f"aruco  ours, no marker:                          {t_none.row()}")
     print(
         f"aruco  baseline plain detectMarkers, {n} markers: {base.row()}"
         f"  ratio {t_aruco.wall_min / base.wall_min:.2f}"
@@ -109,12 +110,12 @@ def bench_timing(repeat: int) -> None:
     t_hsv = _time_ms(hsv_ours.detect, object_frames, repeat)
     t_rect = _time_ms(hsv_rect.detect, object_frames, repeat)
     t_empty = _time_ms(hsv_ours.detect, empty_scene_frames * 3, repeat)
-    print(f"hsv    ours (side-line corners), 3 objects:    {t_hsv.row()}")
+    print(f"hsv    ours (side-line corners), 3 objects:      {t_hsv.row()}")
     print(
-        f"hsv    baseline minAreaRect corners, 3 objects: {t_rect.row()}"
+        f"hsv    baseline minAreaRect corners, 3 objects:   {t_rect.row()}"
         f"  ratio {t_hsv.wall_min / t_rect.wall_min:.2f}"
     )
-    print(f"hsv    ours, no object:                       {t_empty.row()}")
+    print(f"hsv    ours, no object:                          {t_empty.row()}")
     worst = max(t_one.wall_min, t_aruco.wall_min, t_hsv.wall_min)
     goal = "met" if worst < 5.0 else "NOT met"
     print(f"goal < 5 ms wall per frame per detector (idle-core minimum, worst {worst:.2f} ms): {goal}\n")

@@ -12,9 +12,11 @@ Improvements over the original (aruco_ros: pixel-level LINES corners, iterative 
 over plain OpenCV, each measured on the simulation's aliased pybullet renders (tests/vision,
 ``bench/vision.py``; 15-35 cm, tilts 0-60 deg, in-plane 0/22.5/45 deg):
 
-- line-fitted corners: 0.02-0.2 px from the truth where ``cornerSubPix`` leaves 0.2-0.5 px, which
-  is what limits the tilt of a near-frontal marker (a 0.3 px corner error is a 2-4 deg tilt at
-  35 cm); a corner that comes in several pixels off (``cornerSubPix`` slid one 7.4 px along a
+- line-fitted corners: where the edges cross the pixel grid at a general angle, 0.02-0.1 px from
+  the truth where ``cornerSubPix`` leaves 0.2-0.5 px, which is what limits the tilt of a
+  near-frontal marker (a 0.3 px corner error is a 2-4 deg tilt at 35 cm); on edges along the
+  pixel axes or diagonals both stay at 0.3-0.5 px (see below). A corner that comes in several
+  pixels off (``cornerSubPix`` slid one 7.4 px along a
   side at 60 deg and 15 cm: 2.4 deg) is refitted until it settles (0.02 px, 0.1 deg);
 - ambiguous pose: when IPPE's two candidates reproject within ``AMBIGUITY_RATIO`` of each other,
   their midpoint (frontal marker at exactly 45 deg in plane at 35 cm: candidates 4.0 and 3.4 deg
@@ -22,11 +24,13 @@ over plain OpenCV, each measured on the simulation's aliased pybullet renders (t
 - threshold windows 5 and 15 px instead of 3, 13, 23: no false id where the 3 px window read a
   60 deg oblique marker's quiet zone as id 1023, one more far marker found, less detection time.
 
-Measured (``python bench/vision.py --only aruco``): on the test grid, position max 2.9 mm and angle
-max 1.9 deg. A denser sweep (tilt 10 deg and four tilt directions) still has views over 2 deg at
+Measured: on the test grid (tests/vision, tilt towards azimuth 30 deg), position max 2.95 mm and
+angle max 1.94 deg at 35 cm (means 0.8 mm, 0.5 deg). A denser sweep (``python bench/vision.py
+--only aruco``: tilt 10 deg too, four tilt directions, in-plane 0-90 deg) still has views over 2 deg at
 25-35 cm on aliased renders, all near-frontal (tilt 10-15 deg) with edges near the pixel axes or
-diagonals, where the point-sampled staircase of an edge carries almost no sub-pixel position: at
-25 cm, a pose 2.6 deg off the truth renders the marker's face pixel for pixel identically. The
+diagonals, where the point-sampled staircase of an edge carries almost no sub-pixel position: in
+a frontal view at 25 cm, a point-sampled model of the marker face (which reproduces pybullet's
+render at the true pose pixel for pixel) gives the same face pixels for a pose 2.6 deg off. The
 same views are within 2 deg with ``render(supersample=2)`` (anti-aliased, as a camera sensor).
 Fitting all the marker's inner cell edges, or classifying every pixel against the model, did not
 do better there (they trade the edge quantisation for a spacing gradient, i.e. tilt, just as
