@@ -3,6 +3,8 @@
     python bench/transport.py [--small N] [--images N] [--calls N] [--repeat N] [--no-rospy]
 
 Every figure is measured between two separate processes on loopback, started by this script.
+Each of the ``--repeat`` runs of a section runs every implementation once, in turn (so a change in
+the machine's load hits them all alike), and the median run is reported.
 
 - Pub/sub: every implementation sends the same N messages, and the figure counts only messages
   RECEIVED by the subscriber process, over one window (the publisher's first ``publish`` to the
@@ -27,6 +29,7 @@ installed). The table ends with the ratios hrc_bridge/raw zenoh and hrc_bridge/r
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import statistics
@@ -34,6 +37,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -441,82 +445,87 @@ def main(argv: list[str] | None = None) -> int:
         results.setdefault(metric, {})[impl] = value
         print(f"  {impl:<14} {metric:<28} {value:12.3f}", flush=True)
 
-    def pubsub(impl: str, recv: list[str], send: list[str], env_of, kind: str, n: int) -> None:
-        rates, mbs, lost = [], [], 0
-        for rep in range(args.repeat):
-            res = _pair(recv, send, env_of(), tmp, f"{impl}-{kind}-{rep}")
-            rate, mbps = _throughput(res)
-            secs = res["last"] - res.get("start", res["last"])
-            lost += n - res["count"]
-            print(f"  {impl:<14} {kind}: received {res['count']} of {n} in {secs:.3f} s "
-                  f"({n - res['count']} dropped)", flush=True)
-            rates.append(rate)
-            mbs.append(mbps)
-        if kind == "small":
-            record(impl, "small msgs/s", statistics.median(rates))
-        else:
-            record(impl, "image MB/s", statistics.median(mbs))
-        results.setdefault(f"{kind} dropped (all runs)", {})[impl] = lost
+    # A case: (impl, metric label, first command, second command, env factory). Every repeat runs
+    # every case of a section once, in turn, so a change in the machine's load hits all of them.
+    Case = tuple[str, str, list[str], list[str], Callable[[], dict[str, str]]]
 
-    def service(impl: str, srv: list[str], cli: list[str], env_of, label: str = "") -> None:
-        p50s, p99s = [], []
+    def pubsub(kind: str, n: int, cases: list[Case]) -> None:
+        rates: dict[str, list[float]] = {}
+        lost: dict[str, int] = {}
         for rep in range(args.repeat):
-            res = _pair(srv, cli, env_of(), tmp, f"{impl}-srv{label}-{rep}", result_from_second=True)
-            p50, p99 = _percentiles(res["lat"])
-            p50s.append(p50)
-            p99s.append(p99)
-            if res.get("conn", {}).get("connections"):  # rospy: the persistent proxy is one TCPROS connection
-                conn = res["conn"]
-                ends = ", ".join(f"{kind} local port {port} -> {peer}"
-                                 for kind, port, peer in conn["connections"])
-                print(f"  {impl:<14} client pid {conn['pid']} -> server pid {res['ready']}: "
-                      f"{len(conn['connections'])} connection(s) over {len(res['lat'])} calls ({ends})",
-                      flush=True)
-        p50, p99 = statistics.median(p50s), statistics.median(p99s)
-        record(impl, f"service{label} p50 ms", p50)
-        record(impl, f"service{label} p99 ms", p99)
+            for impl, _, recv, send, env_of in cases:
+                res = _pair(recv, send, env_of(), tmp, f"{impl}-{kind}-{rep}")
+                rate, mbps = _throughput(res)
+                secs = res["last"] - res.get("start", res["last"])
+                lost[impl] = lost.get(impl, 0) + n - res["count"]
+                print(f"  {impl:<14} {kind}: received {res['count']} of {n} in {secs:.3f} s "
+                      f"({n - res['count']} dropped)", flush=True)
+                rates.setdefault(impl, []).append(rate if kind == "small" else mbps)
+        for impl, values in rates.items():
+            record(impl, "small msgs/s" if kind == "small" else "image MB/s", statistics.median(values))
+            results.setdefault(f"{kind} dropped (all runs)", {})[impl] = lost[impl]
+
+    def service(cases: list[Case]) -> None:
+        p50s: dict[tuple[str, str], list[float]] = {}
+        p99s: dict[tuple[str, str], list[float]] = {}
+        for rep in range(args.repeat):
+            for impl, label, srv, cli, env_of in cases:
+                res = _pair(srv, cli, env_of(), tmp, f"{impl}-srv{label}-{rep}", result_from_second=True)
+                p50, p99 = _percentiles(res["lat"])
+                p50s.setdefault((impl, label), []).append(p50)
+                p99s.setdefault((impl, label), []).append(p99)
+                if res.get("conn", {}).get("connections"):  # rospy: the persistent proxy is one connection
+                    conn = res["conn"]
+                    ends = ", ".join(f"{kind} local port {port} -> {peer}"
+                                     for kind, port, peer in conn["connections"])
+                    print(f"  {impl:<14} client pid {conn['pid']} -> server pid {res['ready']}: "
+                          f"{len(conn['connections'])} connection(s) over {len(res['lat'])} calls ({ends})",
+                          flush=True)
+        for (impl, label), values in p50s.items():
+            record(impl, f"service{label} p50 ms", statistics.median(values))
+            record(impl, f"service{label} p99 ms", statistics.median(p99s[(impl, label)]))
 
     print(f"transport bench: {args.small} small msgs, {args.images} images, {args.calls} calls, "
-          f"median of {args.repeat} runs each", flush=True)
+          f"median of {args.repeat} runs each (the implementations take turns)", flush=True)
     only = set(args.only or ["small", "image", "service"])
-    for impl, prefix in (("hrc_bridge", "hrc"), ("raw zenoh", "raw")):
+    with contextlib.ExitStack() as stack:
+        ros_env: dict[str, str] | None = None
+        if not args.no_rospy and _rospy_available():
+            sys.path.insert(0, str(ROOT / "tests"))
+            import oracle
+
+            ros_env = stack.enter_context(oracle.roscore(tmp))
+        else:
+            print("  rospy baseline skipped (Debian rospy not available or --no-rospy)")
+
+        def renv() -> dict[str, str]:
+            return dict(ros_env or {})
+
+        rospy_on = ros_env is not None
         if "small" in only:
-            pubsub(impl, _own(f"{prefix}-sub-small", args.small), _own(f"{prefix}-pub-small", args.small),
-                   zenv, "small", args.small)
+            n = args.small
+            pubsub("small", n, [
+                ("hrc_bridge", "", _own("hrc-sub-small", n), _own("hrc-pub-small", n), zenv),
+                ("raw zenoh", "", _own("raw-sub-small", n), _own("raw-pub-small", n), zenv),
+                *([("rospy", "", _ros("sub-small", n), _ros("pub-small", n), renv)] if rospy_on else [])])
         if "image" in only:
-            pubsub(impl, _own(f"{prefix}-sub-image", args.images), _own(f"{prefix}-pub-image", args.images),
-                   zenv, "image", args.images)
+            n = args.images
+            pubsub("image", n, [
+                ("hrc_bridge", "", _own("hrc-sub-image", n), _own("hrc-pub-image", n), zenv),
+                ("raw zenoh", "", _own("raw-sub-image", n), _own("raw-pub-image", n), zenv),
+                *([("rospy", "", _ros("sub-image", n), _ros("pub-image", n), renv)] if rospy_on else [])])
         if "service" in only:
-            persistent = "-persistent" if prefix == "hrc" else ""
-            service(impl, _own(f"{prefix}-srv", 0), _own(f"{prefix}-cli{persistent}", args.calls), zenv)
-            if prefix == "hrc":
-                service(impl, _own("hrc-srv", 0), _own("hrc-cli", args.calls), zenv, " (new conn)")
-    if "service" in only:
-        for impl, kind in (("py tcp", "tcp"), ("py unix", "unix")):
-            service(impl, _own(f"ipc-{kind}-srv", 0), _own(f"ipc-{kind}-cli", args.calls), dict)
-        record("hrc_bridge", "message work per call ms", _message_work())
-
-    if not args.no_rospy and _rospy_available():
-        sys.path.insert(0, str(ROOT / "tests"))
-        import oracle
-
-        with oracle.roscore(tmp) as ros_env:
-
-            def env() -> dict[str, str]:
-                return ros_env
-
-            if "small" in only:
-                pubsub("rospy", _ros("sub-small", args.small), _ros("pub-small", args.small), env, "small",
-                       args.small)
-            if "image" in only:
-                pubsub("rospy", _ros("sub-image", args.images), _ros("pub-image", args.images), env, "image",
-                       args.images)
-            if "service" in only:
-                service("rospy", _ros("srv", 0), _ros("cli-persistent", args.calls), env)
-                service("rospy", _ros("srv", 0), _ros("cli-default", min(args.calls, 1000)), env,
-                        " (new conn)")
-    else:
-        print("  rospy baseline skipped (Debian rospy not available or --no-rospy)")
+            n = args.calls
+            service([
+                ("hrc_bridge", "", _own("hrc-srv", 0), _own("hrc-cli-persistent", n), zenv),
+                ("raw zenoh", "", _own("raw-srv", 0), _own("raw-cli", n), zenv),
+                ("py tcp", "", _own("ipc-tcp-srv", 0), _own("ipc-tcp-cli", n), zenv),
+                ("py unix", "", _own("ipc-unix-srv", 0), _own("ipc-unix-cli", n), zenv),
+                *([("rospy", "", _ros("srv", 0), _ros("cli-persistent", n), renv)] if rospy_on else []),
+                ("hrc_bridge", " (new conn)", _own("hrc-srv", 0), _own("hrc-cli", n), zenv),
+                *([("rospy", " (new conn)", _ros("srv", 0), _ros("cli-default", min(n, 1000)), renv)]
+                  if rospy_on else [])])
+            record("hrc_bridge", "message work per call ms", _message_work())
 
     _table(results)
     return 0
