@@ -21,8 +21,8 @@ over plain OpenCV, each measured on the simulation's aliased pybullet renders (t
 - ambiguous pose: when IPPE's two candidates reproject within ``AMBIGUITY_RATIO`` of each other,
   their midpoint (frontal marker at exactly 45 deg in plane at 35 cm: candidates 4.0 and 3.4 deg
   off, midpoint 0.3 deg; this was the one view of the grid over 2 deg);
-- threshold windows 5 and 15 px instead of 3, 13, 23: no false id where the 3 px window read a
-  60 deg oblique marker's quiet zone as id 1023, one more far marker found, less detection time.
+- threshold windows 5 and 15 px (at 640 px wide) instead of 3, 13, 23: no false id where the 3 px
+  window read a 60 deg oblique marker's quiet zone as id 1023, less detection time.
 
 Measured: on the test grid (tests/vision, tilt towards azimuth 30 deg), position max 2.95 mm and
 angle max 1.94 deg at 35 cm (means 0.8 mm, 0.5 deg). A denser sweep (``python bench/vision.py
@@ -274,14 +274,18 @@ class ArucoDetector:
         # the original's minimum perimeter (aruco 1.x: 0.04 of the image size); OpenCV's 0.03 let a
         # 6-pixel square inside a far marker's own pattern decode as a second, bogus marker
         params.minMarkerPerimeterRate = 0.04
-        # adaptive threshold windows 5 and 15 px (OpenCV: 3, 13, 23), measured over 15-60 cm, tilts
-        # 0-60 deg, in-plane 0-90 deg: the 3 px window read the quiet zone of a marker 60 deg
-        # oblique at 35 cm as a false id 1023 and hid the real marker; the 23 px one found nothing
-        # the others missed and cost a third of detectMarkers; a small window (5 px) is still
-        # needed to part a marker's border from a dark object touching it (occluded quiet zone)
-        params.adaptiveThreshWinSizeMin = 5
-        params.adaptiveThreshWinSizeMax = 15
-        params.adaptiveThreshWinSizeStep = 10
+        # adaptive threshold windows 5 and 15 px at 640 px wide (OpenCV: 3, 13, 23), measured over
+        # 15-60 cm, tilts 0-60 deg, in-plane 0-90 deg: the 3 px window read the quiet zone of a
+        # marker 60 deg oblique at 35 cm as a false id 1023 and hid the real marker; the 23 px one
+        # found nothing the others missed and cost a third of detectMarkers; a small window is
+        # still needed to part a marker's border from a dark object touching it (occluded quiet
+        # zone). Scaled with the image: 3 and 9 px on the robot's half-resolution camera, which
+        # then finds the same far markers as OpenCV's windows (5 and 15 missed 2 of 96 more).
+        lo = max(3, round(5 * camera.width / 640) | 1)
+        hi = max(lo, round(15 * camera.width / 640) | 1)
+        params.adaptiveThreshWinSizeMin = lo
+        params.adaptiveThreshWinSizeMax = hi
+        params.adaptiveThreshWinSizeStep = max(hi - lo, 1)
         self._detector = cv2.aruco.ArucoDetector(dictionary(), params)
         self._object_points = marker_object_points(self.marker_size)
 
