@@ -3,9 +3,10 @@
 Three parts (``--part`` selects; default: all):
 
 ``rtf``
-    The robot process (``hrc-bridge action-provider --real-time-factor 0 --still-factor 0``, i.e. as
-    fast as it can, also while nothing moves; its worker process renders the hand-camera frames) on
-    a private graph with both detector nodes subscribed to the hand cameras (so both cameras are
+    The robot process (``hrc-bridge action-provider --real-time-factor 0``: as fast as it can while
+    anything moves, at most ``--still-factor`` 100x while nothing does, so idle phases measure that
+    cap; its worker process renders the hand-camera frames; ``--robot-args`` adds options) on a
+    private graph with both detector nodes subscribed to the hand cameras (so both cameras are
     streamed: rendered at 2 sim Hz while their view changes), first idle, then while both arms run
     ``get_pass`` actions concurrently. Prints sim seconds per wall second for each phase, and the
     same phases with no camera subscriber as the baseline measured in the same run.
@@ -170,7 +171,7 @@ def _cpu_seconds(pid: int) -> float:
     return total
 
 
-def part_rtf(window: float) -> None:
+def part_rtf(window: float, robot_args: list[str] | None = None) -> None:
     port = _free_port()
     env = dict(os.environ, HRC_BRIDGE_ZENOH_PORT=str(port), PYTHONUNBUFFERED="1")
     env.pop("HRC_BRIDGE_ZENOH_CONFIG", None)
@@ -190,7 +191,7 @@ def part_rtf(window: float) -> None:
 
     core = Core().start()
     try:
-        robot_proc = spawn("robot", ["action-provider", "--real-time-factor", "0", "--still-factor", "0"])
+        robot_proc = spawn("robot", ["action-provider", "--real-time-factor", "0", *(robot_args or [])])
         from hrc_bridge import rospy
         from hrc_bridge.msg import get_message_class, get_service_class
 
@@ -221,10 +222,10 @@ def part_rtf(window: float) -> None:
         srv = {a: rospy.ServiceProxy(f"/action_provider/service_{a}", DoAction) for a in ("left", "right")}
         counts = {"aruco": 0, "hsv": 0}
 
-        def measure(label: str, busy: bool) -> float:
+        def measure(label: str, busy: bool, right_object: int = 2) -> float:
             s0, w0, c0 = clock[0], time.monotonic(), _cpu_seconds(robot_proc.pid)
             if busy:
-                jobs = [("left", [150, 151, 152, 153]), ("right", [2])]
+                jobs = [("left", [150, 151, 152, 153]), ("right", [right_object])]
                 threads = [threading.Thread(target=lambda a=a, o=o: srv[a]("get_pass", o)) for a, o in jobs]
                 for t in threads:
                     t.start()
@@ -264,7 +265,8 @@ def part_rtf(window: float) -> None:
         while (counts["aruco"] == 0 or counts["hsv"] == 0) and time.monotonic() < deadline:
             time.sleep(0.1)
         idle = measure("idle, both cameras streaming to the detectors", False)
-        busy = measure("both arms get_pass, both cameras streaming", True)
+        # the screws box was passed in the baseline phase: the right arm now brings the brackets box
+        busy = measure("both arms get_pass, both cameras streaming", True, right_object=3)
         print(f"detector outputs received: aruco {counts['aruco']}, hsv {counts['hsv']}")
         print(
             f"ratios to the no-camera baseline: idle {idle / base_idle:.2f}, busy {busy / base_busy:.2f}; "
@@ -292,9 +294,12 @@ def main() -> int:
     parser.add_argument("--trials", type=int, default=20, help="seeded scenes per object (default 20)")
     parser.add_argument("--window", type=float, default=10.0, help="wall seconds of each idle measurement")
     parser.add_argument("--objects", nargs="*", help="trials: only these objects (default: all eight)")
+    parser.add_argument(
+        "--robot-args", default="", help="rtf: extra action-provider options, e.g. '--no-render-worker'"
+    )
     args = parser.parse_args()
     if args.part in ("rtf", "all"):
-        part_rtf(args.window)
+        part_rtf(args.window, args.robot_args.split())
     if args.part in ("durations", "all"):
         part_durations()
     if args.part in ("trials", "all"):
