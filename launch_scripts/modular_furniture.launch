@@ -11,6 +11,7 @@
     <arg name="fault_slip"          default="0"/>
     <arg name="fault_ik"            default="0"/>
     <arg name="provider_respawn"    default="true"/>   <!-- restart the robot process if it dies -->
+    <arg name="camera_rate"         default="2"/>      <!-- sim Hz of the published hand-camera images -->
     <!-- the robot process owns the clock: every node runs on sim time -->
     <param name="/use_sim_time" value="true"/>
 
@@ -75,7 +76,7 @@
 
     <node pkg="human_robot_collaboration" type="modular_action_provider" name="modular_action_provider"
           output="screen" respawn="$(arg provider_respawn)" respawn_delay="0.5"
-          args="--seed $(arg seed) --real-time-factor $(arg realtime) --fault-not-found $(arg fault_not_found)
+          args="--seed $(arg seed) --real-time-factor $(arg realtime) --camera-rate $(arg camera_rate) --fault-not-found $(arg fault_not_found)
                 --fault-slip $(arg fault_slip) --fault-ik $(arg fault_ik)">
         <remap from="/markers/left"  to="/baxter_aruco_left/markers"/>
         <remap from="/markers/right" to="/hsv_detector/objects"/>

@@ -17,6 +17,7 @@
     <arg name="max_steps"   default="80"/>        <!-- safety cap on planner decisions -->
     <arg name="planner_args" default=""/>         <!-- planner parameter overrides, e.g. set iterations=200 -->
     <arg name="provider_respawn" default="true"/>
+    <arg name="camera_rate" default="1"/>         <!-- sim Hz of the published hand-camera images -->
 
     <!-- what the recorder leaves out: camera and debug images (hundreds of MB per session) -->
     <arg name="record_exclude" default="/cameras/.*/image|/hsv_detector/image_result.*|/baxter_aruco_left/(result|debug)|/robot/xdisplay"/>
@@ -32,6 +33,7 @@
         <arg name="fault_slip" value="$(arg fault_slip)"/>
         <arg name="fault_ik" value="$(arg fault_ik)"/>
         <arg name="provider_respawn" value="$(arg provider_respawn)"/>
+        <arg name="camera_rate" value="$(arg camera_rate)"/>
     </include>
 
     <!-- The participant: follows the task, takes what the robot passes, answers questions -->
