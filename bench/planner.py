@@ -125,32 +125,14 @@ def default_paper(episodes: int) -> list[dict[str, float]]:
     return out
 
 
-def _scripted_returns(m: sp.SupportivePOMDP, make, episodes: int, seed0: int) -> list[float]:
-    out = []
-    for ep in range(episodes):
-        rs = np.random.RandomState(seed0 + ep)
-        pol = make(rs)
-        pol.reset()
-        s, total = m.world_start(rs), 0.0
-        for _ in range(200):
-            a = pol.get_action()
-            s, o, r = m.world_step(s, a, rs)
-            total += r
-            pol.step(o)
-            if m.is_final(s):
-                break
-        out.append(total)
-    return out
-
-
 def sequence_bound(expected_episodes: int) -> dict[str, float]:
     m = sp.SupportivePOMDP(htm.load_task("sequence"), sp.multitask_params("sequence"))
     t0 = time.process_time()
     sol = exact.solve_chain(m)
     solve_s = time.process_time() - t0
-    opt = _scripted_returns(m, lambda rs: sol.policy, 100, ev.EPISODE_SEED)
-    rep = _scripted_returns(m, lambda rs: policies.repeat(m, rs), 100, ev.EPISODE_SEED)
-    rep_exp = _scripted_returns(m, lambda rs: policies.repeat(m, rs), expected_episodes, 1)
+    opt = ev.scripted_returns(m, lambda rs: sol.policy, 100, ev.EPISODE_SEED)
+    rep = ev.scripted_returns(m, lambda rs: policies.repeat(m, rs), 100, ev.EPISODE_SEED)
+    rep_exp = ev.scripted_returns(m, lambda rs: policies.repeat(m, rs), expected_episodes, 1)
     sem = float(np.std(opt, ddof=1) / np.sqrt(len(opt)))
     return {"optimum": sol.value, "solve_s": solve_s, "optimal_100": float(np.mean(opt)),
             "optimal_100_sem": sem,

@@ -129,6 +129,30 @@ def run_episode(job: Job, episode: int, planner: POMCP | None, episode_seed: int
                          (pol.n_simulator_calls - calls0) if isinstance(pol, POMCP) else steps, error)
 
 
+def scripted_returns(model: SupportivePOMDP, make_policy: Callable[[np.random.RandomState], Any],
+                     episodes: int, seed0: int, max_steps: int = 200) -> list[float]:
+    """Returns of a scripted policy (``get_action()``/``step(o)``/``reset()``) over seeded episodes.
+
+    ``make_policy(rs)`` builds the policy of an episode from that episode's random state, so a
+    policy and a baseline compared on the same ``seed0`` meet the same world noise.
+    """
+    out = []
+    for ep in range(episodes):
+        rs = np.random.RandomState(seed0 + ep)
+        pol = make_policy(rs)
+        pol.reset()
+        s, total = model.world_start(rs), 0.0
+        for _ in range(max_steps):
+            a = pol.get_action()
+            s, o, r = model.world_step(s, a, rs)
+            total += r
+            pol.step(o)
+            if model.is_final(s):
+                break
+        out.append(total)
+    return out
+
+
 # ------------------------------------------------------------------------- running over processes
 _WORKER: dict[str, Any] = {}
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from hrc_bridge.planner import exact, htm, policies
+from hrc_bridge.planner import evaluation, exact, htm, policies
 from hrc_bridge.planner import supportive as sp
 
 
@@ -12,20 +12,7 @@ def _model(name, params):
 
 
 def _mean_return(model, policy, episodes, seed0):
-    rets = []
-    for ep in range(episodes):
-        rs = np.random.RandomState(seed0 + ep)
-        pol = policy(rs)
-        pol.reset()
-        s, total = model.world_start(rs), 0.0
-        for _ in range(200):
-            a = pol.get_action()
-            s, o, r = model.world_step(s, a, rs)
-            total += r
-            pol.step(o)
-            if model.is_final(s):
-                break
-        rets.append(total)
+    rets = evaluation.scripted_returns(model, policy, episodes, seed0)
     return float(np.mean(rets)), float(np.std(rets, ddof=1) / np.sqrt(episodes))
 
 
