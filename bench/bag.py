@@ -406,6 +406,10 @@ def _timed_play(folder: Path, env: dict[str, str], sink, how: str) -> None:
             f"subscriber at normal priority): lateness {_percentiles(at_sub)}",
             flush=True,
         )
+    missing = [i for i, t in enumerate(arrived) if t is None]
+    if missing:
+        print(f"play rate 1       not received: {len(missing)} messages, indices {missing[0]}..{missing[-1]}",
+              flush=True)
     sink.close()
 
 

@@ -38,7 +38,11 @@ ENV_PORT = "HRC_BRIDGE_ZENOH_PORT"
 ENV_CONFIG = "HRC_BRIDGE_ZENOH_CONFIG"
 ENV_NS = "HRC_BRIDGE_NS"
 
-_RETRY = {"period_init_ms": 100, "period_max_ms": 1000, "period_increase_factor": 1.5}
+#: connect retries: after the rendezvous holder exits, the next process takes the port over and
+#: reaches the others only when their retry fires, so the period bounds that discovery gap (a
+#: 1 s period lost the first ~150 ms of a 1 kHz ``bag play`` after its 0.5 s ``--delay``); a
+#: refused loopback connect every 200 ms costs nothing measurable
+_RETRY = {"period_init_ms": 50, "period_max_ms": 200, "period_increase_factor": 1.5}
 
 
 def zenoh_error(exc: BaseException) -> str:
