@@ -100,16 +100,29 @@ def test_robot_dies_and_respawns_then_planner_dies(tmp_path):
     out = Output(proc)
     try:
         out.wait_for(lambda s: "started /supportive_controller" in s, 60)
-        pids = {m.group(1): int(m.group(2)) for m in map(PID.search, list(out.lines)) if m}
-        # a first robot action succeeds
-        i, m = out.wait_for(
-            lambda s: (m := STEP.search(s)) and m.group(4) and m.group(3) != "fail" and m, 240
-        )
-        # the robot process dies while the planner's next call is in flight
-        time.sleep(0.5)
-        os.killpg(pids["modular_action_provider"], signal.SIGKILL)
-        out.wait_for(lambda s: "respawning /modular_action_provider" in s, 30, i)
-        j, failed = out.wait_for(lambda s: (m := STEP.search(s)) and m.group(3) == "fail" and m, 120, i)
+        # the robot process dies while the planner's next call is in flight. A kill can also land
+        # while the arm is still returning from an action the human already ended with the upper
+        # cuff: that tail's failure belongs to a finished step, and the next call goes to the
+        # respawned robot. So kill again at the next robot step until a call in flight fails.
+        i, failed = 0, None
+        for _attempt in range(4):
+            i, m = out.wait_for(
+                lambda s: (m := STEP.search(s)) and m.group(4) and m.group(3) != "fail" and m, 240, i
+            )
+            time.sleep(0.5)
+            pids = {m.group(1): int(m.group(2)) for m in map(PID.search, list(out.lines)) if m}
+            with out.cond:
+                killed_at = len(out.lines)
+            os.killpg(pids["modular_action_provider"], signal.SIGKILL)
+            out.wait_for(lambda s: "respawning /modular_action_provider" in s, 30, killed_at)
+            j, step = out.wait_for(
+                lambda s: (m := STEP.search(s)) and (m.group(4) or m.group(3) == "fail") and m, 120, killed_at
+            )
+            if step.group(3) == "fail":
+                failed = step
+                break
+            i = j
+        assert failed is not None, "no robot call was in flight at any of the kills"
         # ... and after the respawn the session goes on: a later robot action succeeds
         _, m = out.wait_for(
             lambda s: (m := STEP.search(s)) and m.group(4) and m.group(3) != "fail" and m, 240, j + 1
