@@ -84,21 +84,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _finish(code: int) -> int:
-    """Exit a process that used the transport without interpreter finalisation.
-
-    Finalising the interpreter while Zenoh's native threads are parked in receive calls sometimes
-    aborts the process ("FATAL: exception not rethrown", exit -6) after all its work is done, so a
-    clean run would report a crash. The atexit handlers (node shutdown hooks, closing the session,
-    which sends what is queued) run as usual; only the finalisation is skipped.
-    """
+    """The exit code, or for a process that used the transport its exit (see
+    :func:`hrc_bridge.transport.session.exit_process`)."""
     if "hrc_bridge.transport.session" not in sys.modules:
         return code
-    import atexit
+    from hrc_bridge.transport.session import exit_process
 
-    atexit._run_exitfuncs()
-    for stream in (sys.stdout, sys.stderr):
-        try:
-            stream.flush()
-        except (OSError, ValueError):
-            pass
-    os._exit(code)
+    exit_process(code)

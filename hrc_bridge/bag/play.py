@@ -38,7 +38,7 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from .reader import Connection, Reader
-from .records import BagError, exit_now
+from .records import BagError
 
 SPIN = 0.0005  # the last stretch before a message is due is spun, not slept
 AHEAD = 1000  # messages read ahead of the schedule at most ...
@@ -544,4 +544,4 @@ def main(argv: list[str]) -> int:
                 time.sleep(3600)
     finally:
         sink.close()
-    return exit_now(0)
+    return 0

@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .records import BagError, exit_now
+from .records import BagError
 from .writer import Writer
 
 
@@ -398,7 +398,7 @@ def main(argv: list[str]) -> int:
     if not opts.quiet:
         files = ", ".join(str(f) for f in recorder.files) or "no bag (nothing received)"
         print(f"Recorded {n} messages to {files}; dropped {recorder.dropped}.", file=sys.stderr)
-    return exit_now(1 if recorder.dropped else 0)
+    return 1 if recorder.dropped else 0
 
 
 def _parse_duration(parser: argparse.ArgumentParser, text: str) -> float:

@@ -183,21 +183,3 @@ def decompress(compression: str, data: bytes, size: int) -> bytes:
     if len(out) != size:
         raise RecordError(f"chunk decompresses to {len(out)} bytes, its header says {size}")
     return out
-
-
-def exit_now(code: int) -> int:
-    """End a ``play``/``record`` process once its work is safely done (bag closed, output flushed).
-
-    Interpreter shutdown with Zenoh's native threads still parked in receive calls occasionally
-    aborts ("FATAL: exception not rethrown", exit -6) after everything was written; exiting here
-    skips that teardown so the exit code tells the truth about the recording.
-    """
-    import os
-    import sys
-
-    for stream in (sys.stdout, sys.stderr):
-        try:
-            stream.flush()
-        except (OSError, ValueError):
-            pass
-    os._exit(code)

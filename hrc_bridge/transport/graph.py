@@ -21,7 +21,7 @@ from typing import Any
 import zenoh
 
 from hrc_bridge.transport import keys
-from hrc_bridge.transport.session import get_session
+from hrc_bridge.transport.session import PerSession, get_session
 
 DEFAULT_TIMEOUT = 1.0
 
@@ -249,14 +249,11 @@ def watch(callback: WatchCallback, kind: str = "pub", **kwargs: Any) -> Watcher:
     return Watcher(callback, kind, **kwargs)
 
 
-class GraphCache:
+class GraphCache(PerSession):
     """The process's live view of endpoint tokens, kept by one liveliness subscriber and thread.
 
     ``listeners`` are called as ``listener(added, token)`` on the cache's thread.
     """
-
-    _instances: dict[int, GraphCache] = {}
-    _lock = threading.Lock()
 
     def __init__(self, session: zenoh.Session) -> None:
         self.session = session
@@ -267,15 +264,6 @@ class GraphCache:
             f"{keys.LV_PREFIX}/**", zenoh.handlers.FifoChannel(4096), history=True)
         self._thread = threading.Thread(target=self._run, name="hrc-graph", daemon=True)
         self._thread.start()
-
-    @classmethod
-    def of(cls, session: zenoh.Session) -> GraphCache:
-        with cls._lock:
-            cache = cls._instances.get(id(session))
-            if cache is None or cache.session is not session:
-                cls._instances = {k: c for k, c in cls._instances.items() if not c.session.is_closed()}
-                cache = cls._instances[id(session)] = cls(session)
-            return cache
 
     def _run(self) -> None:
         while True:

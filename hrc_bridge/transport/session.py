@@ -25,9 +25,10 @@ import atexit
 import json
 import os
 import re
+import sys
 import threading
 import time
-from typing import Any
+from typing import Any, NoReturn, Self
 
 import zenoh
 
@@ -173,7 +174,50 @@ def close_session() -> None:
 atexit.register(close_session)
 
 
-class Beacons:
+def exit_process(code: int) -> NoReturn:
+    """End a process that used the transport, without interpreter finalisation.
+
+    Finalising the interpreter while Zenoh's native threads are parked in receive calls sometimes
+    aborts the process ("FATAL: exception not rethrown", exit -6) after all its work is done, so a
+    clean run (a recording safely closed, say) would report a crash. The atexit handlers (node
+    shutdown hooks, :func:`close_session`, which sends what is queued) run as usual and the output
+    streams are flushed; only the finalisation is skipped.
+    """
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os._exit(code)
+
+
+class PerSession:
+    """One instance per Zenoh session, ``Cls.of(session)``; instances of closed sessions are dropped.
+
+    Subclasses take the session as their only constructor argument and keep it as ``session``.
+    """
+
+    _instances: dict[int, Any]
+    _class_lock: threading.Lock
+    session: zenoh.Session
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        cls._instances = {}
+        cls._class_lock = threading.Lock()
+
+    @classmethod
+    def of(cls, session: zenoh.Session) -> Self:
+        with cls._class_lock:
+            found = cls._instances.get(id(session))
+            if found is None or found.session is not session:  # ids of closed sessions are reused
+                cls._instances = {k: v for k, v in cls._instances.items() if not v.session.is_closed()}
+                found = cls._instances[id(session)] = cls(session)
+            return found
+
+
+class Beacons(PerSession):
     """zenoh-bridge-ros1 discovery: an empty put on every announced key once a second.
 
     One daemon thread per session (``Beacons.of(session)``); the bridge's QoS (BestEffort, Drop,
@@ -181,8 +225,6 @@ class Beacons:
     """
 
     PERIOD = 1.0
-    _instances: dict[int, Beacons] = {}
-    _class_lock = threading.Lock()
 
     def __init__(self, session: zenoh.Session) -> None:
         self.session = session
@@ -190,15 +232,6 @@ class Beacons:
         self._pubs: dict[str, Any] = {}
         self._lock = threading.Lock()
         self._thread: threading.Thread | None = None
-
-    @classmethod
-    def of(cls, session: zenoh.Session) -> Beacons:
-        with cls._class_lock:
-            beacons = cls._instances.get(id(session))
-            if beacons is None or beacons.session is not session:
-                cls._instances = {k: b for k, b in cls._instances.items() if not b.session.is_closed()}
-                beacons = cls._instances[id(session)] = cls(session)
-            return beacons
 
     def add(self, key: str) -> None:
         with self._lock:
