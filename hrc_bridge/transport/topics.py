@@ -40,6 +40,9 @@ from hrc_bridge.transport.node import Node, get_node
 from hrc_bridge.transport.session import direct
 
 UNBOUNDED_QUEUE = 1 << 16
+#: seconds a subscription waits, once per publisher, for the token of a publisher whose first
+#: sample came before it (see ``_Receiver._publisher_tokens``)
+TOKEN_WAIT = 0.5
 _new = object.__new__
 
 
@@ -294,6 +297,7 @@ class _Receiver:
             node.session, self.key, handler, history=zx.HistoryConfig(detect_late_publishers=True),
             **origin)
         self._conns: dict = {}
+        self._waited: set[str] = set()  # publishers whose token was awaited once
         self._last_enc: Any = None
         self._last_conn: Any = None
         #: set by a typed Subscriber while the graph has at most one publisher of its md5: then
@@ -325,7 +329,7 @@ class _Receiver:
         if found is None:
             dk = keys.parse_data_key(key or str(sample.key_expr))
             type_name, md5 = (dk.type, dk.md5sum) if dk else ("*", "*")
-            tokens = [t for t in self._node.graph.find("pub", self.name) if t.node == caller]
+            tokens = self._publisher_tokens(caller)
             latched = any(t.latched for t in tokens)
             if definition is None:
                 definition = self._lookup_definition(caller, md5)
@@ -337,6 +341,25 @@ class _Receiver:
                 return found
         self._last_enc, self._last_conn = enc, found
         return found
+
+    def _publisher_tokens(self, caller: str) -> list:
+        """The graph's tokens of ``caller``'s publisher of this topic.
+
+        A publisher's first sample (a latched one above all, sent from its cache the moment we
+        subscribe) can arrive before its liveliness token: wait for the token once per publisher,
+        so that the first message's connection header already says whether it is latched.
+        """
+        graph = self._node.graph
+
+        def find() -> list:
+            return [t for t in graph.find("pub", self.name) if t.node == caller]
+
+        tokens = find()
+        if not tokens and caller and caller not in self._waited:
+            self._waited.add(caller)
+            graph.wait_for(lambda: bool(find()), TOKEN_WAIT)
+            tokens = find()
+        return tokens
 
     def _lookup_definition(self, caller: str, md5: str) -> str:
         from hrc_bridge.transport import graph
