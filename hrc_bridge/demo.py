@@ -242,8 +242,11 @@ def _read_back(result: ConditionResult, timer_path: Path) -> None:
             (i for i, d in enumerate(decisions) if d.action.startswith("hold") and d.observation == "fail"),
             None,
         )
-        if first_fail is None:  # the planner asked and was told no, or never tried
-            result.checks["no hold (none was wanted)"] = not holds
+        asked_no = any(d.action == "ask hold" and d.observation == "no" for d in decisions)
+        if first_fail is None and asked_no:  # --faithful: the original's model may ask instead
+            result.checks["told 'no' when it asked, and no hold"] = not holds
+        elif first_fail is None:  # the paper's path: a hold, the builder's error signal
+            result.checks["a hold the builder signals as failed"] = False
         else:
             result.checks["p_H < 0.1 after the failed hold"] = decisions[first_fail].p_h < 0.1
             result.checks["no hold after the failed hold"] = not any(

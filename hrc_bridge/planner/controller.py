@@ -36,8 +36,10 @@ Fixes of the original's bugs (spec G9 and 5.3), on by default and not switchable
   waits forever for a button; the next call waits for the (respawned) service again;
 * ``/ros_speech2text/speech_context`` is set (the original called ``get_param``).
 
-Planner: :mod:`hrc_bridge.planner` in its default (improved) mode; ``--faithful`` selects the
-original's semantics and settings (20 iterations, exploration 50, 200 particles, 3-subtask horizon).
+Planner: :mod:`hrc_bridge.planner` in its default (improved) mode on the paper's experiment model
+(:func:`~hrc_bridge.planner.supportive.experiment_params`: no ``ask hold``, preference drift
+0.2 %/step); ``--faithful`` selects the original's model, semantics and settings (12 actions,
+20 iterations, exploration 50, 200 particles, 3-subtask horizon).
 Decisions are computed synchronously with a fixed number of iterations, so a session is a pure
 function of the seed, the parameters and the observations, which is what ``regress`` relies on.
 """
@@ -249,10 +251,14 @@ class Planner:
     def create(
         cls, faithful: bool = False, seed: int = 0, overrides: Mapping[str, Any] | None = None
     ) -> Planner:
-        """The live task's planner: default (improved) or faithful mode, with parameter overrides."""
+        """The live task's planner, with parameter overrides: default mode plans the paper's
+        experiment (:func:`~hrc_bridge.planner.supportive.experiment_params`), faithful mode the
+        original script's model and settings."""
         from hrc_bridge.planner import pomcp
+        from hrc_bridge.planner.supportive import experiment_params
 
-        doc = pomcp.make_runner("live", faithful=faithful, seed=seed).to_dict()
+        params = None if faithful else experiment_params()
+        doc = pomcp.make_runner("live", faithful=faithful, seed=seed, params=params).to_dict()
         return cls.from_record(apply_overrides(doc, overrides or {}))
 
     @classmethod

@@ -35,6 +35,7 @@ from hrc_bridge.planner.pomcp import POMCP, PlannerConfig, clone
 from hrc_bridge.planner.supportive import (
     SupportiveParams,
     SupportivePOMDP,
+    experiment_params,
     live_params,
     multitask_params,
     preference_params,
@@ -269,9 +270,11 @@ def live_jobs(faithful: bool, config: PlannerConfig, params: SupportiveParams | 
               max_steps: int = 150) -> list[Job]:
     """The live task in the paper's two conditions: A (the human wants holds) and B (does not).
 
-    The world keeps the human's preference fixed (the planner's model lets it drift by 1 %/step).
+    The model is the one the supportive controller plans with: the paper's experiment
+    (:func:`experiment_params`) in default mode, the original script's (:func:`live_params`) in
+    faithful mode. The world keeps the human's preference fixed (the model lets it drift).
     """
-    params = params or live_params()
+    params = params or (live_params() if faithful else experiment_params())
     task = load_task("live")
     model = SupportivePOMDP(task, params, faithful=faithful)
     world = SupportivePOMDP(task, params.with_(p_change_preference=0.0), faithful=faithful)

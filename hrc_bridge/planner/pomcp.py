@@ -226,6 +226,9 @@ class POMCP:
     def __init__(self, model: SupportivePOMDP, config: PlannerConfig | None = None):
         self.model = model
         self.config = config or PlannerConfig()
+        if self.config.faithful and len(model.available_actions) < model.n_actions:
+            raise ValueError(
+                "faithful mode plans with the original's full action set: ask_hold must be true")
         self.n_simulations = 0
         self.n_simulator_calls = 0
         self.n_depletions = 0  # faithful: successor beliefs that could not be built
@@ -248,7 +251,7 @@ class POMCP:
         self._rollout_table = _task_rollout_table(model)
         self._needed = needed_later(model)
         self._useful = _useful_actions(model) if self.config.prune > 0 else [
-            list(range(model.n_actions))] * model.n_states
+            list(model.available_actions)] * model.n_states
         holds = [h for h in model.leaf_hold if h is not None]
         self._frac_h = holds.count("h") / len(holds) if holds else 0.5
         # On a chain (one start leaf, one successor each) the robot knows which subtask it is
@@ -648,7 +651,7 @@ class POMCP:
         that differ by one reward point.
         """
         m, eps = self.model, self.config.prune
-        acts = list(range(m.n_actions))
+        acts = list(m.available_actions)
         if eps <= 0:
             return acts
         b = self.belief
@@ -691,7 +694,8 @@ class POMCP:
         gamma = m.params.discount
         table = self._rollout_table
         uniform = cfg.rollout == "uniform"
-        n_actions = m.n_actions
+        avail = m.available_actions
+        n_avail = len(avail)
         frac_h = self._frac_h
         own = self._rollout_hold
         step_cost = self.step_cost
@@ -701,7 +705,7 @@ class POMCP:
         calls = 0
         while hz > 0 and steps > 0:
             if uniform:
-                a = int(rnd() * n_actions)
+                a = avail[int(rnd() * n_avail)]
             else:
                 q = s >> sh
                 if q != cur_q:
@@ -846,7 +850,7 @@ def _useful_actions(model: SupportivePOMDP) -> list[list[int]]:
         q = s >> model.shift_htm
         over = q >= model.n_leaves
         acts = []
-        for a in range(model.n_actions):
+        for a in model.available_actions:
             if a > A_ASK:
                 i = model.action_object[a]
                 present = (s >> i) & 1

@@ -7,7 +7,8 @@ should clear the workspace), ``L + 1`` is *final*. Actions: ``wait, hold H, hold
 ``bring <o>`` (and ``clear <o>`` for objects some leaf uses) in object order. Observations:
 ``none, fail, not-found, yes, no``. Every constant of the original is a field of
 :class:`SupportiveParams`; the presets of the original scripts are :func:`live_params`,
-:func:`multitask_params` and :func:`preference_params`.
+:func:`multitask_params` and :func:`preference_params`, and :func:`experiment_params` is the
+paper's live experiment (what the supportive controller plans with by default).
 
 Two configurations (``SupportivePOMDP(htm, params, faithful=...)``):
 
@@ -65,6 +66,9 @@ class SupportiveParams:
     p_ask_no: float = 0.95
     reward_independent_preference: bool = False
     discount: float = 1.0
+    # The original live script's model may ask "should I hold?"; the paper's experiment (its
+    # action list and both history tables) learns the preference from holds alone.
+    ask_hold: bool = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "p_preferences", tuple(float(p) for p in self.p_preferences))
@@ -97,6 +101,18 @@ def live_params(p_preference: float = 0.3) -> SupportiveParams:
     """The live robot script's overrides: r_subtask 0, r_preference 20, cost_hold 3, cost_get 20."""
     return SupportiveParams(r_subtask=0.0, r_preference=20.0, cost_hold=3.0, cost_get=20.0,
                             p_preferences=(p_preference,))
+
+
+def experiment_params(p_preference: float = 0.3) -> SupportiveParams:
+    """The paper's live experiment: the live script's rewards, the paper's action list (wait,
+    hold, bring, clear: no ``ask hold``) and a preference that drifts 0.2 %/step, not 1 %.
+
+    Why the drift: in the paper's Condition B table p_H rises from .03 to .04 in the nine steps
+    after the builder's ``fail``; 1 %/step would give about .12 and, past 3/20 = .15 (where a
+    hold's expected preference reward pays its cost), a second unwanted hold. Simulated, the
+    original's 1 % re-holds after the fail in 11 of 20 Condition B episodes, 0.2 % in none.
+    """
+    return live_params(p_preference).with_(ask_hold=False, p_change_preference=0.002)
 
 
 def multitask_params(task: str) -> SupportiveParams:
@@ -184,6 +200,9 @@ class SupportivePOMDP:
             else:
                 self.clear_action.append(-1)
         self.n_actions = len(self.actions)
+        # what a planner may choose (the indices stay fixed: ``ask hold`` is 3 either way)
+        self.available_actions: list[int] = [
+            a for a in range(self.n_actions) if a != A_ASK or self.params.ask_hold]
         self.observations = list(OBSERVATIONS)
         self.n_observations = len(OBSERVATIONS)
         self.obj_index = {o: i for i, o in enumerate(self.objects)}

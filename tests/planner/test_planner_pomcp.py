@@ -230,3 +230,28 @@ def test_an_answer_that_moves_p_h_starts_a_fresh_tree():
     p.search(400, m.action_index("ask hold"))
     p.step(m.action_index("ask hold"), m.observation_index("yes"))
     assert p.p_preference > 0.9 and p.node.n == 0  # its values were estimated at p_H 0.3
+
+
+def test_paper_experiment_model_learns_no_hold_from_one_failed_hold():
+    # The paper's action list has no question: in Condition B the planner finds the preference
+    # out by holding once; the builder's fail drops p_H below 0.1 and no hold follows.
+    m = sp.SupportivePOMDP(htm.load_task("live"), sp.experiment_params())
+    assert "ask hold" not in [m.actions[a] for a in m.available_actions]
+    for seed in (0, 1, 2):
+        r = pomcp.make_runner("live", seed=seed, params=sp.experiment_params(), iterations=300,
+                              warmup=300, background_iterations=0)
+        r.warm_up()
+        world, s, rs = _live_world(0)
+        steps = _episode(r, world, s, rs, 60)
+        acts = [a for a, _, _ in steps]
+        assert "ask hold" not in acts
+        holds = [i for i, a in enumerate(acts) if a.startswith("hold")]
+        assert holds and steps[holds[0]][1] == "fail", (seed, steps)
+        assert steps[holds[0]][2] < 0.1
+        assert holds == [holds[0]], (seed, steps)
+        assert world.is_final(s) or acts[-1] == "wait"
+
+
+def test_faithful_mode_rejects_a_reduced_action_set():
+    with pytest.raises(ValueError, match="ask_hold"):
+        pomcp.make_runner("live", faithful=True, params=sp.experiment_params(), warmup=0)

@@ -34,12 +34,11 @@ def test_shipped_bags_are_complete_sessions(condition):
     if condition == "A":
         assert any(x.observation == "none" for x in holds) and d[-1].p_h > 0.9
     else:
+        # the paper's path: one hold, the builder's error signal, p_H drops at once, no hold after
         failed = [i for i, x in enumerate(d) if x.action.startswith("hold") and x.observation == "fail"]
-        if failed:  # the builder's error signal: p_H drops at once
-            assert d[failed[0]].p_h < 0.1
-        else:  # or the planner asked first and was told no: it never holds
-            assert not holds
-        assert d[-1].p_h < 0.2
+        assert failed and d[failed[0]].p_h < 0.1
+        assert not any(x.action.startswith("hold") for x in d[failed[0] + 1:])
+        assert not any(x.action == "ask hold" for x in d) and d[-1].p_h < 0.1
     assert session.config["planner"]["planner"]["seed"] == session.seed
 
 
