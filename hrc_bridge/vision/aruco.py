@@ -28,13 +28,21 @@ Measured: on the test grid (tests/vision, tilt towards azimuth 30 deg), position
 angle max 1.94 deg at 35 cm (means 0.8 mm, 0.5 deg). A denser sweep (``python bench/vision.py
 --only aruco``: tilt 10 deg too, four tilt directions, in-plane 0-90 deg) still has views over 2 deg at
 25-35 cm on aliased renders, all near-frontal (tilt 10-15 deg) with edges near the pixel axes or
-diagonals, where the point-sampled staircase of an edge carries almost no sub-pixel position: in
-a frontal view at 25 cm, a point-sampled model of the marker face (which reproduces pybullet's
-render at the true pose pixel for pixel) gives the same face pixels for a pose 2.6 deg off. The
-same views are within 2 deg with ``render(supersample=2)`` (anti-aliased, as a camera sensor).
-Fitting all the marker's inner cell edges, or classifying every pixel against the model, did not
-do better there (they trade the edge quantisation for a spacing gradient, i.e. tilt, just as
-ill-determined).
+diagonals, where the point-sampled staircase of an edge carries almost no sub-pixel position.
+This is a limit of the render, not of the estimator: at 35 cm and tilt 10 deg, the marker moved
+by 3.1 deg (0.4 mm) renders the same black pixels (2764 of them, none different; 19 pixels of the
+quiet-zone/table outline change; in plane 90 deg: 3.9 deg apart, one black pixel different), so no
+estimator on the marker's pixels can be sure to be within 2 deg of both (tests/vision
+``test_aliased_render_cannot_tell_near_frontal_poses_3_deg_apart``). The same views are within
+2 deg with ``render(supersample=2)`` (anti-aliased, as a camera sensor: the two poses above then
+differ on hundreds of pixels). Tried on the 360 sweep views at 15-35 cm, none reaching the goal:
+fitting all the inner cell edges, or classifying every pixel against the model (they trade the
+edge quantisation for a spacing gradient, i.e. tilt, just as ill-determined); ``cornerSubPix`` on
+the inner cell junctions plus LM on all points (24 views over at 35 cm, max 12 deg: a junction's
+corner on an aliased render is off by up to half a pixel too); a pose fitted to the black/white
+class of every pixel near a cell edge (squared hinge on signed distances to the cell model: the
+tilt-10-15 views' worst went from 8.5 to 3.8 deg, but frontal views went to 5-6 deg and it costs
+about 100 ms per marker).
 
 Frames and conventions (stable; other rooms rely on them):
 
