@@ -9,6 +9,8 @@ Configuration, by environment (read when the session opens):
     Only ``timestamping`` is forced on, because latched topics need it.
 ``HRC_BRIDGE_NS``
     The ``bridge_ns`` chunk of data keys (default ``*``, zenoh-bridge-ros1's default).
+``MALLOC_MMAP_THRESHOLD_`` / ``MALLOC_TRIM_THRESHOLD_``
+    glibc's own allocator settings; when either is set, :func:`tune_allocator` leaves them alone.
 
 The default topology needs no router and no ``core`` (ecosystem.md B.4): every process is a Zenoh
 peer that listens on ``tcp/127.0.0.1:0``, with multicast scouting off and gossip on. Exactly one
@@ -22,6 +24,7 @@ stay meshed, the next process to start takes the port over, and everybody reconn
 from __future__ import annotations
 
 import atexit
+import ctypes
 import json
 import os
 import re
@@ -44,6 +47,42 @@ ENV_NS = "HRC_BRIDGE_NS"
 #: 1 s period lost the first ~150 ms of a 1 kHz ``bag play`` after its 0.5 s ``--delay``); a
 #: refused loopback connect every 200 ms costs nothing measurable
 _RETRY = {"period_init_ms": 50, "period_max_ms": 200, "period_increase_factor": 1.5}
+
+
+#: glibc ``mallopt`` parameters and our values (see :func:`tune_allocator`)
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
+MMAP_THRESHOLD = 16 << 20
+TRIM_THRESHOLD = 32 << 20
+_tuned = False
+
+
+def tune_allocator() -> bool:
+    """Keep large message buffers in the heap instead of fresh pages (glibc only; once per process).
+
+    Every message is a new ``bytes`` (serialized payload, zenoh's copy, the received payload,
+    an image's ``data``), and a 640x400 rgb8 image is 768 KB. With glibc's defaults a buffer that
+    size is ``mmap``ed, or, after the first free, carved from the heap top, which is given back
+    to the kernel (``brk``) as soon as 1.5 MB lie free there: either way every image lands on
+    fresh pages, and their page faults cost more than the copy itself (measured: a publisher of
+    768 KB images spent 210 us serializing and 420 us in ``put`` per image; 59 and 140 us with
+    these settings). Buffers below 16 MB are therefore served from the heap, which keeps up to
+    32 MB free before trimming; what a process frees stays reusable by it (its footprint is its
+    peak, as with any long-running allocator). Not applied when the user set glibc's own
+    ``MALLOC_MMAP_THRESHOLD_``/``MALLOC_TRIM_THRESHOLD_``; a no-op without glibc. Returns whether
+    the settings were applied (now or earlier).
+    """
+    global _tuned
+    if _tuned:
+        return True
+    if os.environ.get("MALLOC_MMAP_THRESHOLD_") or os.environ.get("MALLOC_TRIM_THRESHOLD_"):
+        return False
+    try:
+        mallopt = ctypes.CDLL(None).mallopt
+    except (OSError, AttributeError):  # not glibc
+        return False
+    mmap_ok = mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD)
+    _tuned = bool(mmap_ok) and bool(mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD))
+    return _tuned
 
 
 def zenoh_error(exc: BaseException) -> str:
@@ -98,6 +137,7 @@ def _open(cfg: dict[str, Any]) -> zenoh.Session:
 
 def open_session() -> zenoh.Session:
     """Open a new session with the environment's configuration (see the module docstring)."""
+    tune_allocator()
     path = os.environ.get(ENV_CONFIG, "").strip()
     if path:
         try:
