@@ -317,13 +317,16 @@ def test_shutdown_escalates_sigint_sigterm_sigkill():
         "import signal, time; signal.signal(signal.SIGINT, signal.SIG_IGN); "
         "signal.signal(signal.SIGTERM, signal.SIG_IGN); print('ready', flush=True); time.sleep(60)"
     )
-    polite = "import time\ntry:\n time.sleep(60)\nexcept KeyboardInterrupt:\n print('bye', flush=True)"
+    polite = ("import time\ntry:\n print('ready', flush=True)\n time.sleep(60)\nexcept KeyboardInterrupt:\n"
+              " print('bye', flush=True)")
     config = LaunchConfig(nodes=[_spec("/stubborn", stubborn), _spec("/polite", polite)])
     out = io.StringIO()
     launcher = Launcher(config, embedded_core=False, out=out, sigint_timeout=0.5, sigterm_timeout=0.5)
     launcher.start()
     deadline = time.monotonic() + 20
-    while "[stubborn] ready" not in out.getvalue() and time.monotonic() < deadline:
+    while not ("[stubborn] ready" in out.getvalue() and "[polite] ready" in out.getvalue()) and (
+        time.monotonic() < deadline
+    ):
         time.sleep(0.05)
     time.sleep(0.3)
     pids = [p.popen.pid for p in launcher.procs]
