@@ -167,7 +167,12 @@ class _SerializeGen(_Writer):
     def string(self, depth: int, expr: str, what: str) -> None:
         self.emit(depth, f"_x = {expr}")
         self.emit(depth, "if _x.__class__ is not bytes:")
-        self.emit(depth + 1, "_x = _x.encode('utf-8', 'surrogateescape')")
+        # the argument-free strict encode is the fast path; only a str holding surrogates (read
+        # from invalid UTF-8) needs the error handler, and gets the same bytes from it
+        self.emit(depth + 1, "try:")
+        self.emit(depth + 2, "_x = _x.encode()")
+        self.emit(depth + 1, "except UnicodeEncodeError:")
+        self.emit(depth + 2, "_x = _x.encode('utf-8', 'surrogateescape')")
         self.codes.append("I")
         self.args.append("len(_x)")
         self.flush(depth)
@@ -265,10 +270,20 @@ class _DeserializeGen(_Writer):
         self.targets: list[str] = []
         self.after: list[str] = []
         self.size = 0
+        #: the read offset while it is known when generating (up to the first variable-length
+        #: part): groups read at a constant offset and ``pos`` is not kept; None afterwards
+        self.static: int | None = 0
 
     def add(self, code: str, target: str) -> None:
         self.codes.append(code)
         self.targets.append(target)
+
+    def dynamic(self, depth: int) -> None:
+        """From here on the offset lives in ``pos`` (and the size in ``_len``)."""
+        if self.static is not None:
+            self.emit(depth, f"pos = {self.static}")
+            self.emit(depth, "_len = len(data)")
+            self.static = None
 
     def flush(self, depth: int) -> None:
         if not self.codes:
@@ -276,8 +291,14 @@ class _DeserializeGen(_Writer):
         fmt = "".join(self.codes)
         name = self.struct(fmt)
         targets = ", ".join(self.targets)
-        self.emit(depth, f"({targets},) = {name}.unpack_from(data, pos)")
-        self.emit(depth, f"pos += {struct.calcsize('<' + fmt)}")
+        size = struct.calcsize("<" + fmt)
+        if self.static is not None:
+            at = f", {self.static}" if self.static else ""
+            self.emit(depth, f"({targets},) = {name}.unpack_from(data{at})")
+            self.static += size
+        else:
+            self.emit(depth, f"({targets},) = {name}.unpack_from(data, pos)")
+            self.emit(depth, f"pos += {size}")
         for line in self.after:
             self.emit(depth, line)
         self.codes, self.targets, self.after = [], [], []
@@ -286,8 +307,10 @@ class _DeserializeGen(_Writer):
         """Read a uint32 count into ``_n`` (joined to the pending fixed-size group) and flush."""
         self.add("I", "_n")
         self.flush(depth)
+        self.dynamic(depth)
 
     def check_bytes(self, depth: int, need: str, what: str) -> None:
+        self.dynamic(depth)
         self.emit(depth, f"if pos + {need} > _len:")
         self.emit(depth + 1, f"raise _truncated({self.type_name!r}, {what!r}, {need}, pos, _len)")
 
@@ -303,10 +326,21 @@ class _DeserializeGen(_Writer):
         for f in spec.fields:
             self.field(f, f"{obj}.{f.name}", depth, f"{spec.full_name}.{f.name}")
 
+    def decode(self, depth: int, assign: str) -> None:
+        """``assign`` (a format with one ``{}``) the string of ``_n`` bytes at ``pos``.
+
+        ``bytes.decode()`` without arguments is the fast path; invalid UTF-8 (kept with
+        ``surrogateescape``) and ``memoryview`` data (no ``decode``) take ``str(...)``.
+        """
+        self.emit(depth, "try:")
+        self.emit(depth + 1, assign.format("data[pos:pos + _n].decode()"))
+        self.emit(depth, "except Exception:")
+        self.emit(depth + 1, assign.format("str(data[pos:pos + _n], 'utf-8', 'surrogateescape')"))
+
     def string(self, depth: int, target: str, what: str) -> None:
         self.length_prefixed(depth, what)
         self.check_bytes(depth, "_n", what)
-        self.emit(depth, f"{target} = str(data[pos:pos + _n], 'utf-8', 'surrogateescape')")
+        self.decode(depth, f"{target} = {{}}")
         self.emit(depth, "pos += _n")
 
     def field(self, f: Field, target: str, depth: int, what: str) -> None:
@@ -335,6 +369,7 @@ class _DeserializeGen(_Writer):
             code = _READ_CODES[f.base]
             if f.length is not None:
                 self.flush(depth)
+                self.dynamic(depth)
                 name = self.struct(f"{f.length}{code}")
                 self.emit(depth, f"{target} = list({name}.unpack_from(data, pos))")
                 self.emit(depth, f"pos += {struct.calcsize('<' + str(f.length) + code)}")
@@ -358,6 +393,7 @@ class _DeserializeGen(_Writer):
                 self.emit(depth + 1, f"raise ValueError('{what}: implausible length %d' % {count})")
         else:
             self.flush(depth)
+            self.dynamic(depth)
             count = str(f.length)
         items = self.var("_l")
         self.emit(depth, f"{items} = []")
@@ -375,7 +411,7 @@ class _DeserializeGen(_Writer):
         elif f.base == "string":
             self.length_prefixed(inner, what)
             self.check_bytes(inner, "_n", what)
-            self.emit(inner, f"{items}.append(str(data[pos:pos + _n], 'utf-8', 'surrogateescape'))")
+            self.decode(inner, f"{items}.append({{}})")
             self.emit(inner, "pos += _n")
         else:
             obj = self.var("_m")
@@ -394,11 +430,9 @@ class _DeserializeGen(_Writer):
 
     def build(self, spec: MsgSpec) -> str:
         self.emit(0, "def _deserialize_into(_m, data):")
-        self.emit(1, "pos = 0")
-        self.emit(1, "_len = len(data)")
         self.message(spec, "_m", 1)
         self.flush(1)
-        self.emit(1, "return pos")
+        self.emit(1, "return pos" if self.static is None else f"return {self.static}")
         return "\n".join(self.lines)
 
 

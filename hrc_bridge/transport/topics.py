@@ -44,6 +44,7 @@ UNBOUNDED_QUEUE = 1 << 16
 #: sample came before it (see ``_Receiver._publisher_tokens``)
 TOKEN_WAIT = 0.5
 _new = object.__new__
+_NONE: Any = object()  # publish() without a positional argument
 
 
 @dataclass(frozen=True)
@@ -180,16 +181,20 @@ class Publisher:
         except Exception:  # session already closed
             pass
 
-    def publish(self, *args: Any, **kwds: Any) -> None:
-        """Publish a message instance, or build one from constructor ``args``/``kwds``."""
-        if len(args) == 1 and not kwds and args[0].__class__ is self._fast:
+    def publish(self, message: Any = _NONE, /, *args: Any, **kwds: Any) -> None:
+        """Publish a message instance, or build one from constructor ``args``/``kwds``.
+
+        (rospy's ``publish(*args, **kwds)``: the first argument is positional-only, so every
+        keyword still names a field.)
+        """
+        if message.__class__ is self._fast and not args and not kwds:
             try:
-                data = args[0]._serialize()
+                data = message._serialize()
             except Exception as exc:  # a field of the wrong type: named by the slow path's checker
                 raise ROSSerializationException(f"publish() to [{self.name}]: {exc}") from None
             self._put(data)
             return
-        self._publish(args, kwds)
+        self._publish(args if message is _NONE else (message, *args), kwds)
 
     def _publish(self, args: tuple, kwds: dict) -> None:
         if self._closed:
@@ -282,9 +287,13 @@ class _Receiver:
 
     def __init__(self, node: Node, name: str, type_name: str, md5sum: str, queue_size: int | None,
                  handle: Callable[[zenoh.Sample], None],
-                 allowed_origin: zenoh.Locality | None = None) -> None:
+                 allowed_origin: zenoh.Locality | None = None,
+                 serve: Callable[[_Receiver], None] | None = None) -> None:
         self._node = node
         self.handle = handle
+        #: the thread's loop: ``serve(self)`` (a typed Subscriber's own loop), else one
+        #: ``handle(sample)`` per sample
+        self.serve = serve
         self.name = name
         self.type_name, self.md5sum, self.queue_size = type_name, md5sum, queue_size
         self.allowed_origin = allowed_origin
@@ -303,6 +312,9 @@ class _Receiver:
         #: set by a typed Subscriber while the graph has at most one publisher of its md5: then
         #: every sample is that publisher's and reading its encoding per message is skipped
         self.single = False
+        #: the rospy header dict of the single publisher once known (``single`` and a sample
+        #: seen), else None: the per-message read of a typed subscriber
+        self.header: dict | None = None
         self._closed = False
 
     def start(self) -> None:
@@ -340,6 +352,8 @@ class _Receiver:
             else:
                 return found
         self._last_enc, self._last_conn = enc, found
+        if self.single:
+            self.header = found[1]
         return found
 
     def _publisher_tokens(self, caller: str) -> list:
@@ -371,6 +385,9 @@ class _Receiver:
         return ""
 
     def _run(self) -> None:
+        if self.serve is not None:
+            self.serve(self)
+            return
         recv = self._sub.recv
         handle = self.handle
         while True:
@@ -417,7 +434,8 @@ def _rebind_receiver(rx: _Receiver, node: Node, name: str) -> _Receiver:
         rx._node = node
         rx._conns.clear()
         return rx
-    new = _Receiver(node, name, rx.type_name, rx.md5sum, rx.queue_size, rx.handle, rx.allowed_origin)
+    new = _Receiver(node, name, rx.type_name, rx.md5sum, rx.queue_size, rx.handle, rx.allowed_origin,
+                    rx.serve)
     new.start()
     rx.close()
     return new
@@ -451,8 +469,9 @@ class Subscriber:
         #: the class whose generated reader the fast path runs (None: AnyMsg kinds, slow path only)
         self._generated = (None if self._any or not isinstance(data_class, type)
                            or issubclass(data_class, _msg.AnyMsg) else data_class)
-        handle = self._handle if self._generated is not None else self._handle_untyped
-        self._receiver = _Receiver(self._node, self.name, self.type, self.md5sum, queue_size, handle)
+        self._receiver = _Receiver(self._node, self.name, self.type, self.md5sum, queue_size,
+                                   self._handle_untyped,
+                                   serve=self._serve if self._generated is not None else None)
         self._announce()
         self._receiver.start()
 
@@ -486,7 +505,7 @@ class Subscriber:
         if tok.md5sum == self.md5sum:
             rx = self._receiver
             rx.single = False
-            rx._last_conn = None
+            rx.header = rx._last_conn = None
             same = [t for t in self._node.graph.find("pub", self.name) if t.md5sum == self.md5sum]
             rx.single = len(same) <= 1
         elif added and not self._warned:
@@ -496,26 +515,51 @@ class Subscriber:
                 f"md5sums do not match: [{tok.md5sum}] ({tok.type}) vs. [{self.md5sum}] ({self.type}); "
                 "dropping connection", stacklevel=0)
 
-    def _handle(self, sample: zenoh.Sample) -> None:
-        """One sample: deserialize, attach the connection header, run the callback.
+    def _serve(self, rx: _Receiver) -> None:
+        """The receiving thread of a typed subscriber: per sample, deserialize, attach the
+        connection header, run the callback.
 
-        The common case (a typed message that deserializes) is straight-line code: the generated
-        reader on a new instance, then the cached connection; bad input takes ``_handle_slow``
-        (AnyMsg subscribers always do, via ``_handle_untyped``).
+        The common case (a message that reads cleanly, from the only publisher) is straight-line
+        code on locals: the payload's bytes, the generated reader on a new instance, the cached
+        connection, the callback. Everything else takes ``_handle_slow``, which names the problem.
         """
-        data = sample.payload.to_bytes()
+        recv = rx._sub.recv
         cls = self._generated
-        try:
-            message = _new(cls)
-            if message._deserialize_into(data) != len(data):
-                raise ValueError
-        except Exception:  # a message that does not read cleanly: the slow path names the problem
-            self._handle_slow(sample, data)
-            return
-        rx = self._receiver
-        conn = rx._last_conn if rx.single else None
-        message._connection_header = (conn or rx.connection(sample, self.definition))[1]
-        self._dispatch(message)
+        read = cls._deserialize_into
+        new = _new
+        definition = self.definition
+        connection = rx.connection
+        slow = self._handle_slow
+        while True:
+            try:
+                sample = recv()
+            except Exception:  # undeclared or session closed: the subscription is over
+                return
+            if rx._closed:
+                return
+            data = sample.payload.to_bytes()
+            message = new(cls)
+            try:
+                ok = read(message, data) == len(data)
+            except Exception:  # a message that does not read cleanly: named by the slow path
+                ok = False
+            if not ok:
+                try:
+                    slow(sample, data)
+                except Exception:  # the subscriber's own error reporting failed: keep receiving
+                    traceback.print_exc()
+                continue
+            header = rx.header
+            message._connection_header = header or connection(sample, definition)[1]
+            cb = self.callback
+            if cb is not None:
+                try:
+                    if self.callback_args is None:
+                        cb(message)
+                    else:
+                        cb(message, self.callback_args)
+                except Exception:  # rospy logs a bad callback and keeps the subscription
+                    self._callback_failed(cb)
 
     def _handle_untyped(self, sample: zenoh.Sample) -> None:
         self._handle_slow(sample, sample.payload.to_bytes())
@@ -551,7 +595,14 @@ class Subscriber:
             else:
                 cb(message, self.callback_args)
         except Exception:  # rospy logs a bad callback and keeps the subscription
+            self._callback_failed(cb)
+
+    def _callback_failed(self, cb: Callable[..., Any]) -> None:
+        """Log the exception being handled, as rospy logs a callback that raised."""
+        try:
             self._node.log.err(f"bad callback: {cb!r}\n{traceback.format_exc()}", stacklevel=0)
+        except Exception:  # logging itself failed (node shutting down): keep receiving
+            traceback.print_exc()
 
     def get_num_connections(self) -> int:
         """Publishers on the graph this subscriber can receive from."""
