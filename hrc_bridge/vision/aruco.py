@@ -30,19 +30,23 @@ angle max 1.94 deg at 35 cm (means 0.8 mm, 0.5 deg). A denser sweep (``python be
 25-35 cm on aliased renders, all near-frontal (tilt 10-15 deg) with edges near the pixel axes or
 diagonals, where the point-sampled staircase of an edge carries almost no sub-pixel position.
 This is a limit of the render, not of the estimator: at 35 cm and tilt 10 deg, the marker moved
-by 3.1 deg (0.4 mm) renders the same black pixels (2764 of them, none different; 19 pixels of the
-quiet-zone/table outline change; in plane 90 deg: 3.9 deg apart, one black pixel different), so no
-estimator on the marker's pixels can be sure to be within 2 deg of both (tests/vision
-``test_aliased_render_cannot_tell_near_frontal_poses_3_deg_apart``). The same views are within
-2 deg with ``render(supersample=2)`` (anti-aliased, as a camera sensor: the two poses above then
-differ on hundreds of pixels). Tried on the 360 sweep views at 15-35 cm, none reaching the goal:
+by 5.0 deg (0.4 mm) renders the same black pixels (2764 of them, none different; only 51 pixels
+where the white quiet zone's outline meets the table change), so any estimator working on the
+marker is at least 2.5 deg off for one of the two poses (tests/vision
+``test_aliased_render_cannot_tell_near_frontal_poses_5_deg_apart``; in plane 90 deg, poses 1-5
+deg from the truth along one direction all render the same black pixels too). The same views are
+within 2 deg with ``render(supersample=2)`` (anti-aliased, as a camera sensor: the two poses
+above then differ on 282 pixels); 1.5x supersampling still leaves 5 views over at 35 cm (max 4.2
+deg). Tried on the 360 sweep views at 15-35 cm, none reaching the goal:
 fitting all the inner cell edges, or classifying every pixel against the model (they trade the
 edge quantisation for a spacing gradient, i.e. tilt, just as ill-determined); ``cornerSubPix`` on
 the inner cell junctions plus LM on all points (24 views over at 35 cm, max 12 deg: a junction's
 corner on an aliased render is off by up to half a pixel too); a pose fitted to the black/white
-class of every pixel near a cell edge (squared hinge on signed distances to the cell model: the
-tilt-10-15 views' worst went from 8.5 to 3.8 deg, but frontal views went to 5-6 deg and it costs
-about 100 ms per marker).
+class of every pixel near a cell edge (signed distances to the cell model, squared hinge down to
+the consistent poses, then their analytic centre: the tilt 10-15 views at 35 cm went from 13 to 2
+over, max 8.5 to 4.0 deg, but frontal views with axis-aligned edges, where the truth lies at the
+edge of the consistent set, from 0.01 to 3.5-4.8 deg; and 0.1-0.3 s per marker in numpy against
+the 5 ms budget per frame).
 
 Frames and conventions (stable; other rooms rely on them):
 

@@ -236,22 +236,23 @@ def test_occluded_quiet_zone_keeps_the_pose():
             assert dt < 5.0 and dr < 2.0
 
 
-#: A pose of marker 200 in its own (OpenCV) frame, 3.1 deg about its y axis and 0.4 mm off:
-#: (rotation vector, translation m), found by fitting a pose to the black/white pixel classes of
-#: the aliased render of the view below (bench sweep view t10/r0/a0 at 35 cm, which the detector
-#: gets 4.2 deg wrong).
-_TWIN_ROTVEC = (0.00679, 0.05395, -0.00042)
-_TWIN_SHIFT = (0.000082, 0.000201, 0.000324)
+#: A move of marker 200 in its own (OpenCV) frame, 5.0 deg about its y axis and 0.4 mm: (rotation
+#: vector, translation m), found by fitting poses to the black/white pixel classes of the aliased
+#: render of the view below (bench sweep view t10/r0/a0 at 35 cm, which the detector gets 4.2 deg
+#: wrong) at growing angles from the truth, each re-rendered.
+_TWIN_ROTVEC = (0.01053, 0.08660, -0.00477)
+_TWIN_SHIFT = (0.000091, 0.000190, 0.000294)
 
 
-def test_aliased_render_cannot_tell_near_frontal_poses_3_deg_apart(marker_scene):
+def test_aliased_render_cannot_tell_near_frontal_poses_5_deg_apart(marker_scene):
     """The limit behind the dense sweep's views over 2 deg (``bench/vision.py --only aruco``).
 
-    35 cm, tilt 10 deg: the marker moved by 3.1 deg (0.4 mm) renders the same black pixels
-    (thousands of them, none different; only a few quiet-zone/table outline pixels change), so no
-    estimator working on the marker's pixels can pick the truth within 2 deg for both poses; a 2x
-    supersampled (anti-aliased, camera-like) render of the same two poses differs on hundreds of
-    pixels. If this test fails, the renderer anti-aliases and the sweep's goal is reachable.
+    35 cm, tilt 10 deg: the marker moved by 5.0 deg (0.4 mm) renders the same black pixels
+    (thousands of them, none different; only a few dozen pixels of the quiet zone's outline against
+    the table change), so an estimator working on the marker is at least 2.5 deg off for one of
+    the two poses; a 2x supersampled (anti-aliased, camera-like) render of the same two poses
+    differs on hundreds of pixels. If this test fails, the renderer has changed (e.g. anti-aliases)
+    and the sweep's goal may be reachable.
     """
     target = marker_scene.truth["marker_200"]
     T = camera_pose(target[:3, 3], 0.35, 10, 0, 0)
@@ -262,12 +263,12 @@ def test_aliased_render_cannot_tell_near_frontal_poses_3_deg_apart(marker_scene)
     T_twin = target @ np.linalg.inv(D) @ np.linalg.inv(target) @ T
     truth, twin = np.linalg.inv(T) @ target, np.linalg.inv(T_twin) @ target
     assert np.allclose(twin, truth @ D)
-    assert pose_error(twin, truth)[1] > 3.0
+    assert pose_error(twin, truth)[1] > 4.9
     a = cv2.cvtColor(marker_scene.render(T), cv2.COLOR_RGB2GRAY)
     b = cv2.cvtColor(marker_scene.render(T_twin), cv2.COLOR_RGB2GRAY)
     assert (a == 0).sum() > 2000
     assert ((a == 0) != (b == 0)).sum() == 0
-    assert (a != b).sum() < 40
+    assert (a != b).sum() < 80
     a2 = marker_scene.render(T, supersample=2)
     b2 = marker_scene.render(T_twin, supersample=2)
-    assert (np.abs(a2.astype(int) - b2).max(axis=2) > 8).sum() > 100
+    assert (np.abs(a2.astype(int) - b2).max(axis=2) > 8).sum() > 150
