@@ -530,6 +530,7 @@ class Subscriber:
         definition = self.definition
         connection = rx.connection
         slow = self._handle_slow
+        cb, args = self.callback, self.callback_args
         while True:
             try:
                 sample = recv()
@@ -551,13 +552,12 @@ class Subscriber:
                 continue
             header = rx.header
             message._connection_header = header or connection(sample, definition)[1]
-            cb = self.callback
             if cb is not None:
                 try:
-                    if self.callback_args is None:
+                    if args is None:
                         cb(message)
                     else:
-                        cb(message, self.callback_args)
+                        cb(message, args)
                 except Exception:  # rospy logs a bad callback and keeps the subscription
                     self._callback_failed(cb)
 
