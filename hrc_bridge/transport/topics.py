@@ -523,7 +523,6 @@ class Subscriber:
         code on locals: the payload's bytes, the generated reader on a new instance, the cached
         connection, the callback. Everything else takes ``_handle_slow``, which names the problem.
         """
-        recv = rx._sub.recv
         cls = self._generated
         read = cls._deserialize_into
         new = _new
@@ -531,11 +530,11 @@ class Subscriber:
         connection = rx.connection
         slow = self._handle_slow
         cb, args = self.callback, self.callback_args
-        while True:
-            try:
-                sample = recv()
-            except Exception:  # undeclared or session closed: the subscription is over
-                return
+        try:
+            samples = iter(rx._sub)  # (iterating costs less per sample than calling recv())
+        except Exception:  # undeclared or session closed already
+            return
+        for sample in samples:  # ends when the subscription is undeclared or the session closes
             if rx._closed:
                 return
             data = sample.payload.to_bytes()
