@@ -133,8 +133,10 @@ class Publisher:
         self._matching: list[bool] | None = None
         self._last: bytes | None = None  # a latched publisher's last message (re-sent by _rebind)
         self._serialize = _msg.serialize
-        # fast path of publish(): an instance of exactly this class, no header to rewrite
+        # fast paths of publish(): an instance of exactly this class, with no header or with a
+        # header whose seq publish() sets (as rospy does)
         self._fast = None if (self._raw or self._has_header) else data_class
+        self._stamped = data_class if self._has_header else None
         self._declare()
 
     def _declare(self) -> None:
@@ -187,13 +189,18 @@ class Publisher:
         (rospy's ``publish(*args, **kwds)``: the first argument is positional-only, so every
         keyword still names a field.)
         """
-        if message.__class__ is self._fast and not args and not kwds:
-            try:
-                data = message._serialize()
-            except Exception as exc:  # a field of the wrong type: named by the slow path's checker
-                raise ROSSerializationException(f"publish() to [{self.name}]: {exc}") from None
-            self._put(data)
-            return
+        if not args and not kwds:
+            cls = message.__class__
+            if cls is self._fast or cls is self._stamped:
+                if cls is self._stamped:
+                    self._seq += 1
+                    message.header.seq = self._seq
+                try:
+                    data = message._serialize()
+                except Exception as exc:  # a field of the wrong type, named
+                    raise ROSSerializationException(f"publish() to [{self.name}]: {exc}") from None
+                self._put(data)
+                return
         self._publish(args if message is _NONE else (message, *args), kwds)
 
     def _publish(self, args: tuple, kwds: dict) -> None:
@@ -268,7 +275,7 @@ class Publisher:
         if self._closed:
             return
         self._closed = True
-        self._fast = None
+        self._fast = self._stamped = None
         self._node.unregister(self._uid)
         self._node.remove_closable(self)
         try:
@@ -388,13 +395,12 @@ class _Receiver:
         if self.serve is not None:
             self.serve(self)
             return
-        recv = self._sub.recv
         handle = self.handle
-        while True:
-            try:
-                sample = recv()
-            except Exception:  # undeclared or session closed: the subscription is over
-                return
+        try:
+            samples = iter(self._sub)
+        except Exception:  # undeclared or session closed already
+            return
+        for sample in samples:  # ends when the subscription is undeclared or the session closes
             if self._closed:
                 return
             try:
