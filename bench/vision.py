@@ -1,7 +1,8 @@
 """Vision benchmark: milliseconds per 640x400 frame for each detector, and accuracy by distance.
 
-    python bench/vision.py            # full tables (a few minutes)
-    python bench/vision.py --quick    # fewer views
+    python bench/vision.py                # full tables (a few minutes)
+    python bench/vision.py --quick        # fewer views
+    python bench/vision.py --only cost    # the camera model's cost in the session's views
 
 Timing: each detector on pybullet-rendered 640x400 frames of the Baxter hand camera, OpenCV on one
 thread (``cv2.setNumThreads(1)``: both hand cameras at 30 Hz on one core), as wall time
@@ -12,9 +13,16 @@ detection, no refinement, no pose; HSV: the original's minAreaRect corners). Goa
 
 Accuracy: pose errors against the pybullet ground truth over tilts 0-60 deg and in-plane rotations,
 for each distance; ArUco over tilts 0-60 deg towards four azimuths and in-plane rotations 0-90 deg
-in 22.5 deg steps, with the simulation's aliased renders and with 2x supersampled (anti-aliased)
-ones, listing the views over the goal (tilt/roll/azimuth:angle error); HSV with our side-line
-corners and with the original's minAreaRect corners.
+in 22.5 deg steps, on the simulation's camera model (``camera.render_sensor``: supersampled over
+the marker faces, what the simulated robot sees) and, for reference, on the plain aliased
+renderer (``--full-ssaa`` adds full 2x supersampled renders), listing the views over the goal
+(tilt/roll/azimuth:angle error); HSV with our side-line corners and with the original's
+minAreaRect corners.
+
+Cost: milliseconds per hand-camera frame in the session's scene (``baxter.world.Renderer``: the
+tables and the task's objects), over the views of both hand cameras sampled at 10 Hz (sim) while
+the simulated robot picks the table top and a leg with the left arm and the screwdriver with the
+right: the plain render (the baseline), the simulation's camera model, and a full 2x render.
 """
 
 from __future__ import annotations
@@ -125,7 +133,11 @@ def _summary(values: list[float]) -> str:
     return f"{statistics.mean(values):6.2f} {max(values):6.2f}" if values else "     -      -"
 
 
-def bench_aruco_accuracy(distances, tilts, rolls, azimuths) -> None:
+#: The renders of the ArUco accuracy table: label -> ``Scene.render``'s ``supersample``.
+RENDERS = {"sim cam": None, "aliased": 1}
+
+
+def bench_aruco_accuracy(distances, tilts, rolls, azimuths, renders=RENDERS) -> None:
     print(
         f"== ArUco pose error vs ground truth (5 cm marker; tilts {list(tilts)} towards azimuths "
         f"{list(azimuths)}, in-plane {list(rolls)}) =="
@@ -138,7 +150,7 @@ def bench_aruco_accuracy(distances, tilts, rolls, azimuths) -> None:
         truth_w = scene.add_marker(200, [0, 0, 0])
         det = ArucoDetector(scene.camera)
         for d in distances:
-            for ss in (1, 2):
+            for label, ss in renders.items():
                 pos, ang, over, found, total, false = [], [], [], 0, 0, 0
                 for tilt, roll, az in itertools.product(tilts, rolls, azimuths):
                     T = camera_pose(truth_w[:3, 3], d, tilt, az, roll)
@@ -153,13 +165,12 @@ def bench_aruco_accuracy(distances, tilts, rolls, azimuths) -> None:
                         ang.append(e[1])
                         if e[0] >= 5.0 or e[1] >= 2.0:
                             over.append(f"t{tilt:g}/r{roll:g}/a{az:g}:{e[1]:.1f}")
-                label = "aliased" if ss == 1 else "2x SSAA"
                 shown = " ".join(over[:4]) + (" ..." if len(over) > 4 else "")
                 print(
                     f"  {d:4.2f} m | {label} | {found:3d}/{total:3d} | {false:5d} |      {_summary(pos)} |"
                     f"         {_summary(ang)} | {len(over):2d} {shown}"
                 )
-    print()
+    print("(sim cam: the simulation's camera model; aliased: the plain renderer, for reference)\n")
 
 
 def bench_hsv_accuracy(distances, tilts, rolls) -> None:
@@ -207,10 +218,96 @@ def _hsv_rows(scene, objects, distances, tilts, rolls) -> None:
                 )
 
 
+#: The robot's actions whose views ``bench_cost`` renders: (arm, action, object ids).
+PICKS = (("left", "get_pass", [200]), ("right", "get", [1]), ("left", "get_pass", [150]))
+
+
+def _session_views() -> list[tuple]:
+    """(camera, T_world_camera, object poses) of every distinct hand-camera view, sampled at 10 Hz
+    (sim) while the simulated robot picks the table top, the screwdriver and a leg (the human
+    presses the cuff whenever an arm waits for it). A view counts once while it stays the same
+    (``World.frame_key``): the simulation renders a still view once."""
+    from hrc_bridge.baxter.actions import Robot
+
+    robot = Robot(seed=0)
+    views, keys = [], {}
+    try:
+        for side, action, objects in PICKS:
+            reply = robot.request(side, action, objects)
+            end = robot.time + 120.0
+            while (not reply.event.is_set() or robot.controllers[side].busy()) and robot.time < end:
+                wait = robot.waits[side]
+                if wait and robot.time - wait.setdefault("since", robot.time) > 0.5:
+                    robot.press(side, "upper", 1)
+                    robot.press(side, "upper", 0)
+                    wait["since"] = robot.time + 1e9
+                robot.step()
+                if robot.world.steps % 10:
+                    continue
+                for arm in ("left", "right"):
+                    key = robot.world.frame_key(arm)
+                    if keys.get(arm) != key:
+                        keys[arm] = key
+                        world = robot.world
+                        views.append((world.cameras[arm], world.camera_pose(arm), world.object_poses()))
+    finally:
+        robot.close()
+    return views
+
+
+def bench_cost(repeat: int) -> None:
+    """ms per frame of the plain render, the simulation's camera model and a full 2x render."""
+    from hrc_bridge.baxter.world import OBJECTS, Renderer
+    from hrc_bridge.vision.camera import image_regions, render
+
+    views = _session_views()
+    renderer = Renderer([o.name for o in OBJECTS])
+    print(
+        f"== hand-camera frame cost in the session's scene ({len(views)} distinct views of both "
+        f"cameras; min of {repeat} renders each) =="
+    )
+    print("   frame | views with markers | marker area | plain 1x (baseline) | sim camera       | full 2x")
+    try:
+        for scale in (1.0, 0.5):
+            times: dict[str, list[float]] = {"1x": [], "sim": [], "2x": []}
+            area, with_markers = [], 0
+            for camera, T, poses in views:
+                cam = camera.scaled(scale) if scale != 1.0 else camera
+                renderer.set_poses(poses)
+                windows = image_regions(cam, T, renderer.hulls)
+                with_markers += bool(windows)
+                covered = sum((u1 - u0) * (v1 - v0) for u0, v0, u1, v1 in windows)
+                area.append(covered / (cam.width * cam.height))
+                for label, fn in (
+                    ("1x", lambda c=cam, T=T: render(renderer.client, T, c)),
+                    ("sim", lambda c=cam, T=T: renderer.image(c, T)),
+                    ("2x", lambda c=cam, T=T: render(renderer.client, T, c, supersample=2)),
+                ):
+                    best = math.inf
+                    for _ in range(repeat):
+                        t0 = time.perf_counter()
+                        fn()
+                        best = min(best, time.perf_counter() - t0)
+                    times[label].append(best * 1000.0)
+            base = statistics.mean(times["1x"])
+            sim, full = (statistics.mean(times[k]) for k in ("sim", "2x"))
+            print(
+                f" {cam.width}x{cam.height} | {with_markers:8d}/{len(views):3d}      |"
+                f"  {100 * statistics.mean(area):5.1f} %    | {base:6.2f} ms (1.00x)    |"
+                f" {sim:6.2f} ms ({sim / base:4.2f}x) | {full:6.2f} ms ({full / base:4.2f}x)"
+            )
+    finally:
+        renderer.close()
+    print("(mean ms per frame over the views; marker area: the supersampled windows' share of the image)\n")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="fewer views and timing runs")
-    parser.add_argument("--only", choices=["timing", "aruco", "hsv"], help="run one part only")
+    parser.add_argument("--only", choices=["timing", "aruco", "hsv", "cost"], help="run one part only")
+    parser.add_argument(
+        "--full-ssaa", action="store_true", help="ArUco table: add full 2x supersampled renders (slow)"
+    )
     args = parser.parse_args(argv)
     distances = (0.15, 0.25, 0.35, 0.45, 0.6)
     tilts = (0, 30) if args.quick else (0, 20, 40, 60)
@@ -218,12 +315,16 @@ def main(argv: list[str] | None = None) -> int:
     if args.only in (None, "timing"):
         bench_timing(3 if args.quick else 10)
     if args.only in (None, "aruco"):
+        renders = {**RENDERS, "2x SSAA": 2} if args.full_ssaa else RENDERS
         if args.quick:
-            bench_aruco_accuracy(distances, (0, 30), (0, 45), (30,))
+            bench_aruco_accuracy(distances, (0, 30), (0, 45), (30,), renders)
         else:
-            bench_aruco_accuracy(distances, (0, 10, 15, 30, 45, 60), (0, 22.5, 45, 67.5, 90), (0, 30, 60, 90))
+            sweep = ((0, 10, 15, 30, 45, 60), (0, 22.5, 45, 67.5, 90), (0, 30, 60, 90))
+            bench_aruco_accuracy(distances, *sweep, renders)
     if args.only in (None, "hsv"):
         bench_hsv_accuracy(distances, tilts[:3], rolls[:3])
+    if args.only in (None, "cost"):
+        bench_cost(2 if args.quick else 3)
     return 0
 
 

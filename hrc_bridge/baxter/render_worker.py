@@ -4,8 +4,9 @@ pybullet's TinyRenderer holds the GIL for the whole ~40 ms of a 640x400 frame, s
 process the published camera frames cost the simulation thread about as much as everything else
 together, while the machine's other core waits. ``RenderWorker`` starts ``python -m
 hrc_bridge.baxter.render_worker``, which builds the same visual-only scene (``world.Renderer``) and
-renders what it is asked. Each request carries the camera model, its pose and every object's pose,
-so a frame is exactly the one the robot process would render itself (tests/baxter compares them
+renders what it is asked (``Renderer.image``: the simulation's camera model, supersampled over the
+markers). Each request carries the camera, its pose and every object's pose, so a frame is
+exactly the one the robot process would render itself (tests/baxter compares them
 pixel for pixel); only the time it takes moves to the other core. Replies are BGR, the encoding of
 the camera topics.
 

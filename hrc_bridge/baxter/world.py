@@ -18,7 +18,11 @@ Two pybullet clients: the *physics* client simulates the robot and the objects; 
 holds visual-only copies of the tables and objects (no robot) and is what the hand cameras see.
 Rendering a few boxes costs ~30 ms per 640x400 frame with TinyRenderer, rendering Baxter's meshes
 ~160 ms (ecosystem.md D.3); the hand cameras point away from the robot, so only its own gripper
-fingers are missing from the images.
+fingers are missing from the images. The hand cameras are the simulation's camera model
+(``camera.render_sensor``): their pixels integrate over their area (2x2 samples, box-averaged)
+wherever an object is drawn, which a point-sampled render of a near-frontal marker cannot stand in
+for (aruco.py); the regions come from the objects' corners, so the cost grows with the image area
+the objects cover, not with the whole image's.
 
 Objects move only through physics: contacts, the grippers' constraints (``gripper.py``) and the
 simulated human's hand, which is a world-anchored constraint moved along a path (``HumanHand``).
@@ -37,7 +41,7 @@ import pybullet as p
 
 from hrc_bridge.baxter import model as baxter_model
 from hrc_bridge.vision import aruco, hsv
-from hrc_bridge.vision.camera import PinholeCamera, baxter_hand_camera, render
+from hrc_bridge.vision.camera import PinholeCamera, baxter_hand_camera, box_corners, render_sensor
 
 #: Physics and control step: the original's control loops run at THREAD_FREQ = 100 Hz.
 DT = 0.01
@@ -194,17 +198,48 @@ class HumanHand:
     path: list[tuple[np.ndarray, tuple[float, float, float, float]]] = field(default_factory=list)
 
 
+#: Lift of a marker's face above its object's top face (the 1 mm marker slab is half sunk into it).
+_MARKER_LIFT = 0.0005
+
+def _marker_corners(name: str) -> np.ndarray | None:
+    """Corners (8, 3), in an object's body frame, of the black square of its marker (None without a
+    marker): what the hand cameras supersample (``Renderer``). The white quiet zone around it is
+    uniform, as the table and the objects' faces: one sample per pixel gives the same value there."""
+    obj = spec(name)
+    if obj.marker is None:
+        return None
+    half = aruco.DEFAULT_MARKER_SIZE / 2
+    return box_corners([half, half, 0.0005], [0.0, 0.0, obj.size[2] / 2])
+
+
 class Renderer:
     """Visual-only copy of the scene (tables, objects, markers) for the hand cameras.
 
     It needs no physics: ``set_poses`` places the objects (``World`` copies them from its physics
-    client; the render worker process gets them with each request).
+    client; the render worker process gets them with each request). ``image`` is the simulation's
+    camera model, supersampled over the markers at the poses last set.
+
+    Bodies are created front to back as the cameras see them (markers, then objects, then the
+    tables): TinyRenderer draws in creation order and tests depth before shading a pixel, so the
+    table under an object and the object's face under its marker cost no shading (a fifth of a
+    frame's time where objects fill the view).
     """
 
     def __init__(self, names: list[str] | tuple[str, ...]) -> None:
         self.client = p.connect(p.DIRECT)
         self._bodies: dict[str, int] = {}
         self._markers: dict[str, tuple[int, float]] = {}  # name -> (marker body, z offset of the face)
+        corners = {name: _marker_corners(name) for name in names}
+        self._corners: dict[str, np.ndarray] = {n: c for n, c in corners.items() if c is not None}
+        self._hulls: dict[str, np.ndarray] = {}  # name -> world corners at the pose last set
+        for name in names:
+            obj = spec(name)
+            if obj.marker is not None:
+                marker = aruco.create_marker_body(self.client, obj.marker, thickness=0.001)
+                self._markers[name] = (marker, obj.size[2] / 2 + _MARKER_LIFT)
+        for name in names:
+            vis = _multi_shape(self.client, spec(name), visual=True)
+            self._bodies[name] = p.createMultiBody(0, -1, vis, physicsClientId=self.client)
         # no floor: a large polygon across the image costs TinyRenderer ~50 ms a frame; beyond the
         # tables the cameras see the (white) background, which no detector mistakes for an object
         for table in TABLES:
@@ -222,26 +257,29 @@ class Renderer:
                 basePosition=[*table.center, table.top_z - table.thickness / 2],
                 physicsClientId=self.client,
             )
-        for name in names:
-            obj = spec(name)
-            vis = _multi_shape(self.client, obj, visual=True)
-            self._bodies[name] = p.createMultiBody(0, -1, vis, physicsClientId=self.client)
-            if obj.marker is not None:
-                marker = aruco.create_marker_body(self.client, obj.marker, thickness=0.001)
-                self._markers[name] = (marker, obj.size[2] / 2 + 0.0005)
 
     def set_poses(self, poses: dict[str, tuple]) -> None:
         """Place the objects: name -> (position, xyzw quaternion)."""
         for name, (pos, quat) in poses.items():
             p.resetBasePositionAndOrientation(self._bodies[name], pos, quat, physicsClientId=self.client)
+            if name in self._corners:
+                R = np.asarray(p.getMatrixFromQuaternion(quat)).reshape(3, 3)
+                self._hulls[name] = self._corners[name] @ R.T + np.asarray(pos, dtype=np.float64)
             if name in self._markers:
                 marker, dz = self._markers[name]
                 mpos, mquat = p.multiplyTransforms(pos, quat, [0, 0, dz], [0, 0, 0, 1])
                 p.resetBasePositionAndOrientation(marker, mpos, mquat, physicsClientId=self.client)
 
+    @property
+    def hulls(self) -> list[np.ndarray]:
+        """World corners of the markers' black squares at the poses last set: what ``image``
+        supersamples."""
+        return list(self._hulls.values())
+
     def image(self, camera: PinholeCamera, T_world_camera: np.ndarray) -> np.ndarray:
-        """RGB image (H, W, 3) of the scene as last placed, seen from ``T_world_camera``."""
-        return render(self.client, T_world_camera, camera)
+        """RGB image (H, W, 3) of the scene as last placed, seen from ``T_world_camera`` (the
+        simulation's camera model: ``render_sensor`` over the objects placed so far)."""
+        return render_sensor(self.client, T_world_camera, camera, self.hulls)
 
     def close(self) -> None:
         p.disconnect(self.client)

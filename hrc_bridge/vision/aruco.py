@@ -9,8 +9,9 @@ refinement), and ``solvePnP(SOLVEPNP_IPPE_SQUARE)`` against the marker side leng
 refined by Levenberg-Marquardt (``solvePnPRefineLM``).
 
 Improvements over the original (aruco_ros: pixel-level LINES corners, iterative ``solvePnP``) and
-over plain OpenCV, each measured on the simulation's aliased pybullet renders (tests/vision,
-``bench/vision.py``; 15-35 cm, tilts 0-60 deg, in-plane 0/22.5/45 deg):
+over plain OpenCV, each measured on plain (aliased) pybullet renders, before the simulation's
+camera model supersampled the markers (tests/vision, ``bench/vision.py``; 15-35 cm, tilts 0-60
+deg, in-plane 0/22.5/45 deg):
 
 - line-fitted corners: where the edges cross the pixel grid at a general angle, 0.02-0.1 px from
   the truth where ``cornerSubPix`` leaves 0.2-0.5 px, which is what limits the tilt of a
@@ -24,20 +25,27 @@ over plain OpenCV, each measured on the simulation's aliased pybullet renders (t
 - threshold windows 5 and 15 px (at 640 px wide) instead of 3, 13, 23: no false id where the 3 px
   window read a 60 deg oblique marker's quiet zone as id 1023, less detection time.
 
-Measured: on the test grid (tests/vision, tilt towards azimuth 30 deg), position max 2.95 mm and
-angle max 1.94 deg at 35 cm (means 0.8 mm, 0.5 deg). A denser sweep (``python bench/vision.py
---only aruco``: tilt 10 deg too, four tilt directions, in-plane 0-90 deg) still has views over 2 deg at
-25-35 cm on aliased renders, all near-frontal (tilt 10-15 deg) with edges near the pixel axes or
-diagonals, where the point-sampled staircase of an edge carries almost no sub-pixel position.
-This is a limit of the render, not of the estimator: at 35 cm and tilt 10 deg, the marker moved
-by 5.0 deg (0.4 mm) renders the same black pixels (2764 of them, none different; only 51 pixels
-where the white quiet zone's outline meets the table change), so any estimator working on the
-marker is at least 2.5 deg off for one of the two poses (tests/vision
+Measured on the simulation's camera model (``camera.render_sensor``: the hand cameras supersample
+the markers 2x2, i.e. their pixels integrate over their area as a sensor's do; what tests/vision
+and ``bench/vision.py`` render): the dense sweep (``python bench/vision.py --only aruco``: tilts
+0-60 deg towards four azimuths, in-plane 0-90 deg, 120 views per distance) has no view over the
+goal at 15-35 cm (angle max 0.84 / 1.51 / 1.77 deg at 15 / 25 / 35 cm, position max 1.0 mm).
+
+The plain point-sampled render (``render``'s default, kept as the bench's reference row) has 15
+of the 360 views over 2 deg at 25-35 cm (max 8.5 deg), all near-frontal (tilt 10-15 deg) with edges
+near the pixel axes or diagonals, where the staircase of an edge carries almost no sub-pixel
+position. This is a limit of that render, not of the estimator: at 35 cm and tilt 10 deg, the
+marker moved by 5.0 deg (0.4 mm) renders the same black pixels (2764 of them, none different;
+only 51 pixels where the white quiet zone's outline meets the table change), so any estimator
+working on the marker is at least 2.5 deg off for one of the two poses (tests/vision
 ``test_aliased_render_cannot_tell_near_frontal_poses_5_deg_apart``; in plane 90 deg, poses 1-5
-deg from the truth along one direction all render the same black pixels too). The same views are
-within 2 deg with ``render(supersample=2)`` (anti-aliased, as a camera sensor: the two poses
-above then differ on 282 pixels); 1.5x supersampling still leaves 5 views over at 35 cm (max 4.2
-deg). Tried on the 360 sweep views at 15-35 cm, none reaching the goal:
+deg from the truth along one direction all render the same black pixels too). The simulation's
+camera model avoids it by integrating over each pixel where the marker is: the two poses above
+then differ on hundreds of pixels, and the view is within 2 deg
+(``test_simulation_camera_meets_the_goal_where_the_aliased_render_cannot``); 1.5x supersampling
+still left 5 views over at 35 cm (max 4.2 deg). On the plain render the corner refinements
+above were measured (test grid, tilt towards azimuth 30 deg: position max 2.95 mm, angle max 1.94
+deg at 35 cm) and further ones tried against the aliased sweep, none reaching the goal there:
 fitting all the inner cell edges, or classifying every pixel against the model (they trade the
 edge quantisation for a spacing gradient, i.e. tilt, just as ill-determined); ``cornerSubPix`` on
 the inner cell junctions plus LM on all points (24 views over at 35 cm, max 12 deg: a junction's

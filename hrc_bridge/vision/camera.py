@@ -23,12 +23,37 @@ Baxter hand camera defaults (``baxter_hand_camera``): 640x400, fx=403.15, fy=403
 cy=205.82: the rectified P of a real Baxter left hand camera's CameraInfo at 640x400 (a 1280x800
 sensor cropped around its centre: ``roi`` offset 320/200). That is a 76.9 deg horizontal and 52.7 deg
 vertical field of view.
+
+The simulation's camera model (``render_sensor``, used by the robot's hand cameras and the render
+worker through ``baxter.world.Renderer``, and by ``vision.sim``, hence by the tests and
+``bench/vision.py``): pybullet's TinyRenderer samples one point per pixel (aliased: a marker's pixels
+are pure black or white, textures are nearest-sampled), where a camera sensor integrates the light
+over each pixel's area. In the image regions of given hulls the model renders ``SENSOR_SUPERSAMPLE``
+times finer and box-averages (a 2 x 2-point integral over each pixel); elsewhere it keeps the plain
+render. A window of a pinhole camera is itself a pinhole camera (same focal lengths, principal point
+shifted by the window's origin: ``PinholeCamera.window``), so each region is one render of its own
+small camera pasted into the plain frame, equal to a full supersampled render inside the region
+(tests/vision compares them) at a fraction of its cost. The regions are the hulls' projections
+(``image_regions``: clipped at the near plane and to the image, padded by a pixel, overlapping ones
+merged); no hull in view, one plain render.
+
+The simulation's hulls are its **markers** (their black squares; ``baxter.world.Renderer`` and
+``vision.sim.Scene``): the only surfaces with detail finer than a pixel that a detector measures in
+grey levels (ArUco's sub-pixel corners: aliased, a near-frontal marker at 35 cm renders the same
+pixels for poses 5 deg apart, aruco.py; supersampled, every view of the dense sweep at 15-35 cm is
+within 2 deg). Around them are the uniform quiet zone and table, where one sample per pixel gives
+the same value. The coloured boxes are uniform too: their outlines feed the HSV detector's binary
+mask, which supersampling does not improve (measured at 15-35 cm: position errors 0.1-0.4 mm mean
+aliased, 0.2-1.5 mm supersampled, both far under the 10 mm goal: the anti-aliased rim pixels fall
+out of the colour ranges). Cost in the session's views (``bench/vision.py --only cost``): the
+markers' windows are ~4 % of the image and the frame costs ~1.45x the plain render (textured
+samples cost twice the others); a full 2x render ~5x; supersampling every object ~3.6x.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -60,6 +85,15 @@ DEFAULT_LIGHT: dict[str, Any] = {
     "lightSpecularCoeff": 0.0,
     "shadow": 0,
 }
+
+
+#: Samples per pixel side of the simulation's camera model where objects are drawn (``render_sensor``):
+#: 2 brings every view of the dense ArUco sweep at 15-35 cm under 2 deg (1.5x, i.e. a 3x3 grid
+#: over two pixels, still left views over 4 deg at 35 cm; aruco.py).
+SENSOR_SUPERSAMPLE: int = 2
+
+#: A pixel window (u0, v0, u1, v1): columns u0 <= u < u1 and rows v0 <= v < v1 of an image.
+Window = tuple[int, int, int, int]
 
 
 def _as_transform(T: np.ndarray | Sequence[Sequence[float]]) -> np.ndarray:
@@ -263,6 +297,33 @@ class PinholeCamera:
             self.distortion,
         )
 
+    def window(self, u0: int, v0: int, width: int, height: int) -> PinholeCamera:
+        """The camera that sees only the pixel window of ``width`` x ``height`` pixels at column
+        ``u0``, row ``v0``: same focal lengths, principal point shifted by the window's origin, so
+        its pixel (u, v) is this camera's (u0 + u, v0 + v)."""
+        return PinholeCamera(
+            int(width), int(height), self.fx, self.fy, self.cx - u0, self.cy - v0, self.frame_id,
+            self.distortion,
+        )
+
+    def supersampled(self, k: int) -> PinholeCamera:
+        """The camera with ``k`` x ``k`` pixels per pixel of this one: its k x k block at (k u, k v)
+        samples this camera's pixel (u, v) at the centres of a k x k grid over the pixel's area
+        (a block average of its render is a box-filtered, i.e. area-integrating, image)."""
+        k = int(k)
+        if k < 1:
+            raise ValueError(f"supersampling factor must be >= 1, got {k}")
+        return PinholeCamera(
+            self.width * k,
+            self.height * k,
+            self.fx * k,
+            self.fy * k,
+            self.cx * k + (k - 1) / 2.0,
+            self.cy * k + (k - 1) / 2.0,
+            self.frame_id,
+            self.distortion,
+        )
+
     def with_frame(self, frame_id: str) -> PinholeCamera:
         """The same camera with another TF frame name."""
         return PinholeCamera(
@@ -310,6 +371,94 @@ def look_at(
     return T
 
 
+def box_corners(half_extents: Sequence[float], offset: Sequence[float] = (0.0, 0.0, 0.0)) -> np.ndarray:
+    """The 8 corners (8, 3) of a box of ``half_extents`` centred at ``offset`` (in its body frame)."""
+    signs = np.array(list(np.ndindex(2, 2, 2)), dtype=np.float64) * 2.0 - 1.0
+    return np.asarray(offset, dtype=np.float64) + signs * np.asarray(half_extents, dtype=np.float64)
+
+
+def image_regions(
+    camera: PinholeCamera,
+    T_world_camera: np.ndarray,
+    hulls: Iterable[np.ndarray],
+    near: float = 0.01,
+    margin: int = 1,
+) -> list[Window]:
+    """The pixel windows where objects are drawn: each hull's projection, merged where they overlap.
+
+    ``hulls`` are world points (N, 3) whose convex hull contains an object (its box corners). A
+    hull is clipped at the ``near`` plane (the clipped hull's vertices are the points in front and
+    the crossings of the segments between points in front and behind), projected, intersected with
+    the image (a hull whose projection misses the image gives no window, so objects out of view
+    never change a frame), and its bounding box grown by ``margin`` pixels. Windows that overlap
+    are replaced by their bounding box until none do; the result is sorted (deterministic).
+    """
+    import cv2
+
+    T_cw = np.linalg.inv(_as_transform(T_world_camera))
+    W, H = camera.width, camera.height
+    image = np.array([[-0.5, -0.5], [W - 0.5, -0.5], [W - 0.5, H - 0.5], [-0.5, H - 0.5]], np.float32)
+    windows: list[Window] = []
+    for hull in hulls:
+        pts = np.atleast_2d(np.asarray(hull, dtype=np.float64)) @ T_cw[:3, :3].T + T_cw[:3, 3]
+        front = pts[:, 2] > near
+        if not front.any():
+            continue
+        if not front.all():
+            a, b = pts[front][:, None, :], pts[~front][None, :, :]
+            s = (near - a[..., 2]) / (b[..., 2] - a[..., 2])
+            crossings = (a + s[..., None] * (b - a)).reshape(-1, 3)
+            crossings[:, 2] = near  # exactly on the plane, not a rounding error behind it
+            pts = np.vstack([pts[front], crossings])
+        outline = cv2.convexHull(camera.project(pts).astype(np.float32))
+        if len(outline) < 3:
+            continue
+        area, inside = cv2.intersectConvexConvex(outline, image)
+        if not area > 0 or inside is None:
+            continue
+        lo = np.floor(inside.reshape(-1, 2).min(axis=0) + 0.5).astype(int) - margin
+        hi = np.floor(inside.reshape(-1, 2).max(axis=0) + 0.5).astype(int) + 1 + margin
+        windows.append((max(0, int(lo[0])), max(0, int(lo[1])), min(W, int(hi[0])), min(H, int(hi[1]))))
+    return _merge_windows(windows)
+
+
+def _merge_windows(windows: list[Window]) -> list[Window]:
+    """Replace overlapping windows by their bounding box until none overlap."""
+    merged = list(windows)
+    pair = _overlapping_pair(merged)
+    while pair is not None:
+        i, j = pair
+        a, b = merged[i], merged.pop(j)
+        merged[i] = (min(a[0], b[0]), min(a[1], b[1]), max(a[2], b[2]), max(a[3], b[3]))
+        pair = _overlapping_pair(merged)
+    return sorted(merged)
+
+
+def _overlapping_pair(windows: list[Window]) -> tuple[int, int] | None:
+    for i, a in enumerate(windows):
+        for j in range(i + 1, len(windows)):
+            b = windows[j]
+            if a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]:
+                return i, j
+    return None
+
+
+def render_sensor(
+    client_id: int,
+    T_world_camera: np.ndarray,
+    camera: PinholeCamera,
+    hulls: Iterable[np.ndarray],
+    **kwargs: Any,
+) -> Any:
+    """The simulation's camera model (module doc): ``render`` with ``SENSOR_SUPERSAMPLE``-fold
+    supersampling in the ``image_regions`` of the objects' ``hulls`` (world points, one array per
+    object), the plain render elsewhere. ``kwargs`` are ``render``'s (``near`` also clips the hulls)."""
+    regions = image_regions(camera, T_world_camera, hulls, near=kwargs.get("near", 0.01))
+    return render(
+        client_id, T_world_camera, camera, supersample=SENSOR_SUPERSAMPLE, regions=regions, **kwargs
+    )
+
+
 def render(
     client_id: int,
     T_world_camera: np.ndarray,
@@ -320,33 +469,48 @@ def render(
     light: dict[str, Any] | None = None,
     with_depth: bool = False,
     supersample: int = 1,
+    regions: Sequence[Window] | None = None,
 ) -> Any:
     """Render the camera view of a pybullet client: RGB uint8 (H, W, 3), or (rgb, depth_m) with_depth.
 
     ``camera`` defaults to the Baxter left hand camera; ``renderer`` to ``ER_TINY_RENDERER`` (the
     CPU renderer: the EGL renderer does not show custom textures, see ecosystem.md D.3). ``light``
     overrides entries of ``DEFAULT_LIGHT``. The depth is metric distance along the optical axis.
-    """
-    import pybullet as pb
 
+    ``supersample`` k > 1 renders k x k samples per pixel and averages them (as a sensor integrates
+    over its pixel area): over the whole image, or with ``regions`` only in those pixel windows
+    (each rendered with its own window camera and pasted into the plain render; no window, no
+    supersampling). ``render_sensor`` is the simulation's camera model built on this.
+    """
     cam = camera if camera is not None else baxter_hand_camera("left")
-    if supersample > 1:
+    k = int(supersample)
+    if k < 1:
+        raise ValueError(f"supersample must be >= 1, got {supersample}")
+    if k > 1 and regions is not None:
+        out = render(client_id, T_world_camera, cam, near, far, renderer, light, with_depth, 1)
+        rgb, depth = out if with_depth else (out, None)
+        for u0, v0, u1, v1 in regions:
+            if not (0 <= u0 < u1 <= cam.width and 0 <= v0 < v1 <= cam.height):
+                raise ValueError(
+                    f"region {(u0, v0, u1, v1)} is not a window of the {cam.width}x{cam.height} image"
+                )
+            sub = cam.window(u0, v0, u1 - u0, v1 - v0)
+            patch = render(client_id, T_world_camera, sub, near, far, renderer, light, with_depth, k)
+            if with_depth:
+                rgb[v0:v1, u0:u1], depth[v0:v1, u0:u1] = patch
+            else:
+                rgb[v0:v1, u0:u1] = patch
+        return (rgb, depth) if with_depth else rgb
+    if k > 1:
         # render k times larger and average k x k blocks, as a sensor integrates over its pixel area
-        k = int(supersample)
-        big = PinholeCamera(
-            cam.width * k,
-            cam.height * k,
-            cam.fx * k,
-            cam.fy * k,
-            cam.cx * k + (k - 1) / 2.0,
-            cam.cy * k + (k - 1) / 2.0,
-            cam.frame_id,
-        )
+        big = cam.supersampled(k)
         out = render(client_id, T_world_camera, big, near, far, renderer, light, with_depth, 1)
         if with_depth:
             rgb_big, depth_big = out
             return _downsample(rgb_big, k), depth_big.reshape(cam.height, k, cam.width, k).mean(axis=(1, 3))
         return _downsample(out, k)
+    import pybullet as pb
+
     settings = dict(DEFAULT_LIGHT)
     if light:
         settings.update(light)
@@ -369,6 +533,7 @@ def render(
 
 
 def _downsample(rgb: np.ndarray, k: int) -> np.ndarray:
+    """Mean of each k x k block, rounded to the nearest grey level (halves up)."""
     h, w = rgb.shape[0] // k, rgb.shape[1] // k
-    blocks = rgb.reshape(h, k, w, k, 3).astype(np.float32).mean(axis=(1, 3))
-    return np.clip(np.rint(blocks), 0, 255).astype(np.uint8)
+    sums = rgb.reshape(h, k, w, k, 3).sum(axis=(1, 3), dtype=np.uint32)
+    return ((sums + (k * k) // 2) // (k * k)).astype(np.uint8)

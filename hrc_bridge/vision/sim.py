@@ -3,7 +3,10 @@
 A scene is a headless pybullet client with a table plane, and markers or coloured objects on it;
 ``camera_pose`` places the camera by distance, tilt (angle between the optical axis and the
 target's normal), azimuth of the tilt and in-plane roll, and the errors of a detection against the
-ground truth come from ``pose_error``. Renders use the same ``camera.render`` as the simulator.
+ground truth come from ``pose_error``. ``Scene.render`` is the simulation's camera model
+(``camera.render_sensor`` over the marker faces, as the robot's hand cameras), so the tests and
+``bench/vision.py`` measure the detectors on the images the simulated robot sees;
+``supersample=1`` gives the plain (aliased) renderer's image for reference.
 """
 
 from __future__ import annotations
@@ -15,7 +18,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hrc_bridge.vision import aruco, hsv
-from hrc_bridge.vision.camera import PinholeCamera, baxter_hand_camera, look_at, render
+from hrc_bridge.vision.camera import (
+    PinholeCamera,
+    baxter_hand_camera,
+    box_corners,
+    look_at,
+    render,
+    render_sensor,
+)
 
 #: Table colour of the scenes: a light wood, outside every default HSV range.
 TABLE_RGBA: tuple[float, float, float, float] = (0.78, 0.66, 0.50, 1.0)
@@ -92,6 +102,7 @@ class Scene:
     client: int = -1
     bodies: dict[str, int] = field(default_factory=dict)
     truth: dict[str, np.ndarray] = field(default_factory=dict)  # name -> T_world_target
+    hulls: dict[int, np.ndarray] = field(default_factory=dict)  # marker body -> its square's corners
 
     def __post_init__(self) -> None:
         import pybullet as pb
@@ -136,6 +147,10 @@ class Scene:
         T[:3, 3] = position
         self.bodies[f"marker_{marker_id}"] = body
         self.truth[f"marker_{marker_id}"] = T
+        # the black square's corners (on the 2 mm slab): where the camera model supersamples; the
+        # white quiet zone around it is uniform, one sample per pixel gives the same value there
+        half = aruco.DEFAULT_MARKER_SIZE / 2
+        self.hulls[body] = box_corners([half, half, 0.001], [0.0, 0.0, -0.001]) @ T[:3, :3].T + T[:3, 3]
         return T
 
     def add_object(
@@ -200,7 +215,12 @@ class Scene:
         import pybullet as pb
 
         pb.removeBody(body, physicsClientId=self.client)
+        self.hulls.pop(body, None)
 
-    def render(self, T_world_camera: np.ndarray, supersample: int = 1) -> np.ndarray:
-        """RGB image of the camera at ``T_world_camera``."""
+    def render(self, T_world_camera: np.ndarray, supersample: int | None = None) -> np.ndarray:
+        """RGB image of the camera at ``T_world_camera``: by default the simulation's camera model
+        (``render_sensor`` over the scene's marker faces); ``supersample`` k renders the
+        whole image with k x k samples per pixel instead (1: the plain, aliased renderer)."""
+        if supersample is None:
+            return render_sensor(self.client, T_world_camera, self.camera, list(self.hulls.values()))
         return render(self.client, T_world_camera, self.camera, supersample=supersample)

@@ -1,5 +1,6 @@
-"""Hand-camera frames: re-rendered only when the view changes, and rendered by the worker process
-exactly as in the robot process (real pybullet renders, a real child process)."""
+"""Hand-camera frames: the simulation's camera model (supersampled over the markers), re-rendered
+only when the view changes, and rendered by the worker process exactly as in the robot process
+(real pybullet renders, a real child process)."""
 
 from __future__ import annotations
 
@@ -10,6 +11,9 @@ import pytest
 
 from hrc_bridge.baxter.actions import Robot
 from hrc_bridge.baxter.render_worker import RenderWorker, RenderWorkerError
+from hrc_bridge.baxter.world import LEFT_POOL_Z
+from hrc_bridge.vision.aruco import ArucoDetector
+from hrc_bridge.vision.camera import image_regions, look_at, render
 
 
 @pytest.fixture(scope="module")
@@ -23,6 +27,33 @@ def _move(world, name: str, dx: float) -> None:
     body = world.objects[name]
     pos, quat = p.getBasePositionAndOrientation(body, physicsClientId=world.client)
     p.resetBasePositionAndOrientation(body, (pos[0] + dx, pos[1], pos[2]), quat, physicsClientId=world.client)
+
+
+def test_hand_cameras_supersample_the_markers(robot):
+    """Over the left pool (38 cm above the legs' markers): the frame equals a full 2x supersampled render
+    (to a grey level) in the markers' windows (anti-aliased edges) and the plain render
+    everywhere else; the windows are a small part of the image, and every marker is found."""
+    w = robot.world
+    camera = w.cameras["left"]
+    T = look_at([-0.09, 0.89, LEFT_POOL_Z + 0.45], [-0.09, 0.89, LEFT_POOL_Z], up=(0, 1, 0))
+    w.renderer.set_poses(w.object_poses())
+    image = w.renderer.image(camera, T)
+    windows = image_regions(camera, T, w.renderer.hulls)
+    assert len(windows) == 5  # the table top's and the four legs' markers
+    inside = np.zeros(image.shape[:2], bool)
+    for u0, v0, u1, v1 in windows:
+        inside[v0:v1, u0:u1] = True
+    assert inside.sum() < 0.15 * inside.size
+    plain = render(w.renderer.client, T, camera)
+    full2 = render(w.renderer.client, T, camera, supersample=2)
+    # equal but for shading rounding (one grey level) and a few rasterised edge pixels
+    off = np.abs(image.astype(int) - full2).max(axis=2)[inside]
+    assert (off > 1).sum() <= 0.002 * inside.sum()
+    assert np.array_equal(image[~inside], plain[~inside])
+    # the markers' edges are anti-aliased: hundreds of their pixels differ from the point samples
+    assert (np.abs(image.astype(int) - plain).max(axis=2)[inside] > 20).sum() > 1000
+    found = ArucoDetector(camera).detect(image)
+    assert sorted(d.marker_id for d in found) == [150, 151, 152, 153, 200]
 
 
 def test_objects_out_of_view_do_not_change_the_frame(robot):

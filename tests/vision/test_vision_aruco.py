@@ -1,7 +1,9 @@
 """ArUco detection and pose on pybullet renders of textured markers (no synthetic warps).
 
 Goals of issue 5: position error under 5 mm and angle under 2 deg up to 35 cm; detections at 15-60
-cm; robustness to noise, blur and partial occlusion; no false detections on an empty scene.
+cm; robustness to noise, blur and partial occlusion; no false detections on an empty scene. The
+images are the simulation's camera model (``Scene.render``: supersampled over the marker faces, as
+the robot's hand cameras); the plain aliased renderer appears only where a test says so.
 """
 
 from __future__ import annotations
@@ -32,10 +34,13 @@ def marker_scene():
 
 @pytest.fixture(scope="module")
 def renders(marker_scene):
-    """Cached renders by (distance, tilt, roll, supersample): rendering is the slow part."""
+    """Cached renders by (distance, tilt, roll, supersample, azimuth): rendering is the slow part.
+    ``supersample`` None is the simulation's camera model, k a uniform k x k render."""
     cache: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
 
-    def get(distance: float, tilt: float, roll: float, supersample: int = 1, azimuth: float = 30.0):
+    def get(
+        distance: float, tilt: float, roll: float, supersample: int | None = None, azimuth: float = 30.0
+    ):
         key = (distance, tilt, roll, supersample, azimuth)
         if key not in cache:
             target = marker_scene.truth["marker_200"]
@@ -73,7 +78,7 @@ ROLLS = (0, 22.5, 45)
 
 @pytest.mark.parametrize("distance", [0.15, 0.25, 0.35])
 def test_accuracy_up_to_35cm(renders, detector, distance):
-    """Position < 5 mm and angle < 2 deg on every view of the grid (aliased renders)."""
+    """Position < 5 mm and angle < 2 deg on every view of the grid (the simulation's camera)."""
     worst = (0.0, 0.0)
     for tilt, roll in itertools.product(TILTS, ROLLS):
         img, truth = renders(distance, tilt, roll)
@@ -86,9 +91,10 @@ def test_accuracy_up_to_35cm(renders, detector, distance):
 
 
 def test_ambiguous_frontal_pose_is_the_midpoint(renders, detector):
-    """Frontal marker at exactly 45 deg in plane, 35 cm: the corners fit two mirror tilts almost
-    equally well, each over 3 deg off; their midpoint, which estimate_pose returns, is not."""
-    img, truth = renders(0.35, 0, 45)
+    """Frontal marker at exactly 45 deg in plane, 35 cm, plain (aliased) render: the corners fit two
+    mirror tilts almost equally well, each over 3 deg off; their midpoint, which estimate_pose
+    returns, is not. (The simulation's camera gives this view's corners within 0.2 deg.)"""
+    img, truth = renders(0.35, 0, 45, supersample=1)
     corners = detector.detect_corners(img)[0][0]
     obj, K, dist = marker_object_points(0.05), detector.camera.K, detector.camera.dist_coeffs
     img_pts = corners.reshape(4, 1, 2).astype(np.float64)
@@ -104,9 +110,10 @@ def test_ambiguous_frontal_pose_is_the_midpoint(renders, detector):
 
 
 def test_corner_far_off_is_refitted(renders, detector):
-    """60 deg oblique at 15 cm (azimuth 0): cornerSubPix slides one corner 8 px along a side; the
-    repeated line fit brings it back to within 0.1 px."""
-    img, truth = renders(0.15, 60, 22.5, azimuth=0.0)
+    """60 deg oblique at 15 cm (azimuth 0), plain (aliased) render: cornerSubPix slides one corner 8
+    px along a side; the repeated line fit brings it back to within 0.1 px. (On the simulation's
+    camera cornerSubPix stays within 0.3 px on this view.)"""
+    img, truth = renders(0.15, 60, 22.5, supersample=1, azimuth=0.0)
     cam = detector.camera
     true_px = cam.project((truth @ np.c_[marker_object_points(0.05), np.ones(4)].T).T[:, :3])
     gray = cv2.cvtColor(img, cv2.COLOR_RGB2GRAY)
@@ -146,12 +153,13 @@ def test_corner_refinement_beats_plain_subpix(renders, detector):
 
 
 def test_antialiased_camera_is_better_on_the_pixel_aligned_diagonal(renders, detector):
-    """Frontal marker at exactly 45 deg: an aliased staircase carries no sub-pixel information, a
-    supersampled (anti-aliased, camera-like) render does."""
-    img, truth = renders(0.35, 0, 45, supersample=2)
-    found = detector.detect(img)
-    dt, dr = pose_error(found[0].T_camera_marker, truth)
-    assert dt < 2.0 and dr < 1.0
+    """Frontal marker at exactly 45 deg: an aliased staircase carries no sub-pixel information, the
+    simulation's camera (supersampled over the marker: anti-aliased, as a sensor) does."""
+    for supersample in (None, 2):
+        img, truth = renders(0.35, 0, 45, supersample=supersample)
+        found = detector.detect(img)
+        dt, dr = pose_error(found[0].T_camera_marker, truth)
+        assert dt < 2.0 and dr < 1.0
 
 
 @pytest.mark.parametrize(("noise", "blur"), [(3.0, 0.0), (0.0, 1.0), (6.0, 1.5)])
@@ -251,8 +259,9 @@ def test_aliased_render_cannot_tell_near_frontal_poses_5_deg_apart(marker_scene)
     (thousands of them, none different; only a few dozen pixels of the quiet zone's outline against
     the table change), so an estimator working on the marker is at least 2.5 deg off for one of
     the two poses; a 2x supersampled (anti-aliased, camera-like) render of the same two poses
-    differs on hundreds of pixels. If this test fails, the renderer has changed (e.g. anti-aliases)
-    and the sweep's goal may be reachable.
+    differs on hundreds of pixels. If this test fails, the renderer has changed (e.g. anti-aliases).
+    This documents the plain renderer (``supersample=1``); the simulation's camera model
+    supersamples the marker and meets the goal on this view (the next test).
     """
     target = marker_scene.truth["marker_200"]
     T = camera_pose(target[:3, 3], 0.35, 10, 0, 0)
@@ -264,11 +273,39 @@ def test_aliased_render_cannot_tell_near_frontal_poses_5_deg_apart(marker_scene)
     truth, twin = np.linalg.inv(T) @ target, np.linalg.inv(T_twin) @ target
     assert np.allclose(twin, truth @ D)
     assert pose_error(twin, truth)[1] > 4.9
-    a = cv2.cvtColor(marker_scene.render(T), cv2.COLOR_RGB2GRAY)
-    b = cv2.cvtColor(marker_scene.render(T_twin), cv2.COLOR_RGB2GRAY)
+    a = cv2.cvtColor(marker_scene.render(T, supersample=1), cv2.COLOR_RGB2GRAY)
+    b = cv2.cvtColor(marker_scene.render(T_twin, supersample=1), cv2.COLOR_RGB2GRAY)
     assert (a == 0).sum() > 2000
     assert ((a == 0) != (b == 0)).sum() == 0
     assert (a != b).sum() < 80
     a2 = marker_scene.render(T, supersample=2)
     b2 = marker_scene.render(T_twin, supersample=2)
     assert (np.abs(a2.astype(int) - b2).max(axis=2) > 8).sum() > 150
+
+
+def test_simulation_camera_meets_the_goal_where_the_aliased_render_cannot(marker_scene, renders, detector):
+    """Views of the dense sweep (``bench/vision.py --only aruco``) over 2 deg on the plain render,
+    among them the one of the test above (35 cm, tilt 10 deg towards azimuth 0, in plane 0: 4.2 deg
+    off): within 2 deg and 5 mm with the simulation's camera, whose marker pixels equal a full 2x
+    supersampled render's and whose other pixels are the plain render's."""
+    from hrc_bridge.vision.camera import image_regions
+
+    for distance, tilt, azimuth, roll in ((0.35, 10, 0, 0), (0.35, 10, 90, 0), (0.25, 10, 30, 0)):
+        for supersample in (1, None):
+            img, truth = renders(distance, tilt, roll, supersample=supersample, azimuth=azimuth)
+            found = detector.detect(img)
+            assert [d.marker_id for d in found] == [200]
+            dt, dr = pose_error(found[0].T_camera_marker, truth)
+            if supersample == 1:
+                assert dr > 2.0, (distance, tilt, azimuth, roll, dr)  # the aliased render's failure
+            else:
+                assert dt < 5.0 and dr < 2.0, (distance, tilt, azimuth, roll, dt, dr)
+    T = camera_pose(marker_scene.truth["marker_200"][:3, 3], 0.35, 10, 0, 0)
+    ((u0, v0, u1, v1),) = image_regions(marker_scene.camera, T, list(marker_scene.hulls.values()))
+    assert 2000 < (u1 - u0) * (v1 - v0) < 0.05 * 640 * 400  # the marker's square, not the image
+    img, aliased = renders(0.35, 10, 0, azimuth=0)[0], renders(0.35, 10, 0, supersample=1, azimuth=0)[0]
+    full2 = renders(0.35, 10, 0, supersample=2, azimuth=0)[0]
+    assert (img[v0:v1, u0:u1] != full2[v0:v1, u0:u1]).any(axis=2).sum() <= 3
+    outside = np.ones(img.shape[:2], bool)
+    outside[v0:v1, u0:u1] = False
+    assert np.array_equal(img[outside], aliased[outside])

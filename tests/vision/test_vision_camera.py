@@ -14,9 +14,12 @@ import pytest
 from hrc_bridge.vision.camera import (
     PinholeCamera,
     baxter_hand_camera,
+    box_corners,
     gl_view_matrix,
+    image_regions,
     look_at,
     render,
+    render_sensor,
 )
 from hrc_bridge.vision.messages import camera_info_message
 
@@ -110,6 +113,66 @@ def test_supersampled_render_keeps_the_geometry(square_world):
     assert np.allclose(c3[::-1], uv, atol=0.15)
     assert np.allclose(c1[::-1], uv, atol=0.5)
     assert np.any((m3 > 0.05) & (m3 < 0.95))  # anti-aliased edges exist
+
+
+def test_window_camera_renders_the_window_of_the_image(square_world):
+    """A window of a pinhole camera is the camera with its principal point shifted: its render is
+    the crop of the full image (aliased, pixel for pixel but for edge rounding), at 1x and 2x."""
+    client, body, _ = square_world
+    pb.resetBasePositionAndOrientation(body, [0.002, -0.001, 0], [0, 0, 0, 1], physicsClientId=client)
+    camera = PinholeCamera(160, 100, 100.0, 101.0, 83.2, 47.6)
+    T = look_at([0.01, 0.0, 0.2], [0, 0, 0], up=(0.3, 1, 0))
+    for k in (1, 2):
+        full = render(client, T, camera, supersample=k)
+        crop = render(client, T, camera.window(60, 30, 50, 40), supersample=k)
+        assert crop.shape == (40, 50, 3)
+        assert (full[30:70, 60:110] != crop).any(axis=2).sum() <= 3
+        assert (full[30:70, 60:110] != full[0, 0]).any(axis=2).sum() > 100  # the square is in it
+
+
+def test_image_regions_project_clip_and_merge():
+    camera = PinholeCamera(160, 100, 100.0, 100.0, 79.5, 49.5)
+    T = np.eye(4)  # optical frame = world
+
+    def box(x: float, y: float = 0.0, z: float = 0.2) -> np.ndarray:
+        return box_corners([0.01, 0.01, 0.001], [x, y, z])  # 1 cm half side at 20 cm: 5 px
+
+    # u = 79.5 +- 5.03: the pixels touched are 74-85, one more each side
+    assert image_regions(camera, T, [box(0.0)]) == [(73, 43, 87, 57)]
+    # a second box overlapping the first merges into one window; a disjoint one stays apart
+    assert image_regions(camera, T, [box(0.0), box(0.012), box(-0.1)]) == [(23, 43, 37, 57), (73, 43, 93, 57)]
+    # out of view (beside the frustum, behind the camera): no window
+    assert image_regions(camera, T, [box(0.5), box(0.0, z=-0.2)]) == []
+    # a rod from behind the camera to 30 cm in front: clipped at the near plane, its wedge of a
+    # projection cut by the image's right edge at rows 22.8-76.2 (projected through the camera
+    # centre instead, its far end would reach back to column 74)
+    rod = box_corners([0.005, 0.005, 0.3], [0.02, 0.0, 0.0])
+    assert image_regions(camera, T, [rod]) == [(84, 22, 160, 78)]
+    # clipped to the image
+    assert image_regions(camera, T, [box(0.155)]) == [(151, 43, 160, 57)]
+
+
+def test_region_supersampling_equals_the_full_supersampled_render(square_world):
+    """Inside the regions: the full 2x render's pixels; outside: the plain render's."""
+    client, body, half = square_world
+    pb.resetBasePositionAndOrientation(body, [0.003, 0.002, 0], [0, 0, 0, 0.97], physicsClientId=client)
+    camera = PinholeCamera(160, 100, 100.0, 101.0, 83.2, 47.6)
+    T = look_at([0.01, 0.0, 0.2], [0, 0, 0], up=(0.3, 1, 0))
+    pos, quat = pb.getBasePositionAndOrientation(body, physicsClientId=client)
+    R = np.array(pb.getMatrixFromQuaternion(quat)).reshape(3, 3)
+    hull = box_corners([half, half, 0.0005]) @ R.T + pos
+    ((u0, v0, u1, v1),) = image_regions(camera, T, [hull])
+    plain, full2 = render(client, T, camera), render(client, T, camera, supersample=2)
+    ours = render_sensor(client, T, camera, [hull])
+    inside = np.zeros(plain.shape[:2], bool)
+    inside[v0:v1, u0:u1] = True
+    assert (ours != full2).any(axis=2)[inside].sum() <= 3
+    assert np.array_equal(ours[~inside], plain[~inside])
+    grey = (ours[:, :, 1] > 5) & (ours[:, :, 1] < 250)
+    assert grey.sum() > 20 and grey[~inside].sum() == 0  # anti-aliased edges, all in the region
+    assert np.array_equal(render_sensor(client, T, camera, []), plain)  # nothing to supersample
+    with pytest.raises(ValueError, match="not a window"):
+        render(client, T, camera, supersample=2, regions=[(150, 0, 170, 10)])
 
 
 def test_view_matrix_matches_pybullet_look_at():
