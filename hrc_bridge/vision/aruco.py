@@ -30,6 +30,9 @@ the markers 2x2, i.e. their pixels integrate over their area as a sensor's do; w
 and ``bench/vision.py`` render): the dense sweep (``python bench/vision.py --only aruco``: tilts
 0-60 deg towards four azimuths, in-plane 0-90 deg, 120 views per distance) has no view over the
 goal at 15-35 cm (angle max 0.84 / 1.51 / 1.77 deg at 15 / 25 / 35 cm, position max 1.0 mm).
+At 60 cm it finds 117 of the 120 views: not at tilt 60 deg with the edges along the pixel axes
+(in plane 0 or 90 deg), where the foreshortened cells are 2.4 px and their integrated edges blur
+into each other; a full 2x render loses the same three, the plain render finds them.
 
 The plain point-sampled render (``render``'s default, kept as the bench's reference row) has 15
 of the 360 views over 2 deg at 25-35 cm (max 8.5 deg), all near-frontal (tilt 10-15 deg) with edges
