@@ -20,9 +20,9 @@ Rendering a few boxes costs ~30 ms per 640x400 frame with TinyRenderer, renderin
 ~160 ms (ecosystem.md D.3); the hand cameras point away from the robot, so only its own gripper
 fingers are missing from the images. The hand cameras are the simulation's camera model
 (``camera.render_sensor``): their pixels integrate over their area (2x2 samples, box-averaged)
-wherever an object is drawn, which a point-sampled render of a near-frontal marker cannot stand in
-for (aruco.py); the regions come from the objects' corners, so the cost grows with the image area
-the objects cover, not with the whole image's.
+where the markers are, which a point-sampled render of a near-frontal marker cannot stand in for
+(aruco.py); the regions come from the markers' corners, so the cost grows with the image area the
+markers cover (~4 % of the session's views: 1.45x the plain frame), not with the whole image's.
 
 Objects move only through physics: contacts, the grippers' constraints (``gripper.py``) and the
 simulated human's hand, which is a world-anchored constraint moved along a path (``HumanHand``).
@@ -201,6 +201,7 @@ class HumanHand:
 #: Lift of a marker's face above its object's top face (the 1 mm marker slab is half sunk into it).
 _MARKER_LIFT = 0.0005
 
+
 def _marker_corners(name: str) -> np.ndarray | None:
     """Corners (8, 3), in an object's body frame, of the black square of its marker (None without a
     marker): what the hand cameras supersample (``Renderer``). The white quiet zone around it is
@@ -209,7 +210,8 @@ def _marker_corners(name: str) -> np.ndarray | None:
     if obj.marker is None:
         return None
     half = aruco.DEFAULT_MARKER_SIZE / 2
-    return box_corners([half, half, 0.0005], [0.0, 0.0, obj.size[2] / 2])
+    # the 1 mm slab: from its face (_MARKER_LIFT above the top face) 1 mm down
+    return box_corners([half, half, 0.0005], [0.0, 0.0, obj.size[2] / 2 + _MARKER_LIFT - 0.0005])
 
 
 class Renderer:
@@ -221,8 +223,8 @@ class Renderer:
 
     Bodies are created front to back as the cameras see them (markers, then objects, then the
     tables): TinyRenderer draws in creation order and tests depth before shading a pixel, so the
-    table under an object and the object's face under its marker cost no shading (a fifth of a
-    frame's time where objects fill the view).
+    table under an object and the object's face under its marker cost no shading (17 % of the
+    plain frames' time over the session's views).
     """
 
     def __init__(self, names: list[str] | tuple[str, ...]) -> None:
@@ -278,7 +280,7 @@ class Renderer:
 
     def image(self, camera: PinholeCamera, T_world_camera: np.ndarray) -> np.ndarray:
         """RGB image (H, W, 3) of the scene as last placed, seen from ``T_world_camera`` (the
-        simulation's camera model: ``render_sensor`` over the objects placed so far)."""
+        simulation's camera model: ``render_sensor`` over the markers placed so far)."""
         return render_sensor(self.client, T_world_camera, camera, self.hulls)
 
     def close(self) -> None:

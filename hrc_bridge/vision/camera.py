@@ -87,7 +87,7 @@ DEFAULT_LIGHT: dict[str, Any] = {
 }
 
 
-#: Samples per pixel side of the simulation's camera model where objects are drawn (``render_sensor``):
+#: Samples per pixel side of the simulation's camera model in its regions (``render_sensor``):
 #: 2 brings every view of the dense ArUco sweep at 15-35 cm under 2 deg (1.5x, i.e. a 3x3 grid
 #: over two pixels, still left views over 4 deg at 35 cm; aruco.py).
 SENSOR_SUPERSAMPLE: int = 2
