@@ -21,6 +21,10 @@ the machine's load hits them all alike), and the median run is reported.
   connection per call). The floor of any Python IPC is printed too: a plain Python ping-pong of the
   same request/response bytes over a loopback TCP socket and a Unix socket (``TCP_NODELAY``,
   blocking ``recv``, two processes).
+- Variants (``--only variants``, not in the default run): the raw Zenoh 100-byte case with one
+  option changed each (the callerid encoding schema every hrc_bridge publisher sends, an
+  ``express`` publisher, a subscriber callback run on Zenoh's own thread), as ratios to raw Zenoh
+  in the same run: the evidence behind what ``hrc_bridge.transport.topics`` uses.
 
 rospy runs under ``/usr/bin/python3`` with a private rosmaster on a free port (skipped when not
 installed). The table ends with the ratios hrc_bridge/raw zenoh and hrc_bridge/rospy and the goals.
@@ -225,12 +229,30 @@ def worker(args: argparse.Namespace) -> None:
     from hrc_bridge.msg import serialize
     from hrc_bridge.transport import keys
     from hrc_bridge.transport.session import get_session
+    from hrc_bridge.transport.topics import caller_encoding
 
+    variant = ""  # the --only variants section: one Zenoh option changed (see _VARIANTS)
+    for name in _VARIANTS:
+        if mode.endswith("-" + name):
+            mode, variant = mode[: -len(name) - 1], name
     String, Image, DoAction, DoActionResponse = _hrc_classes()
     sess = get_session()
     kind = Image if "image" in mode else String
     key = keys.data_key(kind._type, kind._md5sum, "/bench")
-    if mode in ("raw-sub-small", "raw-sub-image"):
+    if mode == "raw-sub-small" and variant == "direct":
+        stamps, sizes = [], []
+
+        def on_sample(s) -> None:  # on Zenoh's own thread
+            data = s.payload.to_bytes()
+            stamps.append(time.time())
+            if not sizes:
+                sizes.append(len(data))
+
+        sub = sess.declare_subscriber(key, zenoh.handlers.Callback(on_sample, indirect=False))
+        token = sess.liveliness().declare_token("@bench/sub")
+        _recv_loop(n, args.out, args.ready, stamps, sizes)
+        os._exit(0)  # (the callback holds the interpreter: no finalisation)
+    elif mode in ("raw-sub-small", "raw-sub-image"):
         sub = sess.declare_subscriber(key, zenoh.handlers.FifoChannel(1 << 16))
         Path(args.ready).write_text("ready")
         stamps = []
@@ -248,7 +270,9 @@ def worker(args: argparse.Namespace) -> None:
             stamps.append(time.time())
         _finish(args.out, stamps, size)
     elif mode in ("raw-pub-small", "raw-pub-image"):
-        pub = sess.declare_publisher(key, congestion_control=zenoh.CongestionControl.BLOCK)
+        options = ({"encoding": caller_encoding("/bench_pub")} if variant == "callerid" else
+                   {"express": True} if variant == "express" else {})
+        pub = sess.declare_publisher(key, congestion_control=zenoh.CongestionControl.BLOCK, **options)
         payload = serialize(_image(Image) if kind is Image else String(SMALL))
         while not list(sess.liveliness().get("@bench/sub", timeout=1)):
             time.sleep(0.05)
@@ -278,6 +302,15 @@ def worker(args: argparse.Namespace) -> None:
                 break
             lat.append(time.perf_counter() - t)
         Path(args.out).write_text(json.dumps({"lat": lat[50:]}))
+
+
+#: raw Zenoh variants of the 100-byte case (``--only variants``): what each option costs against
+#: the raw Zenoh ceiling, measured in the same run (why hrc_bridge's topics use what they use)
+_VARIANTS = {
+    "callerid": "publisher encoding with the callerid schema (what every hrc_bridge publisher sends)",
+    "express": "express=True publisher (no batching)",
+    "direct": "subscriber callback on Zenoh's thread (Callback indirect=False) instead of a channel",
+}
 
 
 ROSPY_WORKER = r'''
@@ -421,8 +454,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--calls", type=int, default=2000, help="service calls per run")
     parser.add_argument("--repeat", type=int, default=3, help="runs per figure; the median is reported")
     parser.add_argument("--no-rospy", action="store_true", help="skip the Debian rospy baseline")
-    parser.add_argument("--only", choices=["small", "image", "service"], action="append",
-                        help="run only these sections (repeatable; default: all)")
+    parser.add_argument("--only", choices=["small", "image", "service", "variants"], action="append",
+                        help="run only these sections (repeatable; default: small, image, service; "
+                             "'variants': raw Zenoh options of the 100-byte case, only when asked)")
     parser.add_argument("--worker", help=argparse.SUPPRESS)
     parser.add_argument("--n", type=int, default=0, help=argparse.SUPPRESS)
     parser.add_argument("--out", help=argparse.SUPPRESS)
@@ -449,7 +483,7 @@ def main(argv: list[str] | None = None) -> int:
     # every case of a section once, in turn, so a change in the machine's load hits all of them.
     Case = tuple[str, str, list[str], list[str], Callable[[], dict[str, str]]]
 
-    def pubsub(kind: str, n: int, cases: list[Case]) -> None:
+    def pubsub(kind: str, n: int, cases: list[Case]) -> dict[str, float]:
         rates: dict[str, list[float]] = {}
         lost: dict[str, int] = {}
         for rep in range(args.repeat):
@@ -460,10 +494,17 @@ def main(argv: list[str] | None = None) -> int:
                 lost[impl] = lost.get(impl, 0) + n - res["count"]
                 print(f"  {impl:<14} {kind}: received {res['count']} of {n} in {secs:.3f} s "
                       f"({n - res['count']} dropped)", flush=True)
-                rates.setdefault(impl, []).append(rate if kind == "small" else mbps)
-        for impl, values in rates.items():
-            record(impl, "small msgs/s" if kind == "small" else "image MB/s", statistics.median(values))
+                rates.setdefault(impl, []).append(mbps if kind == "image" else rate)
+        medians = {impl: statistics.median(values) for impl, values in rates.items()}
+        if kind == "variants":  # printed on their own, not in the table
+            for impl, value in medians.items():
+                print(f"  {impl:<34} small msgs/s {value:12,.0f} = "
+                      f"{value / medians['raw zenoh']:.2f}x raw zenoh ({lost[impl]} dropped)", flush=True)
+            return medians
+        for impl, value in medians.items():
+            record(impl, "small msgs/s" if kind == "small" else "image MB/s", value)
             results.setdefault(f"{kind} dropped (all runs)", {})[impl] = lost[impl]
+        return medians
 
     def service(cases: list[Case]) -> None:
         p50s: dict[tuple[str, str], list[float]] = {}
@@ -490,7 +531,7 @@ def main(argv: list[str] | None = None) -> int:
     only = set(args.only or ["small", "image", "service"])
     with contextlib.ExitStack() as stack:
         ros_env: dict[str, str] | None = None
-        if not args.no_rospy and _rospy_available():
+        if not args.no_rospy and only - {"variants"} and _rospy_available():
             sys.path.insert(0, str(ROOT / "tests"))
             import oracle
 
@@ -514,6 +555,17 @@ def main(argv: list[str] | None = None) -> int:
                 ("hrc_bridge", "", _own("hrc-sub-image", n), _own("hrc-pub-image", n), zenv),
                 ("raw zenoh", "", _own("raw-sub-image", n), _own("raw-pub-image", n), zenv),
                 *([("rospy", "", _ros("sub-image", n), _ros("pub-image", n), renv)] if rospy_on else [])])
+        if "variants" in only:
+            n = args.small
+            print("raw zenoh variants, 100-byte messages: "
+                  + "; ".join(f"{k}: {v}" for k, v in _VARIANTS.items()))
+            sub, pub = _own("raw-sub-small", n), _own("raw-pub-small", n)
+            cases: list[Case] = [("raw zenoh", "", sub, pub, zenv)]
+            for name in _VARIANTS:
+                on_sub = name == "direct"
+                cases.append((f"raw zenoh, {name}", "", _own(f"raw-sub-small-{name}", n) if on_sub else sub,
+                              pub if on_sub else _own(f"raw-pub-small-{name}", n), zenv))
+            pubsub("variants", n, cases)
         if "service" in only:
             n = args.calls
             service([
@@ -527,7 +579,8 @@ def main(argv: list[str] | None = None) -> int:
                   if rospy_on else [])])
             record("hrc_bridge", "message work per call ms", _message_work())
 
-    _table(results)
+    if results:
+        _table(results)
     return 0
 
 
