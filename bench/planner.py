@@ -22,6 +22,9 @@ spec's figures for the original code and against the faithful mode measured here
    Bayes-filter script (bring what is missing, hold the subtask's type while p_H >= 0.2, clear
    at the end), on the model itself with common random numbers: the paired difference says how
    far apart the two are by the model, next to the default planner's lookahead values.
+7. Condition B on the paper's experiment model (no ``ask hold``; not a speed figure): in how many
+   episodes the default planner holds again after the builder's first ``fail``, by the model's
+   preference drift per step (the original's 1 %, and the 0.2 % of ``experiment_params``).
 """
 
 from __future__ import annotations
@@ -195,6 +198,21 @@ def live_question(episodes: int) -> dict[str, float]:
             "choice": choice, "lookahead": vals}
 
 
+def live_rehold(drift: float, episodes: int) -> dict[str, float]:
+    """Condition B episodes of the live task (section 7): holds after the first failed one."""
+    params = sp.experiment_params().with_(p_change_preference=drift)
+    job = ev.live_jobs(False, pomcp.PlannerConfig.live(), params)[1]
+    cell = ev.run_job(job, episodes, 1, 0, lambda *_: None)
+    rehold, peak = 0, 0.0
+    for ep in cell["episodes_detail"]:
+        acts, obs, ps = ep["actions"], ep["observations"], ep["p_preference"]
+        fails = [i for i, a in enumerate(acts) if a.startswith("hold") and obs[i] == "fail"]
+        if fails:
+            rehold += any(a.startswith("hold") for a in acts[fails[0] + 1:])
+            peak = max(peak, max(ps[fails[0]:]))
+    return {"drift": drift, "episodes": episodes, "rehold": rehold, "peak_p_h": peak}
+
+
 def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer episodes and decisions")
@@ -256,6 +274,12 @@ def main(argv: list[str]) -> int:
           f"({lq['episodes']} paired episodes, Bayes-filter script after the first action)")
     looks = ", ".join(f"{k} {v:.1f}" for k, v in lq["lookahead"].items())
     print(f"  default planner (seed 0): {lq['choice']}; lookahead values {looks}")
+
+    print("\nCondition B, paper's experiment model (no 'ask hold'): holds again after the first fail")
+    for drift in (0.01, 0.002):
+        r = live_rehold(drift, 5 if q else 20)
+        print(f"  preference drift {100 * drift:.1f} %/step: {r['rehold']} of {r['episodes']} episodes "
+              f"(highest p_H after the fail {r['peak_p_h']:.2f})")
     return 0
 
 
