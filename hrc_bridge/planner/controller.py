@@ -823,14 +823,16 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="hrc-bridge supportive-controller",
         description="The supportive planner process (node /supportive_controller, the original "
-        "scripts/supportive.py): plans with POMCP and drives the robot until the task is done.",
+        "scripts/supportive.py): plans with POMCP on the paper's experiment model (no 'ask hold'; "
+        "--set ask_hold=true gives it back) and drives the robot until the task is done.",
     )
     parser.add_argument(
         "path", nargs="?", default=None, help="directory for timer-<user>.json (none: no log)"
     )
     parser.add_argument("user", nargs="?", default="user", help="user name in the log file names")
     parser.add_argument(
-        "--faithful", action="store_true", help="the original planner's semantics and settings"
+        "--faithful", action="store_true",
+        help="the original script's model (12 actions, 1 %%/step preference drift), semantics and settings",
     )
     parser.add_argument("--seed", type=int, default=0, help="planner random seed (default 0)")
     parser.add_argument(
