@@ -305,22 +305,29 @@ def _cpp_play_seconds(path: Path) -> float | None:
             master.wait(timeout=10)
 
 
+def _listener(script: str, topic: str, n: int, env: dict[str, str]) -> subprocess.Popen:
+    """A subscriber script in its own process, returned once it printed its ready line."""
+    proc = subprocess.Popen(
+        [sys.executable, "-c", script, topic, str(n)],
+        env=env,
+        stdout=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    assert proc.stdout is not None
+    proc.stdout.readline()
+    return proc
+
+
 def bench_play(folder: Path) -> None:
     from hrc_bridge.bag.play import GraphSink, Player, PlayOptions
 
     env = _graph_env()
     n = 100_000
     bag = _small_bag(folder / "play.bag", n, 1000.0)
-    counter = subprocess.Popen(
-        [sys.executable, "-c", _COUNTER, "/small", str(n)],
-        env=env,
-        stdout=subprocess.PIPE,
-        text=True,
-        start_new_session=True,
-    )
+    counter = _listener(_COUNTER, "/small", n, env)
     try:
         assert counter.stdout is not None
-        counter.stdout.readline()
         sink = GraphSink()
         time.sleep(1.0)  # discovery
         t0 = time.perf_counter()
@@ -374,16 +381,9 @@ def _timed_play(folder: Path, env: dict[str, str], sink, how: str) -> None:
 
     n_timed = 3000
     timed = _small_bag(folder / "timed.bag", n_timed, 1000.0, topic="/timed")
-    arrivals = subprocess.Popen(
-        [sys.executable, "-c", _ARRIVALS, "/timed", str(n_timed)],
-        env=env,
-        stdout=subprocess.PIPE,
-        text=True,
-        start_new_session=True,
-    )
+    arrivals = _listener(_ARRIVALS, "/timed", n_timed, env)
     try:
         assert arrivals.stdout is not None
-        arrivals.stdout.readline()
         player = Player([timed], PlayOptions(delay=0.5), sink)
         load = os.getloadavg()[0]
         waited = _run_queue_seconds()
