@@ -41,7 +41,7 @@ import pybullet as p
 
 from hrc_bridge.baxter import model as baxter_model
 from hrc_bridge.vision import aruco, hsv
-from hrc_bridge.vision.camera import PinholeCamera, baxter_hand_camera, box_corners, render_sensor
+from hrc_bridge.vision.camera import PinholeCamera, baxter_hand_camera, render_sensor
 
 #: Physics and control step: the original's control loops run at THREAD_FREQ = 100 Hz.
 DT = 0.01
@@ -200,18 +200,7 @@ class HumanHand:
 
 #: Lift of a marker's face above its object's top face (the 1 mm marker slab is half sunk into it).
 _MARKER_LIFT = 0.0005
-
-
-def _marker_corners(name: str) -> np.ndarray | None:
-    """Corners (8, 3), in an object's body frame, of the black square of its marker (None without a
-    marker): what the hand cameras supersample (``Renderer``). The white quiet zone around it is
-    uniform, as the table and the objects' faces: one sample per pixel gives the same value there."""
-    obj = spec(name)
-    if obj.marker is None:
-        return None
-    half = aruco.DEFAULT_MARKER_SIZE / 2
-    # the 1 mm slab: from its face (_MARKER_LIFT above the top face) 1 mm down
-    return box_corners([half, half, 0.0005], [0.0, 0.0, obj.size[2] / 2 + _MARKER_LIFT - 0.0005])
+_MARKER_THICKNESS = 0.001
 
 
 class Renderer:
@@ -231,13 +220,13 @@ class Renderer:
         self.client = p.connect(p.DIRECT)
         self._bodies: dict[str, int] = {}
         self._markers: dict[str, tuple[int, float]] = {}  # name -> (marker body, z offset of the face)
-        corners = {name: _marker_corners(name) for name in names}
-        self._corners: dict[str, np.ndarray] = {n: c for n, c in corners.items() if c is not None}
-        self._hulls: dict[str, np.ndarray] = {}  # name -> world corners at the pose last set
+        # name -> world corners of its marker's black square at the pose last set
+        self._hulls: dict[str, np.ndarray] = {}
+        self._square = aruco.marker_square_hull(_MARKER_THICKNESS)
         for name in names:
             obj = spec(name)
             if obj.marker is not None:
-                marker = aruco.create_marker_body(self.client, obj.marker, thickness=0.001)
+                marker = aruco.create_marker_body(self.client, obj.marker, thickness=_MARKER_THICKNESS)
                 self._markers[name] = (marker, obj.size[2] / 2 + _MARKER_LIFT)
         for name in names:
             vis = _multi_shape(self.client, spec(name), visual=True)
@@ -264,13 +253,12 @@ class Renderer:
         """Place the objects: name -> (position, xyzw quaternion)."""
         for name, (pos, quat) in poses.items():
             p.resetBasePositionAndOrientation(self._bodies[name], pos, quat, physicsClientId=self.client)
-            if name in self._corners:
-                R = np.asarray(p.getMatrixFromQuaternion(quat)).reshape(3, 3)
-                self._hulls[name] = self._corners[name] @ R.T + np.asarray(pos, dtype=np.float64)
             if name in self._markers:
                 marker, dz = self._markers[name]
                 mpos, mquat = p.multiplyTransforms(pos, quat, [0, 0, dz], [0, 0, 0, 1])
                 p.resetBasePositionAndOrientation(marker, mpos, mquat, physicsClientId=self.client)
+                R = np.asarray(p.getMatrixFromQuaternion(mquat)).reshape(3, 3)
+                self._hulls[name] = self._square @ R.T + np.asarray(mpos, dtype=np.float64)
 
     @property
     def hulls(self) -> list[np.ndarray]:

@@ -545,6 +545,15 @@ def apply_marker_texture(
     return tex
 
 
+def marker_square_hull(thickness: float = 0.002, size: float = DEFAULT_MARKER_SIZE) -> np.ndarray:
+    """Corners (8, 3) of the black square of a ``create_marker_body`` slab, in the body's frame
+    (face at z = 0, slab below): where an integrating camera model samples finer
+    (``camera.render_sensor``); the white quiet zone around it is uniform."""
+    from hrc_bridge.vision.camera import box_corners
+
+    return box_corners([size / 2, size / 2, thickness / 2], [0.0, 0.0, -thickness / 2])
+
+
 def create_marker_body(
     client_id: int,
     marker_id: int,

@@ -21,7 +21,6 @@ from hrc_bridge.vision import aruco, hsv
 from hrc_bridge.vision.camera import (
     PinholeCamera,
     baxter_hand_camera,
-    box_corners,
     look_at,
     render,
     render_sensor,
@@ -147,10 +146,7 @@ class Scene:
         T[:3, 3] = position
         self.bodies[f"marker_{marker_id}"] = body
         self.truth[f"marker_{marker_id}"] = T
-        # the black square's corners (on the 2 mm slab): where the camera model supersamples; the
-        # white quiet zone around it is uniform, one sample per pixel gives the same value there
-        half = aruco.DEFAULT_MARKER_SIZE / 2
-        self.hulls[body] = box_corners([half, half, 0.001], [0.0, 0.0, -0.001]) @ T[:3, :3].T + T[:3, 3]
+        self.hulls[body] = aruco.marker_square_hull() @ T[:3, :3].T + T[:3, 3]  # camera model
         return T
 
     def add_object(
