@@ -2,8 +2,9 @@
 
 from setuptools import find_packages, setup
 
-# launch_scripts/ and bags/ are used from the source checkout (``make`` installs it editable):
-# ``$(find hrc_bridge)`` in launch files resolves to the checkout.
+# launch_scripts/ and bags/ stay at the top of the checkout (where users look for them) and install as
+# the package data hrc_bridge/launch_scripts and hrc_bridge/bags: ``$(find hrc_bridge)`` is the
+# checkout in an editable install and the installed package otherwise (see hrc_bridge.resources).
 setup(
     name="hrc_bridge",
     version="0.1.0",
@@ -12,7 +13,12 @@ setup(
         "rospy over Zenoh, rosbag tooling, POMCP supportive planner, pybullet Baxter, vision."
     ),
     python_requires=">=3.10",
-    packages=find_packages(include=["hrc_bridge", "hrc_bridge.*"]),
+    packages=[
+        *find_packages(include=["hrc_bridge", "hrc_bridge.*"]),
+        "hrc_bridge.launch_scripts",
+        "hrc_bridge.bags",
+    ],
+    package_dir={"hrc_bridge.launch_scripts": "launch_scripts", "hrc_bridge.bags": "bags"},
     include_package_data=True,
     package_data={
         "hrc_bridge": [
@@ -21,6 +27,8 @@ setup(
             "msg/definitions/*/srv/*.srv",
             "planner/tasks/*.json",
         ],
+        "hrc_bridge.launch_scripts": ["*.launch"],
+        "hrc_bridge.bags": ["*.bag", "*.md"],
     },
     install_requires=[
         "rosbags>=0.11,<0.12",

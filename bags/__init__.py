@@ -1,0 +1,1 @@
+"""The recorded example sessions shipped with hrc_bridge (package data; see README.md here)."""
