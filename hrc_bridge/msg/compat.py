@@ -1,17 +1,28 @@
-"""Import hook for unmodified rospy programs: ``import rospy``, ``from std_msgs.msg import String``.
+"""The one import finder: virtual message modules, and rospy-world names under ``hrc-bridge exec``.
 
-:func:`install` puts a meta path finder first on ``sys.meta_path`` that resolves
+A single meta path finder (:data:`FINDER`) resolves
 
-- ``<pkg>``, ``<pkg>.msg``, ``<pkg>.srv`` for every known message package to the virtual modules of
-  :mod:`hrc_bridge.msgs` (the very same module objects, so classes are identical either way);
-- ``rospy`` to :mod:`hrc_bridge.rospy` and ``actionlib`` to :mod:`hrc_bridge.transport.actionlib`
-  (``actionlib.msg`` still gives the ``actionlib`` message package, as in ROS);
-- ``roslib`` and ``roslib.message`` to a small shim (``load_manifest`` is a no-op,
-  ``get_message_class``/``get_service_class`` return our classes), and ``genpy`` to a shim with
-  ``Message``, ``Time``, ``Duration`` and the exception types, for scripts that import them.
+- always (registered when :mod:`hrc_bridge.msgs` is imported): ``hrc_bridge.msgs.<pkg>``,
+  ``hrc_bridge.msgs.<pkg>.msg`` and ``hrc_bridge.msgs.<pkg>.srv`` for every known message package;
+- after :func:`install` (what ``hrc-bridge exec`` runs first), also the top-level names rospy
+  programs import, from the tables below:
 
-``rosbag`` is deliberately not hijacked (use ``hrc-bridge bag`` or rosbags). ``hrc-bridge exec`` calls
-:func:`install` before running a script.
+  - :data:`MODULE_ALIASES`: ``rospy`` and every submodule (``rospy.impl.validators``...) to
+    :mod:`hrc_bridge.rospy` (the very same module objects), ``rosgraph``, ``roslib``, and the
+    pure-Python companions (``message_filters``, ``tf2_ros``, ``tf2_geometry_msgs``, ``cv_bridge``)
+    to :mod:`hrc_bridge.companions`;
+  - :data:`PACKAGE_PROXIES`: names that are both a client library and a message package
+    (``actionlib``: its attributes are the library, ``actionlib.msg`` the messages);
+  - :data:`PACKAGE_MODULES`: pure-Python modules that sit beside a message package's ``msg``
+    (``sensor_msgs.point_cloud2``);
+  - ``<pkg>``, ``<pkg>.msg``, ``<pkg>.srv`` for every known package (the modules of
+    :mod:`hrc_bridge.msgs`, so classes are identical either way), with ``__all__`` listing every
+    type, so ``from pkg.srv import *`` binds them;
+  - ``genpy`` to a shim with ``Message``, ``Time``, ``Duration`` and the exception types.
+
+``rosbag`` is deliberately not mapped (use ``hrc-bridge bag`` or rosbags). :func:`install` also
+registers the ``srv/*.srv`` files of the packages on the package path (``HRC_BRIDGE_PACKAGE_PATH``,
+``ROS_PACKAGE_PATH``), beside the ``msg``/``action`` files ``hrc-bridge exec`` registers.
 """
 
 from __future__ import annotations
@@ -19,49 +30,37 @@ from __future__ import annotations
 import importlib
 import importlib.abc
 import importlib.machinery
+import importlib.util
+import os
 import sys
 import threading
 import types
 from collections.abc import Callable, Sequence
+from pathlib import Path
 
-from hrc_bridge.msgs import PREFIX, known_packages
-
-#: top-level names mapped to hrc_bridge modules (the modules are imported on first use)
-MODULE_ALIASES = {"rospy": "hrc_bridge.rospy"}
+#: top-level names (with all their submodules) mapped to hrc_bridge modules, imported on first use
+MODULE_ALIASES = {
+    "rospy": "hrc_bridge.rospy",
+    "rosgraph": "hrc_bridge.rosgraph",
+    "roslib": "hrc_bridge.roslib",
+    "message_filters": "hrc_bridge.companions.message_filters",
+    "tf2_ros": "hrc_bridge.companions.tf2_ros",
+    "tf2_geometry_msgs": "hrc_bridge.companions.tf2_geometry_msgs",
+    "cv_bridge": "hrc_bridge.companions.cv_bridge",
+}
 #: top-level names that are both a client library and a message package
 PACKAGE_PROXIES = {"actionlib": "hrc_bridge.transport.actionlib"}
-NOT_HIJACKED = frozenset({"rosbag"})
+#: pure-Python modules beside a message package's ``msg`` and ``srv``
+PACKAGE_MODULES = {"sensor_msgs.point_cloud2": "hrc_bridge.companions.point_cloud2"}
+NOT_MAPPED = frozenset({"rosbag"})
+#: where the virtual message modules live
+PREFIX = "hrc_bridge.msgs."
 
 
-def _roslib_module() -> types.ModuleType:
-    module = types.ModuleType("roslib", "roslib shim (hrc_bridge): manifests are not needed.")
-    module.__path__ = []
-    module.load_manifest = lambda package_name: None
-    return module
+def _known_packages() -> frozenset[str]:
+    from hrc_bridge.msg import registry
 
-
-def _roslib_message_module() -> types.ModuleType:
-    from hrc_bridge import msg
-
-    module = types.ModuleType("roslib.message", "roslib.message shim (hrc_bridge).")
-
-    def get_message_class(message_type: str, reload_on_error: bool = False) -> type | None:
-        try:
-            return msg.get_message_class(message_type)
-        except msg.UnknownTypeError:
-            return None
-
-    def get_service_class(service_type: str, reload_on_error: bool = False) -> type | None:
-        try:
-            return msg.get_service_class(service_type)
-        except msg.UnknownTypeError:
-            return None
-
-    module.get_message_class = get_message_class
-    module.get_service_class = get_service_class
-    module.Message = msg.Message
-    module.strify_message = msg.strify_message
-    return module
+    return registry().packages()
 
 
 def _genpy_module() -> types.ModuleType:
@@ -74,11 +73,7 @@ def _genpy_module() -> types.ModuleType:
     return module
 
 
-_SHIMS: dict[str, Callable[[], types.ModuleType]] = {
-    "roslib": _roslib_module,
-    "roslib.message": _roslib_message_module,
-    "genpy": _genpy_module,
-}
+_SHIMS: dict[str, Callable[[], types.ModuleType]] = {"genpy": _genpy_module}
 
 
 def _proxy_package(name: str, target: str) -> types.ModuleType:
@@ -94,76 +89,165 @@ def _proxy_package(name: str, target: str) -> types.ModuleType:
     return module
 
 
+def _message_module(fullname: str) -> types.ModuleType:
+    """The virtual module ``hrc_bridge.msgs.<fullname>`` (``pkg``, ``pkg.msg`` or ``pkg.srv``)."""
+    from hrc_bridge import msgs
+
+    parts = fullname.split(".")
+    return msgs.make_module(PREFIX + fullname, parts[0], parts[1] if len(parts) == 2 else None)
+
+
 _CREATED: set[str] = set()
 
 
 class _Loader(importlib.abc.Loader):
-    def __init__(self, make: Callable[[], types.ModuleType]) -> None:
+    """Creates a module with ``make`` (an existing module object is handed out as it is)."""
+
+    def __init__(self, make: Callable[[], types.ModuleType], record: bool) -> None:
         self.make = make
+        self.record = record
 
     def create_module(self, spec: importlib.machinery.ModuleSpec) -> types.ModuleType:
         module = self.make()
-        _CREATED.add(spec.name)
+        if self.record:
+            _CREATED.add(spec.name)
         return module
 
     def exec_module(self, module: types.ModuleType) -> None:
         return None
 
 
-class CompatFinder(importlib.abc.MetaPathFinder):
-    """Resolves rospy-world top-level names to hrc_bridge (see the module docstring)."""
+class ImportFinder(importlib.abc.MetaPathFinder):
+    """Resolves the virtual message modules, and the rospy world once ``mapping`` is on."""
 
     def __init__(self) -> None:
+        self.mapping = False
         self._busy = threading.local()
 
     def find_spec(self, fullname: str, path: Sequence[str] | None = None,
                   target: types.ModuleType | None = None) -> importlib.machinery.ModuleSpec | None:
-        top = fullname.split(".")[0]
-        if top in NOT_HIJACKED or getattr(self._busy, "active", False):
+        if getattr(self._busy, "active", False):
+            return None  # resolving imports modules (rosbags...): never recurse into ourselves
+        if fullname.startswith(PREFIX):
+            return self._message_spec(fullname[len(PREFIX):], record=False)
+        if not self.mapping or fullname.split(".")[0] in NOT_MAPPED:
             return None
-        self._busy.active = True  # resolving may import (rosbags...): never recurse into ourselves
+        return self._mapped_spec(fullname)
+
+    def _is_package(self, name: str) -> bool:
+        self._busy.active = True
         try:
-            make = self._resolve(fullname)
+            return name in _known_packages()
         finally:
             self._busy.active = False
-        if make is None:
-            return None
-        is_package = "." not in fullname
-        return importlib.machinery.ModuleSpec(fullname, _Loader(make), is_package=is_package)
 
-    def _resolve(self, fullname: str) -> Callable[[], types.ModuleType] | None:
-        if fullname in _SHIMS:
-            return _SHIMS[fullname]
-        if fullname in MODULE_ALIASES:
-            return lambda: importlib.import_module(MODULE_ALIASES[fullname])
-        if fullname in PACKAGE_PROXIES:
-            return lambda: _proxy_package(fullname, PACKAGE_PROXIES[fullname])
-        parts = fullname.split(".")
+    def _message_spec(self, name: str, record: bool) -> importlib.machinery.ModuleSpec | None:
+        parts = name.split(".")
         if len(parts) > 2 or (len(parts) == 2 and parts[1] not in ("msg", "srv")):
             return None
-        if parts[0] in MODULE_ALIASES or parts[0] in _SHIMS or parts[0] not in known_packages():
+        if not parts[0] or not self._is_package(parts[0]):
             return None
-        return lambda: importlib.import_module(PREFIX + fullname)
+        def make() -> types.ModuleType:
+            if record:  # the top-level name is the very module object of hrc_bridge.msgs
+                return importlib.import_module(PREFIX + name)
+            return _message_module(name)
+
+        return importlib.machinery.ModuleSpec(PREFIX + name if not record else name, _Loader(make, record),
+                                              is_package=len(parts) == 1)
+
+    def _mapped_spec(self, fullname: str) -> importlib.machinery.ModuleSpec | None:
+        top, _, rest = fullname.partition(".")
+        if fullname in _SHIMS:
+            return importlib.machinery.ModuleSpec(fullname, _Loader(_SHIMS[fullname], True))
+        if top in MODULE_ALIASES:
+            target = MODULE_ALIASES[top] + ("." + rest if rest else "")
+            spec = importlib.util.find_spec(target)
+            if spec is None:
+                return None
+            return importlib.machinery.ModuleSpec(
+                fullname, _Loader(lambda: importlib.import_module(target), True),
+                is_package=spec.submodule_search_locations is not None)
+        if fullname in PACKAGE_PROXIES:
+            return importlib.machinery.ModuleSpec(
+                fullname, _Loader(lambda: _proxy_package(fullname, PACKAGE_PROXIES[fullname]), True),
+                is_package=True)
+        if fullname in PACKAGE_MODULES:
+            return importlib.machinery.ModuleSpec(
+                fullname, _Loader(lambda: importlib.import_module(PACKAGE_MODULES[fullname]), True))
+        return self._message_spec(fullname, record=True)
 
 
-_FINDER = CompatFinder()
+#: the process's one finder
+FINDER = ImportFinder()
+
+
+def register() -> None:
+    """Put :data:`FINDER` on ``sys.meta_path`` for the virtual message modules (idempotent)."""
+    if FINDER not in sys.meta_path:
+        sys.meta_path.append(FINDER)
+
+
+def _package_srv_dirs() -> list[tuple[str, Path]]:
+    """``(package, srv folder)`` of every package on the package path with a ``srv/`` folder."""
+    from hrc_bridge import rospack
+
+    found: dict[str, Path] = {}
+    for entry in os.environ.get("HRC_BRIDGE_PACKAGE_PATH", "").split(os.pathsep):
+        root = Path(entry)
+        if not entry or not root.is_dir():
+            continue
+        candidates = [root] if (root / "srv").is_dir() else sorted(p for p in root.iterdir() if p.is_dir())
+        for pkg_dir in candidates:
+            if (pkg_dir / "srv").is_dir():
+                found.setdefault(pkg_dir.name, pkg_dir / "srv")
+    for name, pkg_dir in rospack.find_packages().items():
+        if (pkg_dir / "srv").is_dir():
+            found.setdefault(name, pkg_dir / "srv")
+    return sorted(found.items())
+
+
+def register_package_services() -> list[str]:
+    """Register the ``.srv`` files of the packages on the package path; returns their type names.
+
+    Raises:
+        hrc_bridge.msg.InvalidDefinitionError: a ``.srv`` file that does not parse (naming it).
+    """
+    from hrc_bridge.msg import InvalidDefinitionError, registry
+    from hrc_bridge.msg.spec import parse_srv
+
+    reg = registry()
+    added = []
+    for package, srv_dir in _package_srv_dirs():
+        for path in sorted(srv_dir.glob("*.srv")):
+            name = f"{package}/{path.stem}"
+            if name in reg.srvs:
+                continue
+            try:
+                reg.add_srv(parse_srv(path.read_text(), name))
+            except InvalidDefinitionError as exc:
+                raise InvalidDefinitionError(f"{path}: {exc}") from None
+            added.append(name)
+    return added
 
 
 def install() -> None:
-    """Make rospy-world imports resolve to hrc_bridge in this process (idempotent)."""
-    if _FINDER not in sys.meta_path:
-        known_packages()  # build the registry before the hook can see the imports that does
-        sys.meta_path.insert(0, _FINDER)
+    """Map the rospy world's imports to hrc_bridge in this process (idempotent)."""
+    register_package_services()
+    _known_packages()  # build the registry before the finder can see the imports that does
+    FINDER.mapping = True
+    if sys.meta_path[:1] != [FINDER]:
+        if FINDER in sys.meta_path:
+            sys.meta_path.remove(FINDER)
+        sys.meta_path.insert(0, FINDER)  # before the path finders: Debian's rospy must not win
 
 
 def uninstall() -> None:
-    """Remove the hook and the top-level modules it created (for tests)."""
-    if _FINDER in sys.meta_path:
-        sys.meta_path.remove(_FINDER)
+    """Stop mapping and forget the top-level modules the mapping created (for tests)."""
+    FINDER.mapping = False
     for name in sorted(_CREATED):
         sys.modules.pop(name, None)
     _CREATED.clear()
 
 
 def is_installed() -> bool:
-    return _FINDER in sys.meta_path
+    return FINDER.mapping

@@ -2,18 +2,18 @@
 
 ``hrc_bridge.msgs.<pkg>`` exists for every known message package, with submodules ``msg`` and
 ``srv`` whose attributes are generated on first access (PEP 562 ``__getattr__``), so importing one type
-builds only that type. A meta path finder (installed when this package is imported) creates them.
-:mod:`hrc_bridge.msg.compat` reuses the same modules under the top-level names rospy code uses.
+builds only that type, and whose ``__all__`` lists every type (``from ... import *``). The import
+finder of :mod:`hrc_bridge.msg.compat` (registered when this package is imported) creates them, and
+hands out the same modules under the top-level names rospy code uses.
 """
 
 from __future__ import annotations
 
-import importlib.abc
-import importlib.machinery
 import sys
 import types
-from collections.abc import Sequence
 from typing import Any
+
+from hrc_bridge.msg import compat as _compat
 
 PREFIX = __name__ + "."
 
@@ -29,6 +29,8 @@ def _type_module_getattr(package: str, kind: str):
     def __getattr__(name: str) -> Any:
         from hrc_bridge.msg import UnknownTypeError, registry
 
+        if name == "__all__":  # computed on each use: types registered later are listed too
+            return _type_names(package, kind)
         if name.startswith("__"):
             raise AttributeError(name)
         reg = registry()
@@ -73,45 +75,8 @@ def make_module(fullname: str, package: str, kind: str | None) -> types.ModuleTy
     module.__doc__ = f"ROS 1 {kind} types of {package} (virtual, hrc_bridge)."
     module.__getattr__ = _type_module_getattr(package, kind)
     module.__dir__ = lambda: _type_names(package, kind)
-    module.__all__ = _type_names(package, kind)
     return module
 
 
-class _Loader(importlib.abc.Loader):
-    def __init__(self, package: str, kind: str | None) -> None:
-        self.package = package
-        self.kind = kind
-
-    def create_module(self, spec: importlib.machinery.ModuleSpec) -> types.ModuleType:
-        return make_module(spec.name, self.package, self.kind)
-
-    def exec_module(self, module: types.ModuleType) -> None:
-        return None
-
-
-def split_name(fullname: str, prefix: str) -> tuple[str, str | None] | None:
-    """``<prefix>pkg`` -> ``(pkg, None)``, ``<prefix>pkg.msg`` -> ``(pkg, 'msg')``; else None."""
-    if not fullname.startswith(prefix):
-        return None
-    parts = fullname[len(prefix):].split(".")
-    if len(parts) == 1 and parts[0]:
-        return parts[0], None
-    if len(parts) == 2 and parts[1] in ("msg", "srv"):
-        return parts[0], parts[1]
-    return None
-
-
-class MsgsFinder(importlib.abc.MetaPathFinder):
-    """Finds ``hrc_bridge.msgs.<pkg>[.msg|.srv]`` for every known package."""
-
-    def find_spec(self, fullname: str, path: Sequence[str] | None = None,
-                  target: types.ModuleType | None = None) -> importlib.machinery.ModuleSpec | None:
-        parts = split_name(fullname, PREFIX)
-        if parts is None or parts[0] not in known_packages():
-            return None
-        package, kind = parts
-        return importlib.machinery.ModuleSpec(fullname, _Loader(package, kind), is_package=kind is None)
-
-
-if not any(isinstance(f, MsgsFinder) for f in sys.meta_path):
-    sys.meta_path.append(MsgsFinder())
+# the one finder of hrc_bridge (:mod:`hrc_bridge.msg.compat`) creates these modules
+_compat.register()

@@ -24,7 +24,7 @@ import threading
 from collections.abc import Sequence
 from typing import Any
 
-from hrc_bridge.msg import AnyMsg, Message
+from hrc_bridge.msg import AnyMsg, Message, get_message_class
 from hrc_bridge.transport import names as _names
 from hrc_bridge.transport import node as _node
 from hrc_bridge.transport.clock import Duration, Rate, Time, Timer, TimerEvent, get_rostime, get_time, sleep
@@ -75,22 +75,90 @@ from hrc_bridge.transport.topics import Publisher, Subscriber
 from hrc_bridge.transport.topics import wait_for_message as _wait_for_message
 
 __all__ = [
-    "DEBUG", "ERROR", "FATAL", "INFO", "WARN", "AnyMsg", "Duration", "Message", "Publisher",
-    "ROSException", "ROSInitException", "ROSInternalException", "ROSInterruptException",
-    "ROSSerializationException", "ROSTimeMovedBackwardsException", "Rate", "Service",
-    "ServiceException", "ServiceProxy", "SubscribeListener", "Subscriber", "Time", "Timer",
-    "TimerEvent", "TransportException", "delete_param", "get_caller_id", "get_name",
-    "get_namespace", "get_param", "get_param_cached", "get_param_names", "get_published_topics",
-    "get_rostime", "get_time", "has_param", "init_node", "is_shutdown", "is_shutdown_requested",
-    "logdebug", "logdebug_once", "logdebug_throttle", "logdebug_throttle_identical", "logerr",
-    "logerr_once", "logerr_throttle", "logerr_throttle_identical", "logerror", "logfatal",
-    "logfatal_once", "logfatal_throttle", "logfatal_throttle_identical", "loginfo", "loginfo_once",
-    "loginfo_throttle", "loginfo_throttle_identical", "logout", "logwarn", "logwarn_once",
-    "logwarn_throttle", "logwarn_throttle_identical", "myargv", "on_shutdown", "remap_name",
-    "resolve_name", "search_param", "set_param", "signal_shutdown", "sleep", "spin",
-    "wait_for_message", "wait_for_service",
+    "DEBUG",
+    "ERROR",
+    "FATAL",
+    "INFO",
+    "WARN",
+    "AnyMsg",
+    "Duration",
+    "Header",
+    "MasterProxy",
+    "Message",
+    "Publisher",
+    "ROSException",
+    "ROSInitException",
+    "ROSInternalException",
+    "ROSInterruptException",
+    "ROSSerializationException",
+    "ROSTimeMovedBackwardsException",
+    "Rate",
+    "Service",
+    "ServiceException",
+    "ServiceProxy",
+    "SubscribeListener",
+    "Subscriber",
+    "Time",
+    "Timer",
+    "TimerEvent",
+    "TransportException",
+    "TransportInitError",
+    "TransportTerminated",
+    "delete_param",
+    "get_caller_id",
+    "get_master",
+    "get_name",
+    "get_namespace",
+    "get_node_uri",
+    "get_param",
+    "get_param_cached",
+    "get_param_names",
+    "get_published_topics",
+    "get_ros_root",
+    "get_rostime",
+    "get_time",
+    "has_param",
+    "init_node",
+    "is_shutdown",
+    "is_shutdown_requested",
+    "logdebug",
+    "logdebug_once",
+    "logdebug_throttle",
+    "logdebug_throttle_identical",
+    "logerr",
+    "logerr_once",
+    "logerr_throttle",
+    "logerr_throttle_identical",
+    "logerror",
+    "logfatal",
+    "logfatal_once",
+    "logfatal_throttle",
+    "logfatal_throttle_identical",
+    "loginfo",
+    "loginfo_once",
+    "loginfo_throttle",
+    "loginfo_throttle_identical",
+    "logout",
+    "logwarn",
+    "logwarn_once",
+    "logwarn_throttle",
+    "logwarn_throttle_identical",
+    "myargv",
+    "on_shutdown",
+    "parse_rosrpc_uri",
+    "remap_name",
+    "resolve_name",
+    "search_param",
+    "set_param",
+    "signal_shutdown",
+    "sleep",
+    "spin",
+    "wait_for_message",
+    "wait_for_service",
 ]
 
+#: ``rospy.Header`` is ``std_msgs.msg.Header`` (the same class; bundled, so no type store is loaded)
+Header = get_message_class("std_msgs/Header")
 _UNSET = object()
 _init_args: tuple | None = None
 _pending_hooks: list[Any] = []
@@ -222,7 +290,7 @@ def wait_for_message(topic: str, topic_type: type, timeout: float | None = None)
     return _wait_for_message(topic, topic_type, timeout)
 
 
-def wait_for_service(service: str, timeout: float | None = None) -> None:
+def wait_for_service(service: str, timeout: float | None = None) -> None:  # noqa: F811 (rospy's name)
     _wait_for_service(service, timeout)
 
 
@@ -239,6 +307,11 @@ def get_published_topics(namespace: str = "/") -> list[list[str]]:
 
 def get_system_state() -> tuple[list[list], list[list], list[list]]:
     return _system_state(session=_node.get_node().session)
+
+
+def get_master(env: Any = None) -> Any:
+    """The master API as rospy's ``MasterProxy`` (answered from the Zenoh graph: ``rospy.msproxy``)."""
+    return msproxy.MasterProxy()
 
 
 # --- life cycle ---------------------------------------------------------------------------------------
@@ -284,3 +357,25 @@ def _atexit() -> None:
 
 
 atexit.register(_atexit)
+
+
+# rospy's submodules, importable as ``rospy.<name>`` and reachable as attributes after ``import rospy``
+# (they re-export the names defined above, so they come last)
+from hrc_bridge.rospy import (  # noqa: E402, F401
+    client,
+    core,
+    exceptions,
+    impl,
+    msg,
+    msproxy,
+    names,
+    rosconsole,
+    rostime,
+    service,
+    timer,
+    topics,
+)
+from hrc_bridge.rospy.core import get_ros_root, parse_rosrpc_uri  # noqa: E402
+from hrc_bridge.rospy.exceptions import TransportInitError, TransportTerminated  # noqa: E402
+from hrc_bridge.rospy.impl import registration, simtime, tcpros, transport, validators  # noqa: E402, F401
+from hrc_bridge.rospy.msproxy import MasterProxy  # noqa: E402

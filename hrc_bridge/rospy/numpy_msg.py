@@ -8,21 +8,17 @@ serializing. Use it as the ``data_class`` of a ``Subscriber`` or ``Publisher``::
     from rospy.numpy_msg import numpy_msg
     rospy.Subscriber("floats", numpy_msg(Floats), callback)
 
-Under ``hrc-bridge exec`` the module is imported as ``rospy.numpy_msg``; it is then the very same
-module object as ``hrc_bridge.rospy.numpy_msg`` (one class cache).
+Under ``hrc-bridge exec`` ``rospy.numpy_msg`` is the very same module object as
+``hrc_bridge.rospy.numpy_msg`` (one class cache).
 """
 
 from __future__ import annotations
 
-import importlib
-import sys
 import threading
 from typing import Any
 
 from hrc_bridge.msg import Message
 from hrc_bridge.msg.message import _arrays_to_numpy
-
-_CANONICAL = "hrc_bridge.rospy.numpy_msg"
 
 _numpy_msg_types: dict[type, type] = {}
 _lock = threading.Lock()
@@ -57,6 +53,3 @@ def numpy_msg(msg_type: type[Message]) -> type[Message]:
             _numpy_msg_types[msg_type] = cls
     return cls
 
-
-if __name__ != _CANONICAL:  # imported as ``rospy.numpy_msg``: hand out the canonical module
-    sys.modules[__name__] = importlib.import_module(_CANONICAL)
