@@ -257,7 +257,12 @@ def myargv(argv: Sequence[str] | None = None) -> list[str]:
 def get_param(param_name: str, default: Any = _UNSET) -> Any:
     """``KeyError`` when unset and no default was given."""
     node = _node.get_node()
-    return node.get_param(param_name) if default is _UNSET else node.get_param(param_name, default)
+    if default is not _UNSET:
+        return node.get_param(param_name, default)
+    try:
+        return node.get_param(param_name)
+    except KeyError:
+        raise KeyError(param_name) from None  # rospy names the parameter as it was asked for
 
 
 get_param_cached = get_param

@@ -1,7 +1,8 @@
 """``rospy.msproxy``: ``MasterProxy``, what ``rospy.get_master()`` returns.
 
-Calls by attribute are the master API in XML-RPC shapes, caller id first and
-``[code, statusMessage, value]`` back (``get_master().getPublishedTopics(rospy.get_name(), '/')``);
+Calls by attribute are the master API in XML-RPC shapes, the node's caller id put first (and the
+name argument resolved, as rospy does) and ``[code, statusMessage, value]`` back
+(``get_master().getPublishedTopics('/')``);
 item access is the parameter server with rospy's name resolution (``proxy['~rate']``,
 ``'x' in proxy``, ``del proxy['x']``). Answered from the Zenoh graph: see
 :mod:`hrc_bridge.rosgraph.masterapi`.
@@ -17,6 +18,10 @@ from hrc_bridge.rospy.exceptions import ROSException
 
 __all__ = ["MasterProxy"]
 
+#: calls whose first argument (after the caller id) is a name resolved for this node, as rospy's
+_RESOLVED_FIRST_ARG = frozenset({"deleteParam", "setParam", "getParam", "searchParam", "hasParam",
+                                 "lookupService", "lookupNode", "getPublishedTopics"})
+
 
 class MasterProxy:
     """The master as rospy's proxy to it (see the module docstring).
@@ -30,9 +35,18 @@ class MasterProxy:
         self.uri = uri
 
     def __getattr__(self, key: str) -> Any:
-        if key.startswith("_"):
-            raise AttributeError(key)
-        return getattr(self.target, key)
+        if key.startswith("_") or not hasattr(self.target, key):
+            raise AttributeError(f"the master API has no call {key!r}")
+        call = getattr(self.target, key)
+        resolve = key in _RESOLVED_FIRST_ARG
+
+        def wrapped(*args: Any) -> Any:
+            args_ = list(args)
+            if resolve and args_:
+                args_[0] = _names.resolve_name(args_[0])
+            return call(self._caller(), *args_)
+
+        return wrapped
 
     def _caller(self) -> str:
         try:
