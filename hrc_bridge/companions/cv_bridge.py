@@ -13,7 +13,7 @@ As ROS 1's ``cv_bridge.CvBridge``:
   ``mono8``, ``mono16``, ``rgb16``..., ``bayer_*``, ``yuv422``, and ``8UC1`` ... ``64FC4``).
 
 Conversions between encodings: among ``rgb``/``bgr``/``rgba``/``bgra``/``mono`` (8 or 16 bits,
-a bit-depth change scaling the values as cv_bridge does, 8 <-> 16 bits by 256), and from
+a bit-depth change scaling full range to full range as cv_bridge does, 8 <-> 16 bits by 257), and from
 ``bayer_*`` to colour or mono. Anything else raises :class:`CvBridgeError` (a ``TypeError``,
 as the original's), naming the encodings.
 """
@@ -93,10 +93,10 @@ def _convert_color(im: np.ndarray, src: str, dst: str) -> np.ndarray:
             raise CvBridgeError(f"Unsupported conversion from [{src}] to [{dst}]")
         im = cv2.cvtColor(im, code)
     src_bits, dst_bits = int(src[len(src_layout):]), int(dst[len(dst_layout):])
-    if src_bits == 8 and dst_bits == 16:
-        im = im.astype(np.uint16) * 256
+    if src_bits == 8 and dst_bits == 16:  # full range to full range, as cv_bridge scales (x 65535/255)
+        im = im.astype(np.uint16) * 257
     elif src_bits == 16 and dst_bits == 8:
-        im = (im // 256).astype(np.uint8)
+        im = np.clip(np.rint(im / 257.0), 0, 255).astype(np.uint8)
     return im
 
 
@@ -159,7 +159,7 @@ class CvBridge:
                 raise CvBridgeError(
                     f"encoding specified as {encoding}, but image has incompatible type {cv_type}")
         order = cvim.dtype.byteorder
-        msg.is_bigendian = order == ">" or (order == "=" and sys.byteorder == "big")
+        msg.is_bigendian = int(order == ">" or (order == "=" and sys.byteorder == "big"))
         msg.data = np.ascontiguousarray(cvim).tobytes()
         msg.step = len(msg.data) // msg.height if msg.height else 0
         return msg

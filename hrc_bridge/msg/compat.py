@@ -129,7 +129,10 @@ class ImportFinder(importlib.abc.MetaPathFinder):
         if getattr(self._busy, "active", False):
             return None  # resolving imports modules (rosbags...): never recurse into ourselves
         if fullname.startswith(PREFIX):
-            return self._message_spec(fullname[len(PREFIX):], record=False)
+            name = fullname[len(PREFIX):]
+            if name in PACKAGE_MODULES:  # ``from sensor_msgs import point_cloud2`` asks for this name
+                return self._module_spec(fullname, PACKAGE_MODULES[name])
+            return self._message_spec(name, record=False)
         if not self.mapping or fullname.split(".")[0] in NOT_MAPPED:
             return None
         return self._mapped_spec(fullname)
@@ -172,9 +175,11 @@ class ImportFinder(importlib.abc.MetaPathFinder):
                 fullname, _Loader(lambda: _proxy_package(fullname, PACKAGE_PROXIES[fullname]), True),
                 is_package=True)
         if fullname in PACKAGE_MODULES:
-            return importlib.machinery.ModuleSpec(
-                fullname, _Loader(lambda: importlib.import_module(PACKAGE_MODULES[fullname]), True))
+            return self._module_spec(fullname, PACKAGE_MODULES[fullname])
         return self._message_spec(fullname, record=True)
+
+    def _module_spec(self, fullname: str, target: str) -> importlib.machinery.ModuleSpec:
+        return importlib.machinery.ModuleSpec(fullname, _Loader(lambda: importlib.import_module(target), True))
 
 
 #: the process's one finder

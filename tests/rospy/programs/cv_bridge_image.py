@@ -46,6 +46,8 @@ dmsg = bridge.cv2_to_imgmsg(depth)
 print("depth", dmsg.encoding, dmsg.step, bridge.imgmsg_to_cv2(dmsg).tolist()[1])
 u16 = np.arange(6, dtype=np.uint16).reshape(2, 3) * 1000
 print("mono16 msg", bridge.cv2_to_imgmsg(u16, "mono16").encoding, bridge.imgmsg_to_cv2(bridge.cv2_to_imgmsg(u16, "mono16")).tolist())
+print("mono16 to mono8", bridge.imgmsg_to_cv2(bridge.cv2_to_imgmsg(u16 + 128, "mono16"), "mono8").tolist())
+print("mono16 to bgr8", bridge.imgmsg_to_cv2(bridge.cv2_to_imgmsg(u16, "mono16"), "bgr8")[1].tolist())
 try:
     bridge.cv2_to_imgmsg(rgb, encoding="mono8")
 except CvBridgeError as e:
