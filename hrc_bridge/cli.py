@@ -8,22 +8,23 @@ broken room cannot break the others. Nothing imports this module.
 
 from __future__ import annotations
 
-import importlib
 import os
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 
-# subcommand -> ("module:function", one-line help)
+from hrc_bridge import subcommands
+
+# subcommand -> ("module:function", one-line help), see hrc_bridge.subcommands
 COMMANDS: dict[str, tuple[str, str]] = {
     "demo": ("hrc_bridge.demo:main", "run a complete simulated supportive session (conditions A and B)"),
     "core": ("hrc_bridge.transport.core:main", "parameter server and /rosout aggregation (roscore)"),
     "exec": ("hrc_bridge.transport.execute:main", "run an unmodified rospy program on hrc_bridge"),
-    "topic": ("hrc_bridge.transport.tools:topic_main", "rostopic: list, echo, pub, hz, info, type, find"),
-    "service": ("hrc_bridge.transport.tools:service_main", "rosservice: list, call, type, info, args"),
-    "param": ("hrc_bridge.transport.tools:param_main", "rosparam: get, set, list, load, dump, delete"),
-    "node": ("hrc_bridge.transport.tools:node_main", "rosnode: list, info"),
-    "msg": ("hrc_bridge.msg.cli:msg_main", "rosmsg: show, info, md5, list, package, packages"),
-    "srv": ("hrc_bridge.msg.cli:srv_main", "rossrv: show, info, md5, list, package, packages"),
+    "topic": ("hrc_bridge.tools.rostopic:main", "rostopic: list, echo, pub, hz, bw, delay, info, type, find"),
+    "service": ("hrc_bridge.tools.rosservice:main", "rosservice: list, call, type, info, args, find"),
+    "param": ("hrc_bridge.tools.rosparam:main", "rosparam: get, set, list, load, dump, delete"),
+    "node": ("hrc_bridge.tools.rosnode:main", "rosnode: list, info, ping, kill"),
+    "msg": ("hrc_bridge.tools.rosmsg:msg_main", "rosmsg: show, info, md5, list, package, packages"),
+    "srv": ("hrc_bridge.tools.rosmsg:srv_main", "rossrv: show, info, md5, list, package, packages"),
     "bag": ("hrc_bridge.bag.cli:main", "rosbag: info, play, record, filter, check, reindex, ..."),
     "evaluate": ("hrc_bridge.planner.cli:main", "offline evaluation of the supportive planner"),
     "supportive-controller": ("hrc_bridge.planner.controller:main", "the planner process"),
@@ -38,22 +39,11 @@ COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
-def _usage() -> str:
-    width = max(map(len, COMMANDS))
-    rows = "\n".join(f"  {name:<{width}}  {help_}" for name, (_, help_) in COMMANDS.items())
-    return f"usage: hrc-bridge <command> [args ...]\n\ncommands:\n{rows}\n"
-
-
-def _load(target: str) -> Callable[[list[str]], int | None]:
-    module_name, func_name = target.split(":")
-    return getattr(importlib.import_module(module_name), func_name)
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``hrc-bridge`` as a process: returns the exit code, or exits (see ``_finish``)."""
     args = list(sys.argv[1:] if argv is None else argv)
     if not args or args[0] in {"-h", "--help", "help"}:
-        sys.stdout.write(_usage())
+        sys.stdout.write(subcommands.usage("hrc-bridge <command> [args ...]", COMMANDS))
         return 0
     if args[0] == "--version":
         from hrc_bridge import __version__
@@ -65,7 +55,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"hrc-bridge: unknown command '{name}' (see 'hrc-bridge --help')", file=sys.stderr)
         return 2
     try:
-        func = _load(COMMANDS[name][0])
+        func = subcommands.load(COMMANDS, name)
     except (ImportError, AttributeError) as exc:
         print(f"hrc-bridge {name}: not available: {exc}", file=sys.stderr)
         return 2

@@ -10,7 +10,7 @@ import oracle
 import pytest
 
 import hrc_bridge.msg as m
-from hrc_bridge.msg.cli import msg_main, srv_main
+from hrc_bridge.tools.rosmsg import msg_main, srv_main
 
 SHOW_MSGS = ["sensor_msgs/Image", "baxter_core_msgs/EndEffectorState", "geometry_msgs/PoseArray",
              "sensor_msgs/JoyFeedbackArray", "human_robot_collaboration_msgs/ArmState",

@@ -69,10 +69,10 @@ class Cli:
         import contextlib
         import io
 
-        from hrc_bridge.transport import tools
+        from hrc_bridge.tools import rosnode, rosparam, rosservice, rostopic
 
-        main = {"topic": tools.topic_main, "service": tools.service_main, "param": tools.param_main,
-                "node": tools.node_main}[argv[0]]
+        main = {"topic": rostopic.main, "service": rosservice.main, "param": rosparam.main,
+                "node": rosnode.main}[argv[0]]
         out, err = io.StringIO(), io.StringIO()
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
             try:

@@ -269,7 +269,7 @@ def test_echo_field_filters_and_plot_match_rostopic():
     from hrc_bridge.msgs.std_msgs.msg import Header
 
     from hrc_bridge.msg import Time
-    from hrc_bridge.transport import tools
+    from hrc_bridge.tools import message_text as tools
 
     proc = oracle.run_py(ROS1_ECHO)
     assert proc.returncode == 0, proc.stderr
@@ -277,7 +277,7 @@ def test_echo_field_filters_and_plot_match_rostopic():
     m = JointState(Header(5, Time(3, 4), "j"), ["a", "b"], [1.0, 2.5], [], [0.5])
     for key, (text, plot_header, plot_row) in real.items():
         nostr, noarr = (flag == "True" for flag in key.split())
-        filt = tools._field_filter(nostr, noarr)
+        filt = tools.make_field_filter(nostr, noarr)
         assert tools.strify(m, "", None, filt) == text, key
         assert tools.plot_header(m, filt) == plot_header, key  # echo -p
         assert tools.plot_row(m, Time(99, 0), None, filt) == plot_row, key

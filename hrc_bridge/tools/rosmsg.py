@@ -13,6 +13,9 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from rosbags.rosbag1 import Reader, ReaderError
+
+from hrc_bridge.errors import HrcBridgeError
 from hrc_bridge.msg import (
     InvalidDefinitionError,
     MessageError,
@@ -24,17 +27,11 @@ from hrc_bridge.msg import (
     service_types,
 )
 from hrc_bridge.msg.spec import BUILTIN_TYPES, MsgSpec
+from hrc_bridge.subcommands import Parser
 
 
-class CommandError(Exception):
+class CommandError(HrcBridgeError):
     """A user error: printed as one line on stderr, exit code 1."""
-
-
-class _Parser(argparse.ArgumentParser):
-    """argparse with one-line usage errors (``prog: error: ...``, exit code 2)."""
-
-    def error(self, message: str) -> None:  # type: ignore[override]
-        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
 
 def spec_to_str(spec: MsgSpec, spec_of, indent: str = "") -> str:
@@ -73,8 +70,6 @@ def _srv_text(name: str, raw: bool) -> str:
 
 
 def _bag_text(bag: str, name: str, raw: bool) -> str:
-    from rosbags.rosbag1 import Reader, ReaderError
-
     path = Path(bag)
     if not path.exists():
         raise CommandError(f"bag file [{bag}] does not exist")
@@ -88,7 +83,7 @@ def _bag_text(bag: str, name: str, raw: bool) -> str:
             else:
                 raise CommandError(f"type {name} not found in {bag}")
     except ReaderError as exc:
-        raise CommandError(f"cannot read {bag}: {exc}") from None
+        raise CommandError(f"cannot read {bag}: {exc}") from exc
     if raw:
         return definition
     cls = register_definition(wanted, definition)
@@ -112,11 +107,11 @@ def _class_spec_lookup(cls):
 def _build_parser(mode: str) -> argparse.ArgumentParser:
     tool = "rosmsg" if mode == "msg" else "rossrv"
     kind = "message" if mode == "msg" else "service"
-    parser = _Parser(
+    parser = Parser(
         prog=f"hrc-bridge {mode}",
         description=f"{tool}: show information about ROS 1 {kind} types (bundled + Noetic).",
     )
-    sub = parser.add_subparsers(dest="verb", metavar="VERB", required=True, parser_class=_Parser)
+    sub = parser.add_subparsers(dest="verb", metavar="VERB", required=True, parser_class=Parser)
     for verb in ("show", "info"):
         show = sub.add_parser(verb, help=f"show the fields of a {kind} type" + (" (alias of show)"
                                                                                 if verb == "info" else ""))
