@@ -10,7 +10,14 @@ decoded messages vs rosbags + ``deserialize_ros1`` vs Debian's decoded ``read_me
 reader touches every message alike (its length and one byte of its data; ``msg.data`` when
 decoded) and the checksums must agree. Goals: >= 0.8x rosbags, >= 2x Debian.
 
-Play: ``bag play --immediate`` of 100,000 small messages (goal 50,000 msgs/s), and the lateness of
+Play, like for like: ``hrc-bridge bag play`` and Debian's ``rosbag play`` (the C++ player, with
+its own ``rosmaster`` started beforehand) each play the same bag (100,000 EndpointState messages;
+300 640x400 rgb8 images) with ``--immediate --wait-for-subscribers -d 0 -q`` to one subscriber in
+another process: an hrc_bridge ``RawSubscriber`` for ours, a rospy ``AnyMsg`` subscriber (Debian's
+``/usr/bin/python3``) for the C++ player. Both are timed on CLOCK_MONOTONIC from just before the
+command starts to the last message received ("wall"), and from the first to the last message
+received ("own": the player's time without start-up and discovery); best of 3, the ratio is C++ time
+over ours (goal >= 1x on both). Then the lateness of
 each publication against the bag's schedule at rate 1 (goal p99 < 2 ms): when ``publish`` returned
 in the player, and when the message arrived at a subscriber in another process (both on the
 system-wide monotonic clock). Millisecond timing needs a quiet machine: the load average and nice
@@ -198,26 +205,6 @@ def _graph_env() -> dict[str, str]:
     return dict(os.environ, PYTHONUNBUFFERED="1")
 
 
-_COUNTER = r"""
-import sys, time
-from hrc_bridge import rospy
-from hrc_bridge.transport.topics import RawSubscriber
-rospy.init_node("counter", anonymous=True)
-n = [0]
-last = [time.time()]
-def cb(data, info):
-    n[0] += 1
-    last[0] = time.time()
-RawSubscriber(sys.argv[1], cb)
-print("ready", flush=True)
-expect = int(sys.argv[2])
-deadline = time.time() + 120
-while n[0] < expect and time.time() < deadline and (n[0] == 0 or time.time() - last[0] < 5):
-    time.sleep(0.01)
-print(n[0], flush=True)
-"""
-
-
 _ARRIVALS = r"""
 import json, sys, time
 from hrc_bridge import rospy
@@ -271,40 +258,6 @@ def _small_bag(path: Path, n: int, hz: float, topic: str = "/small") -> Path:
     return path
 
 
-def _cpp_play_seconds(path: Path) -> float | None:
-    """C++ ``rosbag play --immediate`` of the same bag (with its own master), start-up included."""
-    try:
-        sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-        import oracle
-    except ImportError:
-        return None
-    if not oracle.ROS1:
-        return None
-    port = oracle.free_port()
-    with tempfile.TemporaryDirectory() as tmp:
-        env = oracle.ros_env(Path(tmp), port)
-        master = subprocess.Popen(
-            ["/usr/bin/rosmaster", "--core", "-p", str(port)],
-            env=env,
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-            start_new_session=True,
-        )
-        try:
-            time.sleep(1.5)
-            t0 = time.perf_counter()
-            subprocess.run(
-                ["/usr/lib/rosbag/play", "-q", "--immediate", "-d", "0", str(path)],
-                env=env,
-                capture_output=True,
-                timeout=300,
-            )
-            return time.perf_counter() - t0
-        finally:
-            os.killpg(master.pid, 15)
-            master.wait(timeout=10)
-
-
 def _listener(script: str, topic: str, n: int, env: dict[str, str]) -> subprocess.Popen:
     """A subscriber script in its own process, returned once it printed its ready line."""
     proc = subprocess.Popen(
@@ -319,33 +272,129 @@ def _listener(script: str, topic: str, n: int, env: dict[str, str]) -> subproces
     return proc
 
 
-def bench_play(folder: Path) -> None:
-    from hrc_bridge.bag.play import GraphSink, Player, PlayOptions
+_LAST_OURS = r"""
+import json, sys, time
+from hrc_bridge import rospy
+from hrc_bridge.transport.topics import RawSubscriber
+rospy.init_node("last", anonymous=True)
+n, first, last = [0], [None], [None]
+def cb(data, info):
+    now = time.clock_gettime(time.CLOCK_MONOTONIC)
+    if first[0] is None:
+        first[0] = now
+    n[0] += 1
+    last[0] = now
+RawSubscriber(sys.argv[1], cb, queue_size=None)
+print("ready", flush=True)
+expect, deadline = int(sys.argv[2]), time.monotonic() + 300
+while n[0] < expect and time.monotonic() < deadline and (last[0] is None or time.monotonic() - last[0] < 5):
+    time.sleep(0.001)
+print(json.dumps({"n": n[0], "first": first[0], "last": last[0]}), flush=True)
+"""
 
-    env = _graph_env()
-    n = 100_000
-    bag = _small_bag(folder / "play.bag", n, 1000.0)
-    counter = _listener(_COUNTER, "/small", n, env)
+_LAST_ROSPY = r"""
+import json, sys, time
+import rospy
+rospy.init_node("last", anonymous=True, disable_signals=True)
+n, first, last = [0], [None], [None]
+def cb(msg):
+    now = time.clock_gettime(time.CLOCK_MONOTONIC)
+    if first[0] is None:
+        first[0] = now
+    n[0] += 1
+    last[0] = now
+rospy.Subscriber(sys.argv[1], rospy.AnyMsg, cb, queue_size=None, tcp_nodelay=True)
+print("ready", flush=True)
+expect, deadline = int(sys.argv[2]), time.monotonic() + 300
+while n[0] < expect and time.monotonic() < deadline and (last[0] is None or time.monotonic() - last[0] < 5):
+    time.sleep(0.001)
+print(json.dumps({"n": n[0], "first": first[0], "last": last[0]}), flush=True)
+"""
+
+PLAY_FLAGS = ["--immediate", "--wait-for-subscribers", "-d", "0", "-q"]
+
+
+def _one_play(player: list[str], subscriber: list[str], topic: str, n: int, env: dict[str, str]) -> dict:
+    """One timed run: the subscriber ready first, then the player command; wall and own seconds."""
+    sub = subprocess.Popen([*subscriber, topic, str(n)], env=env, stdout=subprocess.PIPE, text=True,
+                           start_new_session=True)
     try:
-        assert counter.stdout is not None
-        sink = GraphSink()
-        time.sleep(1.0)  # discovery
-        t0 = time.perf_counter()
-        sent = Player([bag], PlayOptions(immediate=True, delay=0), sink).run()
-        took = time.perf_counter() - t0
-        received = int(counter.stdout.readline() or 0)
+        assert sub.stdout is not None
+        sub.stdout.readline()  # ready
+        t0 = time.clock_gettime(time.CLOCK_MONOTONIC)
+        play = subprocess.run([*player, *PLAY_FLAGS], env=env, capture_output=True, text=True, timeout=600)
+        result = json.loads(sub.stdout.readline() or "{}")
     finally:
-        counter.kill()
-        counter.wait(timeout=10)
-    line = (
-        f"play --immediate  {sent:,} small msgs in {took:.2f} s = {sent / took:,.0f} msg/s (goal 50,000: "
-        f"{sent / took / 50_000:.2f}x); subscriber received {received:,}"
-    )
-    cpp = _cpp_play_seconds(bag)
-    if cpp:
-        line += (f"; C++ rosbag play --immediate (no subscriber) {cpp:.2f} s incl. start-up: "
-                 f"ratio {cpp / took:.2f}x")
-    print(line, flush=True)
+        sub.kill()
+        sub.wait(timeout=10)
+    if play.returncode != 0 or not result.get("last"):
+        return {"n": result.get("n", 0), "error": (play.stderr or "no message received").strip()[-300:]}
+    return {"n": result["n"], "wall": result["last"] - t0, "own": result["last"] - result["first"]}
+
+
+def _best(runs: list[dict]) -> dict:
+    good = [r for r in runs if "wall" in r]
+    if not good:
+        return runs[-1]
+    return {"n": min(r["n"] for r in good), "wall": min(r["wall"] for r in good),
+            "own": min(r["own"] for r in good)}
+
+
+def bench_play_like_for_like(folder: Path, repeat: int = 3) -> None:
+    """Ours and the C++ player, the same bag to one subscriber process each (see the module doc)."""
+    small, images = make_bags(folder)
+    env = _graph_env()
+    cases = [("100k small", small, "/robot/limb/left/endpoint_state", 100_000),
+             ("300 images", images, "/cameras/left_hand_camera/image", 300)]
+    try:
+        sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+        import oracle
+        ros1 = oracle.ROS1
+    except ImportError:
+        ros1 = False
+    ours_cmd = [sys.executable, "-m", "hrc_bridge", "bag", "play"]
+    load = os.getloadavg()[0]
+    print(f"play like for like (load {load:.2f}; best of {repeat}; ratio = C++ / ours)", flush=True)
+    print(f"  {'bag':<11} {'player':<26} {'received':>9} {'wall s':>8} {'own s':>8}", flush=True)
+    for label, bag, topic, n in cases:
+        ours = _best([_one_play([*ours_cmd, str(bag)], [sys.executable, "-c", _LAST_OURS], topic, n, env)
+                      for _ in range(repeat)])
+        rows = [("hrc-bridge bag play", ours)]
+        cpp = None
+        if ros1:
+            with tempfile.TemporaryDirectory() as tmp:
+                port = oracle.free_port()
+                ros = oracle.ros_env(Path(tmp), port)
+                master = subprocess.Popen(["/usr/bin/rosmaster", "--core", "-p", str(port)], env=ros,
+                                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                          start_new_session=True)
+                try:
+                    time.sleep(1.5)
+                    cpp_cmd = ["/usr/bin/rosbag", "play", str(bag)]
+                    sub = [DEBIAN, "-c", _LAST_ROSPY]
+                    cpp = _best([_one_play(cpp_cmd, sub, topic, n, ros) for _ in range(repeat)])
+                finally:
+                    os.killpg(master.pid, 15)
+                    master.wait(timeout=10)
+            rows.append(("rosbag play (C++), rospy", cpp))
+        for name, r in rows:
+            if "wall" in r:
+                print(f"  {label:<11} {name:<26} {r['n']:>9,} {r['wall']:>8.3f} {r['own']:>8.3f}", flush=True)
+            else:
+                print(f"  {label:<11} {name:<26} {r['n']:>9,}  failed: {r['error']}", flush=True)
+        if cpp is not None and "wall" in cpp and "wall" in ours:
+            print(f"  {label:<11} {'ratio (goal >= 1x)':<26} {'':>9} {cpp['wall'] / ours['wall']:>7.2f}x "
+                  f"{cpp['own'] / ours['own']:>7.2f}x", flush=True)
+        elif not ros1:
+            print(f"  {label:<11} Debian ROS 1 not installed: no C++ player to compare with", flush=True)
+
+
+def bench_play(folder: Path) -> None:
+    from hrc_bridge.bag.play import GraphSink
+
+    bench_play_like_for_like(folder)
+    env = _graph_env()
+    sink = GraphSink()
     # timing at rate 1: 3 s of 1 kHz, at the publisher and at a subscriber in another process
     for realtime in (False, True):
         if realtime and not _realtime(True):

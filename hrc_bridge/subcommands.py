@@ -24,11 +24,11 @@ class Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
 
-def usage(prog: str, table: Table) -> str:
-    """The usage text of ``prog``: one row per subcommand with its help."""
+def usage(prog: str, table: Table, epilog: str = "") -> str:
+    """The usage text of ``prog``: one row per subcommand with its help, then ``epilog``."""
     width = max(map(len, table))
     rows = "\n".join(f"  {name:<{width}}  {help_}" for name, (_, help_) in table.items())
-    return f"usage: {prog}\n\ncommands:\n{rows}\n"
+    return f"usage: {prog}\n\ncommands:\n{rows}\n" + (f"\n{epilog}\n" if epilog else "")
 
 
 def load(table: Table, name: str) -> Callable[[list[str]], int | None]:

@@ -29,13 +29,17 @@ VERBS: dict[str, tuple[str, str]] = {
 }
 
 USAGE = "hrc-bridge bag <command> [options]"
+LEFT_OUT = (
+    "Left out on purpose: rosbag's fix (migration rules are rosbag_migration_rule Python plugins; "
+    "'check' names the mismatched types) and encrypt/decrypt (no GPGME/AES encryptor plugins)."
+)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``hrc-bridge bag``; returns the exit code."""
     args = list(sys.argv[1:] if argv is None else argv)
     if not args or args[0] in {"-h", "--help", "help"}:
-        sys.stdout.write(subcommands.usage(USAGE, VERBS))
+        sys.stdout.write(subcommands.usage(USAGE, VERBS, LEFT_OUT))
         return 0 if args else 2
     verb, rest = args[0], args[1:]
     if verb not in VERBS:

@@ -3,7 +3,10 @@
 As ``rosbag play``: ``--rate``, ``--start``/``-s``, ``--duration``/``-u``, ``--loop``/``-l``,
 ``--clock`` with ``--hz``, ``--topics``, remapping ``old:=new``, ``--pause`` and keyboard control
 on a terminal (space pauses and resumes, ``s`` steps one message while paused), ``--immediate``,
-``--delay``/``-d`` (wait after advertising, so subscribers connect), ``--quiet``, ``--keep-alive``.
+``--delay``/``-d`` (wait after advertising, so subscribers connect), ``--wait-for-subscribers``,
+``--skip-empty SEC`` (a gap of more than SEC seconds between messages is skipped),
+``--prefix``/``-p`` (prefixes every output topic), ``--quiet``, ``--keep-alive``. On a terminal the
+status line is rosbag's (`` [RUNNING]  Bag Time: ...   Duration: <played> / <length>``).
 Several bags are merged in time order (the C++ player's full sort). Messages are published as the
 bag's raw bytes with the connection's own type, md5 and definition, so types we do not know still
 replay; latched connections are re-latched.
@@ -20,7 +23,6 @@ the read-ahead thread holding the GIL can make a message late.
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import gc
 import heapq
@@ -28,14 +30,21 @@ import os
 import select
 import struct
 import sys
+import termios
 import threading
 import time
+import tty
 from array import array
 from collections import deque
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
+
+from hrc_bridge import rospy
+from hrc_bridge.msg import any_msg_class, full_text, md5sum
+from hrc_bridge.subcommands import Parser
+from hrc_bridge.transport.session import close_session
 
 from .reader import Connection, Reader
 from .records import BagError
@@ -65,6 +74,9 @@ class PlayOptions:
     pause: bool = False
     quiet: bool = False
     keep_alive: bool = False
+    wait_for_subscribers: bool = False
+    skip_empty: float | None = None  # seconds of bag time
+    prefix: str = ""
 
 
 class Sink(Protocol):
@@ -74,6 +86,9 @@ class Sink(Protocol):
 
     def clock(self, stamp_ns: int) -> None: ...
 
+    def wait_for_subscribers(self) -> None:
+        """Block until every advertised topic has at least one subscriber."""
+
     def close(self) -> None: ...
 
 
@@ -81,23 +96,17 @@ class GraphSink:
     """Publishes on the hrc_bridge graph as node ``/play_<pid>`` (raw bytes, the bag's own types)."""
 
     def __init__(self, clock: bool = False, ros_args: list[str] | None = None) -> None:
-        from hrc_bridge import rospy
-
         self._rospy = rospy
         rospy.init_node(f"play_{os.getpid()}", argv=[sys.argv[0], *(ros_args or [])], disable_signals=True)
         self._pubs: list[Any] = []
         self._clock = None
         if clock:
-            from hrc_bridge.msg import any_msg_class, full_text, md5sum
-
             cls = any_msg_class(
                 "rosgraph_msgs/Clock", md5sum("rosgraph_msgs/Clock"), full_text("rosgraph_msgs/Clock")
             )
             self._clock = rospy.Publisher("/clock", cls, queue_size=1)
 
     def advertise(self, topic: str, conn: Connection, latch: bool) -> Publish:
-        from hrc_bridge.msg import any_msg_class
-
         cls = any_msg_class(conn.type, conn.md5sum, conn.definition)
         pub = self._rospy.Publisher(topic, cls, latch=latch, queue_size=100)
         self._pubs.append(pub)
@@ -107,6 +116,14 @@ class GraphSink:
         if self._clock is not None:
             self._clock.publish_bytes(struct.pack("<II", *divmod(stamp_ns, 1_000_000_000)))
 
+    def wait_for_subscribers(self) -> None:
+        """rosbag's ``--wait-for-subscribers``: each publisher has a subscriber (checked every 0.1 s)."""
+        waiting = list(self._pubs)
+        while waiting:
+            waiting = [pub for pub in waiting if pub.get_num_connections() == 0]
+            if waiting:
+                time.sleep(0.1)
+
     def close(self) -> None:
         for pub in self._pubs:
             pub.unregister()
@@ -114,8 +131,6 @@ class GraphSink:
             self._clock.unregister()
         with contextlib.suppress(Exception):
             self._rospy.signal_shutdown("bag play done")
-        from hrc_bridge.transport.session import close_session
-
         close_session()  # sends what is still queued, then closes the links
 
 
@@ -132,9 +147,6 @@ class Keyboard:
             return self
         try:
             if sys.stdin.isatty():
-                import termios
-                import tty
-
                 self.fd = sys.stdin.fileno()
                 self._saved = termios.tcgetattr(self.fd)
                 tty.setcbreak(self.fd)
@@ -144,8 +156,6 @@ class Keyboard:
 
     def __exit__(self, *exc: object) -> None:
         if self.fd is not None and not self._given:
-            import termios
-
             termios.tcsetattr(self.fd, termios.TCSADRAIN, self._saved)
 
     def keys(self) -> str:
@@ -265,6 +275,7 @@ class Player:
         self.paused = options.pause
         self._step = False
         self._status_at = 0.0
+        self._length = 0  # ns of bag time the pass plays (the status line's "/ <length>")
         self._clock_at = 0.0
         self._tty = sys.stdout.isatty() and not options.quiet
         self._keyboard = keyboard or Keyboard()
@@ -292,7 +303,7 @@ class Player:
             for conn in reader.connections:
                 if wanted is not None and conn.topic not in wanted:
                     continue
-                topic = opts.remap.get(conn.topic, conn.topic)
+                topic = opts.prefix + opts.remap.get(conn.topic, conn.topic)
                 key = (topic, conn.type, conn.md5sum, conn.latching)
                 if key not in pubs:
                     pubs[key] = self.sink.advertise(topic, conn, conn.latching)
@@ -329,6 +340,10 @@ class Player:
         bag_start = min(r.start_time for r in nonempty)
         start = bag_start + round(opts.start * 1e9)
         stop = None if opts.duration is None else start + round(opts.duration * 1e9)
+        bag_end = max(r.end_time for r in nonempty)
+        self._length = max(0, min(bag_end, stop if stop is not None else bag_end) - start)
+        if opts.wait_for_subscribers:
+            self.sink.wait_for_subscribers()
         if opts.delay > 0:
             time.sleep(opts.delay)  # let subscribers connect to the new publishers
         while True:
@@ -361,6 +376,9 @@ class Player:
         clock = time.perf_counter
         # keys, /clock and the status line need the slow path at every message
         always_wait = self._keyboard.fd is not None or opts.clock or self._tty or self.paused
+        # --skip-empty: a gap longer than this (in schedule seconds) is not waited for
+        skip = None if opts.skip_empty is None else opts.skip_empty / opts.rate
+        previous = 0.0
         saved_interval = sys.getswitchinterval()
         sys.setswitchinterval(_SWITCH_INTERVAL)
         gc.freeze()
@@ -368,6 +386,10 @@ class Player:
             feed.prime()
             wall0 = self.started = clock()
             for offset, publish, data in feed:
+                if skip is not None:
+                    if offset - previous > skip:  # rosbag: publish now, shift the schedule
+                        wall0 = clock() - offset
+                    previous = offset
                 due = wall0 + offset
                 if always_wait or self.paused or clock() < due - SPIN:
                     wall0 = self._wait(due, start, offset, wall0)
@@ -394,7 +416,7 @@ class Player:
         state = "PAUSED " if self.paused else "RUNNING"
         sys.stdout.write(
             f"\r [{state}]  Bag Time: {bag_time / 1e9:13.6f}   Duration: {(bag_time - start) / 1e9:.6f}"
-            "          \r"
+            f" / {self._length / 1e9:.6f}               \r"
         )
         sys.stdout.flush()
 
@@ -471,10 +493,11 @@ def _split_args(argv: list[str]) -> tuple[list[str], dict[str, str]]:
 
 
 def main(argv: list[str]) -> int:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="hrc-bridge bag play",
         description="Play back the contents of one or more bags onto the graph, in time order. "
-        "Arguments old:=new remap topics. On a terminal, space pauses/resumes and s steps.",
+        "Arguments old:=new remap topics. On a terminal, space pauses/resumes and s steps. "
+        "Not implemented: --queue, --rate-control-topic, --pause-topics, --try-future-version.",
     )
     parser.add_argument("bags", nargs="+", metavar="BAGFILE")
     parser.add_argument(
@@ -503,6 +526,18 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--topics", nargs="+", metavar="TOPIC", help="topics to play (default: all)")
     parser.add_argument("--pause", action="store_true", help="start in paused mode")
     parser.add_argument("-q", "--quiet", action="store_true", help="suppress the status line")
+    parser.add_argument(
+        "--wait-for-subscribers",
+        action="store_true",
+        help="wait for at least one subscriber on each topic before publishing",
+    )
+    parser.add_argument(
+        "--skip-empty",
+        type=float,
+        metavar="SEC",
+        help="skip regions in the bag with no messages for more than SEC seconds",
+    )
+    parser.add_argument("-p", "--prefix", default="", help="prefix all output topics with PREFIX")
     parser.add_argument("-k", "--keep-alive", action="store_true", help="keep alive past the end of the bag")
     rest, remap = _split_args(list(argv))
     ros_args = [f"{k}:={v}" for k, v in remap.items() if k.startswith("__")]  # __name:=, __ns:=
@@ -515,6 +550,8 @@ def main(argv: list[str]) -> int:
         args.bags += bags
     if args.hz <= 0:
         parser.error("--hz must be positive")
+    if args.skip_empty is not None and args.skip_empty <= 0:
+        parser.error("--skip-empty must be positive")
     options = PlayOptions(
         rate=args.rate,
         start=args.start,
@@ -529,6 +566,9 @@ def main(argv: list[str]) -> int:
         pause=args.pause,
         quiet=args.quiet,
         keep_alive=args.keep_alive,
+        wait_for_subscribers=args.wait_for_subscribers,
+        skip_empty=args.skip_empty,
+        prefix=args.prefix,
     )
     for path in args.bags:  # fail early, with the file named, before touching the graph
         with Reader(path):

@@ -1,12 +1,15 @@
 """``bag record``: record topics of the graph (service calls included) into bags.
 
 As ``rosbag record``: topics by name, ``-a`` (every topic, new ones as they appear), ``-e REGEX``,
-``-x EXCLUDE``, ``-O NAME``/``-o PREFIX`` (date-stamped names otherwise), ``--duration``,
-``--split`` with ``--size``/``--duration``, ``--bz2``/``--lz4``, ``--chunksize``, ``-l`` limit
-per topic, ``-b`` buffer. The bag is written as ``NAME.bag.active`` and renamed on close; SIGINT
-and SIGTERM close it cleanly. Each connection's header is the publisher's as the C++ recorder
-stores it (``callerid, latching, md5sum, message_definition, topic, type``), with the definition
-the publisher sent, so the bag is complete even for types we do not ship.
+``-x EXCLUDE``, ``--node NODE`` (the topics that node subscribes to), ``-O NAME``/``-o PREFIX``
+(date-stamped names otherwise), ``--duration`` and ``--size`` (stop there; with ``--split``, start
+the next file there, keeping at most ``--max-splits`` closed files), ``--bz2``/``--lz4``,
+``--chunksize``, ``-l`` limit per topic, ``-b`` buffer, ``-p`` (publish each new file's name on
+``begin_write``, a latched ``std_msgs/String``, as rosbag's ``--publish``). The bag is written as
+``NAME.bag.active`` and renamed on close; SIGINT and SIGTERM close it cleanly. Each connection's
+header is the publisher's as the C++ recorder stores it (``callerid, latching, md5sum,
+message_definition, topic, type``), with the definition the publisher sent, so the bag is complete
+even for types we do not ship.
 
 Service calls are recorded too: an hrc_bridge service server mirrors each call on
 ``<service>/request`` and ``<service>/response`` (types ``<srv>Request``/``<srv>Response``) while
@@ -33,6 +36,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from hrc_bridge import rospy
+from hrc_bridge.msgs.std_msgs.msg import String
+from hrc_bridge.subcommands import Parser
+from hrc_bridge.transport import clock, graph
+from hrc_bridge.transport.session import close_session
+from hrc_bridge.transport.topics import RawSubscriber
+
 from .records import BagError
 from .writer import Writer
 
@@ -49,8 +59,11 @@ class RecordOptions:
     prefix: str | None = None  # -o
     duration: float | None = None
     split: bool = False
-    split_size: int | None = None
+    max_size: int | None = None  # --size: the next split there, or the end of recording
     split_duration: float | None = None
+    max_splits: int | None = None
+    node: str | None = None
+    publish: bool = False
     compression: str = "none"
     chunk_size: int = 768 * 1024
     limit: int | None = None
@@ -74,9 +87,9 @@ class Recorder:
     """Subscribes, queues and writes; ``run()`` blocks until stopped (``stop()``, a signal, limits)."""
 
     def __init__(self, options: RecordOptions, ros_args: list[str] | None = None) -> None:
-        if not (options.topics or options.all):
-            raise BagError("no topics given (name topics, or use -a for all)")
-        if options.split and not (options.split_size or options.split_duration):
+        if not (options.topics or options.all or options.node):
+            raise BagError("no topics given (name topics, or use -a for all or --node NODE)")
+        if options.split and not (options.max_size or options.split_duration):
             raise BagError("--split needs --size or --duration")
         self.options = options
         self._ros_args = list(ros_args or [])  # name:=value words for the node (__name:=, remaps)
@@ -103,21 +116,25 @@ class Recorder:
         self._sim_clock: Any = None
         self._named = any(a.startswith("__name:=") for a in self._ros_args)
         self._names: list[str] = []
+        self._node_name: str | None = None  # --node, resolved
+        self._node_topics: set[str] = set()
+        self._node_watcher: Any = None
+        self._begin_write: Any = None  # -p
+        self._closed_files: deque[Path] = deque()  # --max-splits
+        self.size_reached = False
         self.error: str | None = None
 
     # which topics ---------------------------------------------------------------------------
     def wants(self, topic: str) -> bool:
         if self._exclude is not None and self._exclude.search(topic):
             return False
-        if self.options.all:
+        if self.options.all or topic in self._node_topics:
             return True
         if self._patterns:
             return any(p.fullmatch(topic) for p in self._patterns)
         return topic in self._names
 
     def _subscribe(self, topic: str) -> None:
-        from hrc_bridge.transport.topics import RawSubscriber
-
         with self._lock:
             if topic in self._subs or topic in self._done_topics:
                 return
@@ -126,6 +143,13 @@ class Recorder:
     def _on_graph(self, event: str, info: Any) -> None:
         if event == "added" and self.wants(info.name):
             self._subscribe(info.name)
+
+    def _on_node_graph(self, event: str, info: Any) -> None:
+        """--node: a topic the node subscribes to is recorded from the moment it appears."""
+        if event == "added" and info.node == self._node_name:
+            self._node_topics.add(info.name)
+            if self.wants(info.name):
+                self._subscribe(info.name)
 
     # receiving (transport threads) ----------------------------------------------------------
     def _on_message(self, data: bytes, info: Any) -> None:
@@ -167,6 +191,8 @@ class Recorder:
         self.files.append(final)
         if not opts.quiet:
             print(f"Recording to '{final}'.", file=sys.stderr, flush=True)
+        if self._begin_write is not None:
+            self._begin_write.publish(String(data=str(final)))
 
     def _close(self) -> None:
         writer, self._writer = self._writer, None
@@ -175,21 +201,44 @@ class Recorder:
         writer.close()
         writer.path.rename(self.files[-1])
 
+    def _check_num_splits(self) -> None:
+        """rosbag's checkNumSplits, at each split: past ``--max-splits`` closed files, the oldest goes."""
+        max_splits = self.options.max_splits
+        if not max_splits:
+            return
+        self._closed_files.append(self.files[-1])
+        while len(self._closed_files) > max_splits:
+            oldest = self._closed_files.popleft()
+            try:
+                oldest.unlink()
+            except OSError as exc:
+                print(f"hrc-bridge bag record: cannot remove {oldest}: {exc}", file=sys.stderr)
+
     def _write(self, stamp: int, info: Any, data: bytes) -> None:
         opts = self.options
         topic = info.topic
-        if topic in self._done_topics:
+        if topic in self._done_topics or self.size_reached:
+            return
+        if (
+            opts.max_size
+            and not opts.split
+            and self._writer is not None
+            and self._writer.bytes_written > opts.max_size
+        ):  # rosbag's checkSize without --split: the bag is full, recording ends
+            self.size_reached = True
+            self._stop.set()
             return
         if (
             opts.split
             and self._writer is not None
             and self._writer.message_count
             and (
-                (opts.split_size and self._writer.bytes_written >= opts.split_size)
+                (opts.max_size and self._writer.bytes_written > opts.max_size)
                 or (opts.split_duration and time.monotonic() - self._file_started >= opts.split_duration)
             )
         ):
             self._close()
+            self._check_num_splits()
             self._split_index += 1
         if self._writer is None:
             self._open()
@@ -250,25 +299,33 @@ class Recorder:
 
     # lifecycle ---------------------------------------------------------------------------------
     def start(self) -> None:
-        from hrc_bridge import rospy
-        from hrc_bridge.transport import clock, graph
+        """Join the graph, open the bag, start the writer, then subscribe.
 
+        Everything the callbacks use exists before the first subscription, so a latched message
+        arriving at once (a late joiner) is recorded like any other.
+        """
+        opts = self.options
         self._rospy = rospy
         rospy.init_node(
             "record", argv=[sys.argv[0], *self._ros_args], anonymous=not self._named, disable_signals=True
         )
         sim = clock._clock()
         self._sim_clock = clock.get_rostime if sim is not None else None
-        self._names = [rospy.resolve_name(t) for t in self.options.topics] if not self.options.regex else []
-        if not self.options.all and not self.options.regex:
+        self._names = [rospy.resolve_name(t) for t in opts.topics] if not opts.regex else []
+        self._node_name = rospy.resolve_name(opts.node) if opts.node else None
+        if opts.publish:
+            self._begin_write = rospy.Publisher("begin_write", String, latch=True, queue_size=1)
+        self._open()  # the .active file exists from the start, as with rosbag record
+        self._thread = threading.Thread(target=self._writer_loop, name="bag-record-writer", daemon=True)
+        self._thread.start()
+        if not opts.all and not opts.regex:
             for topic in self._names:
                 if self.wants(topic):
                     self._subscribe(topic)
-        self._open()  # the .active file exists from the start, as with rosbag record
-        if self.options.all or self.options.regex:
+        if opts.all or opts.regex:
             self._watcher = graph.watch(self._on_graph, "pub")
-        self._thread = threading.Thread(target=self._writer_loop, name="bag-record-writer", daemon=True)
-        self._thread.start()
+        if self._node_name is not None:
+            self._node_watcher = graph.watch(self._on_node_graph, "sub")
 
     def stop(self) -> None:
         self._stop.set()
@@ -291,8 +348,9 @@ class Recorder:
     def finish(self) -> None:
         """Unsubscribe, write what is queued, close (and rename) the bag."""
         self._stop.set()
-        if self._watcher is not None:
-            self._watcher.close()
+        for watcher in (self._watcher, self._node_watcher):
+            if watcher is not None:
+                watcher.close()
         with self._lock:
             subs, self._subs = list(self._subs.values()), {}
         for sub in subs:
@@ -305,20 +363,22 @@ class Recorder:
                 self._drain()
         finally:
             self._close()
+            if self._begin_write is not None:
+                self._begin_write.unregister()
             if self._rospy is not None:
                 self._rospy.signal_shutdown("bag record done")
-                from hrc_bridge.transport.session import close_session
-
                 close_session()
 
 
 def options_from_args(argv: list[str]) -> tuple[RecordOptions, list[str]]:
     """``bag record``'s command line as options, plus the ROS ``name:=value`` arguments."""
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="hrc-bridge bag record",
         description="Record topics of the graph (and service calls, mirrored on <service>/request and "
         "/response) into a bag. Stop with Ctrl-C (SIGINT) or SIGTERM: the bag is closed cleanly. "
-        "ROS arguments (__name:=NODE, remaps) go to the recorder's node. Exits 1 if any message was dropped.",
+        "ROS arguments (__name:=NODE, remaps) go to the recorder's node. Exits 1 if any message was dropped. "
+        "Left out on purpose: --tcpnodelay and --udp (no TCP/UDP links here); not implemented: "
+        "--repeat-latched, --snapshot/--trigger.",
     )
     parser.add_argument("topics", nargs="*", metavar="TOPIC")
     parser.add_argument("-a", "--all", action="store_true", help="record all topics")
@@ -330,12 +390,32 @@ def options_from_args(argv: list[str]) -> tuple[RecordOptions, list[str]]:
         "-o", "--output-prefix", metavar="PREFIX", help="prepend PREFIX to the date-stamped name"
     )
     name.add_argument("-O", "--output-name", metavar="NAME", help="record to NAME.bag")
-    parser.add_argument("--split", action="store_true", help="split the bag at --size or --duration")
-    parser.add_argument("--size", type=int, metavar="MB", help="with --split: split at MB megabytes")
+    parser.add_argument(
+        "--split", action="store_true", help="split the bag when maximum size or duration is reached"
+    )
+    parser.add_argument(
+        "--max-splits",
+        type=int,
+        metavar="N",
+        help="with --split: keep at most N closed bag files, erasing the oldest",
+    )
+    parser.add_argument(
+        "--size",
+        type=int,
+        metavar="MB",
+        help="record a bag of maximum size MB (with --split: split there)",
+    )
     parser.add_argument(
         "--duration",
         metavar="SEC",
         help="record for SEC seconds (suffix m/h for minutes/hours); with --split: split every SEC",
+    )
+    parser.add_argument("--node", metavar="NODE", help="record all topics subscribed to by NODE")
+    parser.add_argument(
+        "-p",
+        "--publish",
+        action="store_true",
+        help="publish the name of each new bag file on begin_write (std_msgs/String, latched)",
     )
     comp = parser.add_mutually_exclusive_group()
     comp.add_argument("-j", "--bz2", action="store_true", help="use bz2 compression")
@@ -365,7 +445,10 @@ def options_from_args(argv: list[str]) -> tuple[RecordOptions, list[str]]:
         name=args.output_name,
         prefix=args.output_prefix,
         split=args.split,
-        split_size=(args.size << 20) if args.size else None,
+        max_size=(args.size << 20) if args.size else None,
+        max_splits=args.max_splits if args.split else None,
+        node=args.node,
+        publish=args.publish,
         compression="bz2" if args.bz2 else "lz4" if args.lz4 else "none",
         chunk_size=args.chunksize << 10,
         limit=args.limit,
@@ -378,6 +461,12 @@ def options_from_args(argv: list[str]) -> tuple[RecordOptions, list[str]]:
         opts.duration = duration
     if args.limit is not None and args.limit <= 0:
         parser.error("--limit must be positive")
+    if args.size is not None and args.size <= 0:
+        parser.error("--size must be positive")
+    if args.max_splits is not None and args.max_splits <= 0:
+        parser.error("--max-splits must be positive")
+    if args.max_splits is not None and not args.split:
+        print("hrc-bridge bag record: --max-splits is ignored without --split", file=sys.stderr)
     return opts, ros_args
 
 

@@ -15,11 +15,30 @@ import yaml
 
 from hrc_bridge.tools.base import Parser, Tool, ToolError, one_line, resolve, run
 from hrc_bridge.transport import names
+from hrc_bridge.transport.exceptions import ROSException
 from hrc_bridge.transport.params import ParamClient
 
 
-def _params(tool: Tool) -> Any:
-    return ParamClient(tool.session)
+class _Params:
+    """The graph's parameter server; its absence is one line naming what could not be done."""
+
+    def __init__(self, tool: Tool) -> None:
+        self._client = ParamClient(tool.session)
+
+    def request(self, op: str, key: str = "/", **fields: Any) -> Any:
+        try:
+            return self._client.request(op, key, **fields)
+        except ROSException as exc:
+            if self._client.available():
+                raise
+            what = "list parameters" if op == "names" else f"{op} parameter [{key}]"
+            raise ToolError(
+                f"no parameter server on the graph (start 'hrc-bridge core' or a launcher): cannot {what}"
+            ) from exc
+
+
+def _params(tool: Tool) -> _Params:
+    return _Params(tool)
 
 
 def _param_yaml(value: Any) -> str:

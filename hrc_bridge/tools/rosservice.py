@@ -1,5 +1,6 @@
 """``hrc-bridge service``: rosservice on hrc_bridge: ``list [-n] [NS]``, ``call [--wait] /srv [ARGS...]``,
-``type /srv``, ``info /srv``, ``args /srv`` (same arguments and output as ROS 1's).
+``type /srv``, ``info /srv``, ``args /srv``, ``find TYPE`` (same arguments and output as ROS 1's).
+Left out on purpose: ``uri`` (services have no ``rosrpc://`` URI here).
 """
 
 from __future__ import annotations
@@ -33,6 +34,15 @@ def _service_list(tool: Tool, args: argparse.Namespace) -> int:
     )
     for name, node in rows:
         print(f"{name} {node}" if args.nodes else name)
+    return 0
+
+
+def _service_find(tool: Tool, args: argparse.Namespace) -> int:
+    """rosservice find: the services of a type, one per line, sorted."""
+    tool.settle()
+    wanted = _msg.normalize(args.type)
+    for name in sorted({s.name for s in graph.services(session=tool.session) if s.type == wanted}):
+        print(name)
     return 0
 
 
@@ -91,7 +101,10 @@ def _service_call(tool: Tool, args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str]) -> int:
     """``hrc-bridge service ...`` (rosservice)."""
-    parser = Parser(prog="hrc-bridge service", description="rosservice: list, call and inspect services.")
+    parser = Parser(
+        prog="hrc-bridge service",
+        description="rosservice: list, call and inspect services. Left out on purpose: uri (no rosrpc URIs).",
+    )
     verbs = parser.add_subparsers(dest="verb", metavar="VERB", parser_class=Parser)
     p = verbs.add_parser("list", help="list active services")
     p.add_argument("namespace", nargs="?")
@@ -108,12 +121,14 @@ def main(argv: Sequence[str]) -> int:
         ("args", "print service arguments"),
     ):
         verbs.add_parser(verb, help=text).add_argument("service")
+    verbs.add_parser("find", help="find services by service type").add_argument("type")
     commands = {
         "list": _service_list,
         "call": _service_call,
         "type": _service_type,
         "info": _service_info,
         "args": _service_args,
+        "find": _service_find,
     }
     return run("hrc-bridge service", parser, argv, commands, "rosservice")
 

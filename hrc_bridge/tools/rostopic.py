@@ -2,19 +2,26 @@
 
 ``list [-v] [-p] [-s] [NS]``, ``echo [-n N] [-p] [--noarr] [--nostr] [--offset] [--filter EXPR]
 /topic[/field...]``, ``pub [-1] [-r HZ] [-l] [-f FILE] /topic TYPE [ARGS...]`` (YAML arguments,
-``now``/``auto`` stamps), ``hz [-w N] [--wall-time] /topic...``, ``info /topic``, ``type /topic``,
-``find TYPE``. ``topic pub -1`` returns as soon as a subscriber is connected and has had the latched
-message (rostopic always waits 3 s). Messages of types we do not know are decoded from the
-publisher's own definition, as rostopic does with the connection header.
+``now``/``auto`` stamps; with no field values, YAML documents separated by ``---`` are read from
+stdin and published at 10 Hz, as rostopic), ``hz [-w N] [--wall-time] /topic...``, ``bw [-w N]
+/topic``, ``delay [-w N] /topic``, ``info /topic``, ``type /topic``, ``find TYPE``.
+
+As rostopic, ``echo``, ``hz``, ``bw`` and ``delay`` of a topic nobody publishes yet warn and wait
+for a publisher. ``topic pub -1`` returns as soon as a subscriber is connected and has had the
+latched message (rostopic always waits 3 s). Messages of types we do not know are decoded from the
+publisher's own definition, as rostopic does with the connection header. Left out on purpose:
+rostopic's ``-b BAG`` (use ``hrc-bridge bag echo``) and ``--tcpnodelay`` (no TCP links here).
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import select
+import sys
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from typing import Any
 
 import yaml
@@ -51,8 +58,9 @@ def _topic_split(tool: Tool, spec: str, wait: bool) -> tuple[str, list[str]]:
     if found:
         return found
     if wait:  # subscribe now to the whole name, like rostopic, and wait for a publisher
+        print(f"WARNING: topic [{name}] does not appear to be published yet", file=sys.stderr, flush=True)
         return name, []
-    raise ToolError(f"topic [{name}] is not published (use --wait to wait for a publisher)")
+    raise ToolError(f"topic [{name}] is not published")
 
 
 def _topic_list(tool: Tool, args: argparse.Namespace) -> int:
@@ -139,7 +147,7 @@ def _topic_find(tool: Tool, args: argparse.Namespace) -> int:
 def _topic_echo(tool: Tool, args: argparse.Namespace) -> int:
     if args.count is not None and args.count < 1:
         raise ToolError("-n must be at least 1")
-    topic, path = _topic_split(tool, args.topic, args.wait)
+    topic, path = _topic_split(tool, args.topic, True)
     decode = Decoder()
     filt = make_field_filter(args.nostr, args.noarr)
     condition = compile(args.filter, "<filter>", "eval") if args.filter else None
@@ -191,7 +199,7 @@ def _topic_echo(tool: Tool, args: argparse.Namespace) -> int:
 
 
 def _topic_hz(tool: Tool, args: argparse.Namespace) -> int:
-    topics = [_topic_split(tool, t, args.wait)[0] for t in args.topics]
+    topics = [_topic_split(tool, t, True)[0] for t in args.topics]
     window = args.window if args.window and args.window > 0 else 50000
     stats = {t: {"last": None, "times": [], "new": False} for t in topics}
     lock = threading.Lock()
@@ -246,6 +254,160 @@ def _hz_report(s: dict[str, Any], topic: str | None) -> str:
     )
 
 
+def _bytes_text(value: float) -> str:
+    """rostopic bw's units: B below 1000, KB below 10^6, MB above (decimal, two places)."""
+    if value < 1000:
+        return f"{value:.2f}B"
+    if value < 1000000:
+        return f"{value / 1000:.2f}KB"
+    return f"{value / 1000000:.2f}MB"
+
+
+def _topic_bw(tool: Tool, args: argparse.Namespace) -> int:
+    """rostopic bw: the bandwidth of the last ``-w`` messages (100), printed every second."""
+    topic = _topic_split(tool, args.topic, True)[0]
+    window = args.window if args.window and args.window > 0 else 100
+    times: list[float] = []
+    sizes: list[int] = []
+    lock = threading.Lock()
+
+    def on_data(data: bytes, info: Any) -> None:
+        with lock:
+            times.append(time.time())
+            sizes.append(len(data))
+            if len(times) > window:
+                del times[0], sizes[0]
+
+    with Interrupt() as interrupted:
+        sub = RawSubscriber(topic, on_data, node=tool.node)
+        print(f"subscribed to [{topic}]", flush=True)
+        try:
+            while not interrupted.wait(1.0):
+                with lock:
+                    if len(times) < 2:
+                        continue
+                    n, total = len(times), sum(sizes)
+                    rate = total / (time.time() - times[0])
+                    low, high = min(sizes), max(sizes)
+                line = (f"average: {_bytes_text(rate)}/s\n\tmean: {_bytes_text(total / n)} "
+                        f"min: {_bytes_text(low)} max: {_bytes_text(high)} window: {n}\n")
+                if not write_out(line):
+                    break
+        finally:
+            sub.unregister()
+    return 0
+
+
+def _topic_delay(tool: Tool, args: argparse.Namespace) -> int:
+    """rostopic delay: ROS time of receipt minus ``header.stamp``, printed every second."""
+    topic = _topic_split(tool, args.topic, True)[0]
+    window = args.window if args.window and args.window > 0 else 50000
+    decode = Decoder()
+    clock = tool.node.clock
+    delays: list[float] = []
+    state = {"t0": -1.0, "new": False, "error": ""}
+    lock = threading.Lock()
+
+    def on_data(data: bytes, info: Any) -> None:
+        now = clock.now()
+        try:
+            m = decode(data, info.type, info.md5sum, info.definition)
+        except ToolError as exc:
+            state["error"] = str(exc)
+            return
+        if not getattr(m, "_has_header", False):
+            state["error"] = f"msg does not have header: [{topic}] is {info.type}"
+            return
+        with lock:
+            if now.is_zero():  # simulated time restarted
+                if delays:
+                    print("time has reset, resetting counters", flush=True)
+                    delays.clear()
+                return
+            current = now.to_sec()
+            if state["t0"] < 0 or state["t0"] > current:  # the first message, or time went back
+                state["t0"] = current
+                delays.clear()
+            else:
+                delays.append(current - m.header.stamp.to_sec())
+                del delays[:-window]
+                state["new"] = True
+
+    with Interrupt() as interrupted:
+        sub = RawSubscriber(topic, on_data, node=tool.node)
+        print(f"subscribed to [{topic}]", flush=True)
+        try:
+            while not interrupted.wait(1.0):
+                if state["error"]:
+                    raise ToolError(state["error"])
+                with lock:
+                    if not delays:
+                        continue
+                    if not state["new"]:
+                        line = "no new messages\n"
+                    else:
+                        n = len(delays)
+                        mean = sum(delays) / n
+                        std = math.sqrt(sum((x - mean) ** 2 for x in delays) / n)
+                        line = (f"average delay: {mean:.3f}\n\tmin: {min(delays):.3f}s "
+                                f"max: {max(delays):.3f}s std dev: {std:.5f}s window: {n + 1}\n")
+                    state["new"] = False
+                if not write_out(line):
+                    break
+        finally:
+            sub.unregister()
+    return 0
+
+
+def _stdin_documents(stop: threading.Event) -> Iterator[Any]:
+    """rostopic's ``stdin_yaml_arg``: YAML documents on stdin, each ended by a ``---`` line or EOF,
+    yielded as they arrive (so ``producer | hrc-bridge topic pub /t T`` streams)."""
+    lines: list[str] = []
+    while not stop.is_set():
+        if not select.select([sys.stdin], [], [], 0.2)[0]:
+            continue
+        line = sys.stdin.readline()
+        if line and line.strip() != "---":
+            lines.append(line)
+            continue
+        text, lines = "".join(lines).rstrip(), []
+        if text:
+            try:
+                doc = yaml.safe_load(text)
+            except yaml.YAMLError as exc:
+                raise ToolError(f"stdin: invalid YAML: {one_line(exc)}") from exc
+            if doc is not None:
+                yield doc
+        if not line:  # EOF
+            return
+
+
+def _pub_stdin(
+    tool: Tool, pub: Any, cls: type, rate: float | None, once: bool, stop: threading.Event
+) -> None:
+    """Publish each YAML document of stdin (at ``rate``, one per period), as rostopic's stdin_publish."""
+    node = tool.node
+    _wait_subscribers(pub, stop, 1.0)
+    period = None if rate is None else 1.0 / rate
+    next_t = time.monotonic()
+    sent = 0
+    for doc in _stdin_documents(stop):
+        m = cls()
+        fill(m, doc if isinstance(doc, list) else [doc], node.clock.now())
+        if period is not None:
+            stop.wait(max(0.0, next_t - time.monotonic()))
+            next_t = max(next_t, time.monotonic()) + period
+        if stop.is_set():
+            break
+        pub.publish(m)
+        sent += 1
+        if once:
+            break
+    if not sent and not stop.is_set():
+        raise ToolError("stdin: no messages (give field values, -f FILE, or YAML documents on stdin)")
+    _linger(pub, stop, 0.5)
+
+
 def _topic_pub(tool: Tool, args: argparse.Namespace) -> int:
     topic = resolve(args.topic)
     try:
@@ -253,6 +415,20 @@ def _topic_pub(tool: Tool, args: argparse.Namespace) -> int:
     except _msg.UnknownTypeError as exc:
         raise ToolError(f"invalid message type: {args.type}") from exc
     node = tool.node
+    if args.file == "-" or (not args.file and not args.args and cls.__slots__):
+        # rostopic: no field values -> YAML documents from stdin (10 Hz unless latched or -1)
+        if args.file is None and sys.stdin.isatty():
+            raise ToolError("Please specify message values (or pipe YAML documents into stdin)")
+        rate = args.rate if args.rate is not None else (None if args.latch or args.once else 10.0)
+        if rate is not None and rate <= 0:
+            raise ToolError(f"rate must be positive, not {rate:g}")
+        pub = Publisher(topic, cls, latch=args.latch or rate is None, queue_size=100, node=node)
+        try:
+            with Interrupt() as interrupted:
+                _pub_stdin(tool, pub, cls, rate, args.once, interrupted)
+        finally:
+            pub.unregister()
+        return 0
     if args.file:
         try:
             with open(args.file) as f:
@@ -321,7 +497,11 @@ def _linger(pub: Any, stop: threading.Event, limit: float) -> None:
 
 def main(argv: Sequence[str]) -> int:
     """``hrc-bridge topic ...`` (rostopic)."""
-    parser = Parser(prog="hrc-bridge topic", description="rostopic: print information about topics.")
+    parser = Parser(
+        prog="hrc-bridge topic",
+        description="rostopic: print information about topics. Left out on purpose: -b BAG "
+        "(use 'hrc-bridge bag echo') and --tcpnodelay (no TCP links).",
+    )
     verbs = parser.add_subparsers(dest="verb", metavar="VERB", parser_class=Parser)
     p = verbs.add_parser("list", help="list active topics")
     p.add_argument("namespace", nargs="?", help="only topics under this namespace")
@@ -336,15 +516,19 @@ def main(argv: Sequence[str]) -> int:
     p.add_argument("--offset", action="store_true", help="display time as offsets from current time")
     p.add_argument("--filter", metavar="EXPR", help="Python expression over m (message) and topic")
     p.add_argument("-p", dest="plot", action="store_true", help="echo in a plotting friendly format (CSV)")
-    p.add_argument("--wait", action="store_true", help="wait for a publisher instead of failing")
+    p.add_argument("--wait", action="store_true", help="wait for a publisher (the default; kept for scripts)")
     p = verbs.add_parser("pub", help="publish data to topic")
     p.add_argument("topic")
     p.add_argument("type", help="message type, e.g. std_msgs/String")
-    p.add_argument("args", nargs="*", help="field values as YAML (a dict, or values in field order)")
+    p.add_argument(
+        "args",
+        nargs="*",
+        help="field values as YAML (a dict, or values in field order); none: YAML documents from stdin",
+    )
     p.add_argument("-1", "--once", action="store_true", help="publish one message and exit")
     p.add_argument("-r", "--rate", type=float, help="publishing rate (hz); 10 for -f")
     p.add_argument("-l", "--latch", action="store_true", help="latch the messages")
-    p.add_argument("-f", "--file", help="read messages from a YAML file (one document each)")
+    p.add_argument("-f", "--file", help="read messages from a YAML file (one document each; '-' for stdin)")
     p.add_argument("--loop", action="store_true", help="with -f: repeat the file's messages")
     p.add_argument(
         "-s",
@@ -357,7 +541,13 @@ def main(argv: Sequence[str]) -> int:
     p.add_argument("topics", nargs="+", metavar="topic")
     p.add_argument("-w", "--window", type=int, help="window size, in messages, for the rate")
     p.add_argument("--wall-time", action="store_true", help="use wall time instead of ROS time")
-    p.add_argument("--wait", action="store_true", help="wait for a publisher instead of failing")
+    p.add_argument("--wait", action="store_true", help="wait for a publisher (the default; kept for scripts)")
+    p = verbs.add_parser("bw", help="display bandwidth used by topic")
+    p.add_argument("topic")
+    p.add_argument("-w", "--window", type=int, help="window size, in messages, for the bandwidth (100)")
+    p = verbs.add_parser("delay", help="display delay of topic from timestamp in header")
+    p.add_argument("topic")
+    p.add_argument("-w", "--window", type=int, help="window size, in messages, for the delay")
     p = verbs.add_parser("info", help="print information about active topic")
     p.add_argument("topic")
     p = verbs.add_parser("type", help="print topic or field type")
@@ -369,6 +559,8 @@ def main(argv: Sequence[str]) -> int:
         "echo": _topic_echo,
         "pub": _topic_pub,
         "hz": _topic_hz,
+        "bw": _topic_bw,
+        "delay": _topic_delay,
         "info": _topic_info,
         "type": _topic_type,
         "find": _topic_find,

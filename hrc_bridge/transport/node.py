@@ -213,6 +213,8 @@ class Node:
     def _on_meta(self, query: zenoh.Query) -> None:
         doc = {"node": self.name, "pid": os.getpid(), "endpoints": self.endpoints()}
         query.reply(query.key_expr, json.dumps(doc).encode())
+        if str(query.parameters) == "shutdown":  # rosnode kill (the ROS slave API's shutdown)
+            threading.Thread(target=self.shutdown, args=("user request",), daemon=True).start()
 
     # --- parameters -----------------------------------------------------------------------------
     def get_param(self, name: str, default: Any = _UNSET) -> Any:

@@ -46,7 +46,7 @@ def test_bag_record_bounded_queue_counts_drops():
 
 def test_bag_record_writes_publisher_headers_and_splits_by_size(tmp_path):
     opts = RecordOptions(
-        topics=["/a"], name=str(tmp_path / "s"), split=True, split_size=3000, quiet=True, chunk_size=1000
+        topics=["/a"], name=str(tmp_path / "s"), split=True, max_size=3000, quiet=True, chunk_size=1000
     )
     rec = Recorder(opts)
     latched = Info(
@@ -109,7 +109,7 @@ def test_bag_record_command_line_options():
     opts, _ = options_from_args(
         ["-O", "x", "--split", "--size", "5", "--duration", "30", "--lz4", "-a", "-x", "/cam.*"]
     )
-    assert (opts.name, opts.split, opts.split_size, opts.split_duration, opts.duration) == (
+    assert (opts.name, opts.split, opts.max_size, opts.split_duration, opts.duration) == (
         "x",
         True,
         5 << 20,

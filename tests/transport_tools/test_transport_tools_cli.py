@@ -198,9 +198,8 @@ def test_every_subcommand_fails_in_one_line(cli, ros_graph):
         assert lines[0].startswith("hrc-bridge "), r
         assert needle in lines[0], r
     # and end to end, as a fresh process that has to discover the graph first
-    echo, = cli.run_many(["topic", "echo", "/nonexistent"])
-    assert echo.rc == 1 and echo.err == ("hrc-bridge topic: topic [/nonexistent] is not published "
-                                         "(use --wait to wait for a publisher)\n"), echo
+    type_, = cli.run_many(["topic", "type", "/nonexistent"])
+    assert type_.rc == 1 and type_.err == "hrc-bridge topic: topic [/nonexistent] is not published\n", type_
 
 
 def test_param_tools_without_parameter_server(cli_nocore, ros_graph_nocore):
@@ -213,6 +212,8 @@ def test_param_tools_without_parameter_server(cli_nocore, ros_graph_nocore):
         assert r.rc == 1 and r.out == "", r
         lines = r.err.strip().splitlines()
         assert len(lines) == 1 and "no parameter server" in lines[0], r
+    assert results[2].err.endswith(": cannot list parameters\n"), results[2]  # not "cannot names"
+    assert results[0].err.endswith(": cannot get parameter [/x]\n"), results[0]
 
 
 PARAM_SETS = [["/t/a", "1"], ["/t/b/c", "hello"], ["/t/b/d", "[1, 2.5, x]"], ["/t/e", "{f: 1, g: {h: true}}"],
