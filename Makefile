@@ -27,8 +27,9 @@ ros1-oracle:
 	       apt-get install -y -qq --no-install-recommends $(ROS1_DEBS) >/dev/null; } \
 	  || echo "ROS 1 oracle not installed (needs root): its interop tests will be skipped"
 
+# The tests start `hrc-bridge` and the other console scripts from the project's environment only.
 test: setup ros1-oracle
-	$(BIN)/python -m pytest -n 2 $(ARGS) tests
+	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/python -m pytest -n 2 $(ARGS) tests
 
 lint: setup
 	$(BIN)/ruff check hrc_bridge tests bench

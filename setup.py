@@ -12,7 +12,17 @@ setup(
         "Pure-Python ROS 1-compatible port of 'How to be Helpful? Supportive Behaviors for HRC': "
         "rospy over Zenoh, rosbag tooling, POMCP supportive planner, pybullet Baxter, vision."
     ),
-    python_requires=">=3.10",
+    # pybullet, the robot's simulator, has wheels for CPython 3.10 and 3.11 only: on 3.12+ pip would
+    # compile it from source, which is untested here.
+    python_requires=">=3.10,<3.12",
+    license="BSD-3-Clause",
+    license_files=["LICENSE"],
+    classifiers=[
+        "License :: OSI Approved :: BSD License",
+        "Programming Language :: Python :: 3.10",
+        "Programming Language :: Python :: 3.11",
+        "Operating System :: POSIX :: Linux",
+    ],
     packages=[
         *find_packages(include=["hrc_bridge", "hrc_bridge.*"]),
         "hrc_bridge.launch_scripts",

@@ -142,6 +142,8 @@ class RosGraph:
               cwd: str | os.PathLike | None = None) -> Process:
         """Start ``argv`` with the graph's env (plus ``env``); killed at teardown."""
         name = name or f"proc{len(self.processes)}"
+        if argv and argv[0] == "hrc-bridge":  # the CLI of the interpreter running the tests
+            argv = [sys.executable, "-m", "hrc_bridge", *argv[1:]]
         proc = Process(argv, name, {**self.env, **(env or {})}, self.tmp_path, cwd)
         self.processes.append(proc)
         return proc
