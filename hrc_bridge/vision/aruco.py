@@ -1,63 +1,19 @@
 """ArUco fiducial detection and pose, as the original's ``aruco_ros/marker_publisher`` on Baxter.
 
-Detection uses ``cv2.aruco`` with ``DICT_ARUCO_ORIGINAL`` (bit-identical to the aruco 1.x library the
-original used: ecosystem.md E.2), the original's minimum marker perimeter (0.04 of the image;
-OpenCV's 0.03 let a far marker's own inner pattern decode as a second marker), sub-pixel corner
-refinement (``CORNER_REFINE_SUBPIX``), then ``refine_corners_lines`` (lines fitted to sub-pixel edge
-crossings along the four outer edges and intersected: the sub-pixel form of aruco 1.x's LINES
-refinement), and ``solvePnP(SOLVEPNP_IPPE_SQUARE)`` against the marker side length, both candidates
-refined by Levenberg-Marquardt (``solvePnPRefineLM``).
+Detection uses ``cv2.aruco`` with ``DICT_ARUCO_ORIGINAL`` (bit-identical to the aruco 1.x library
+the original used), the original's minimum marker perimeter (0.04 of the image), threshold windows
+that scale with the image width, sub-pixel corner refinement (``CORNER_REFINE_SUBPIX``), then
+``refine_corners_lines`` (lines fitted to sub-pixel edge crossings along the four outer edges and
+intersected: the sub-pixel form of aruco 1.x's LINES refinement), and
+``solvePnP(SOLVEPNP_IPPE_SQUARE)`` against the marker side length, both candidates refined by
+Levenberg-Marquardt (``solvePnPRefineLM``); when the two candidates reproject within
+``AMBIGUITY_RATIO`` of each other, the pose is their midpoint.
 
-Improvements over the original (aruco_ros: pixel-level LINES corners, iterative ``solvePnP``) and
-over plain OpenCV, each measured on plain (aliased) pybullet renders, before the simulation's
-camera model supersampled the markers (tests/vision, ``bench/vision.py``; 15-35 cm, tilts 0-60
-deg, in-plane 0/22.5/45 deg):
-
-- line-fitted corners: where the edges cross the pixel grid at a general angle, 0.02-0.1 px from
-  the truth where ``cornerSubPix`` leaves 0.2-0.5 px, which is what limits the tilt of a
-  near-frontal marker (a 0.3 px corner error is a 2-4 deg tilt at 35 cm); on edges along the
-  pixel axes or diagonals both stay at 0.3-0.5 px (see below). A corner that comes in several
-  pixels off (``cornerSubPix`` slid one 7.4 px along a
-  side at 60 deg and 15 cm: 2.4 deg) is refitted until it settles (0.02 px, 0.1 deg);
-- ambiguous pose: when IPPE's two candidates reproject within ``AMBIGUITY_RATIO`` of each other,
-  their midpoint (frontal marker at exactly 45 deg in plane at 35 cm: candidates 4.0 and 3.4 deg
-  off, midpoint 0.3 deg; this was the one view of the grid over 2 deg);
-- threshold windows 5 and 15 px (at 640 px wide) instead of 3, 13, 23: no false id where the 3 px
-  window read a 60 deg oblique marker's quiet zone as id 1023, less detection time.
-
-Measured on the simulation's camera model (``camera.render_sensor``: the hand cameras supersample
-the markers 2x2, i.e. their pixels integrate over their area as a sensor's do; what tests/vision
-and ``bench/vision.py`` render): the dense sweep (``python bench/vision.py --only aruco``: tilts
-0-60 deg towards four azimuths, in-plane 0-90 deg, 120 views per distance) has no view over the
-goal at 15-35 cm (angle max 0.84 / 1.51 / 1.77 deg at 15 / 25 / 35 cm, position max 1.0 mm).
-At 60 cm it finds 117 of the 120 views: not at tilt 60 deg with the edges along the pixel axes
-(in plane 0 or 90 deg), where the foreshortened cells are 2.4 px and their integrated edges blur
-into each other; a full 2x render loses the same three, the plain render finds them.
-
-The plain point-sampled render (``render``'s default, kept as the bench's reference row) has 15
-of the 360 views over 2 deg at 25-35 cm (max 8.5 deg), all near-frontal (tilt 10-15 deg) with edges
-near the pixel axes or diagonals, where the staircase of an edge carries almost no sub-pixel
-position. This is a limit of that render, not of the estimator: at 35 cm and tilt 10 deg, the
-marker moved by 5.0 deg (0.4 mm) renders the same black pixels (2764 of them, none different;
-only 51 pixels where the white quiet zone's outline meets the table change), so any estimator
-working on the marker is at least 2.5 deg off for one of the two poses (tests/vision
-``test_aliased_render_cannot_tell_near_frontal_poses_5_deg_apart``; in plane 90 deg, poses 1-5
-deg from the truth along one direction all render the same black pixels too). The simulation's
-camera model avoids it by integrating over each pixel where the marker is: the two poses above
-then differ on hundreds of pixels, and the view is within 2 deg
-(``test_simulation_camera_meets_the_goal_where_the_aliased_render_cannot``); 1.5x supersampling
-still left 5 views over at 35 cm (max 4.2 deg). On the plain render the corner refinements
-above were measured (test grid, tilt towards azimuth 30 deg: position max 2.95 mm, angle max 1.94
-deg at 35 cm) and further ones tried against the aliased sweep, none reaching the goal there:
-fitting all the inner cell edges, or classifying every pixel against the model (they trade the
-edge quantisation for a spacing gradient, i.e. tilt, just as ill-determined); ``cornerSubPix`` on
-the inner cell junctions plus LM on all points (24 views over at 35 cm, max 12 deg: a junction's
-corner on an aliased render is off by up to half a pixel too); a pose fitted to the black/white
-class of every pixel near a cell edge (signed distances to the cell model, squared hinge down to
-the consistent poses, then their analytic centre: the tilt 10-15 views at 35 cm went from 13 to 2
-over, max 8.5 to 4.0 deg, but frontal views with axis-aligned edges, where the truth lies at the
-edge of the consistent set, from 0.01 to 3.5-4.8 deg; and 0.1-0.3 s per marker in numpy against
-the 5 ms budget per frame).
+Accuracy contract: on the simulation's camera model (``camera.render_sensor``), every view of the
+dense sweep at 15-35 cm (tilts 0-60 deg) is within 2 deg and 5 mm (``bench/vision.py --only aruco``
+prints the figures; ``docs/decisions.md`` records the options measured). On a plain point-sampled
+render no estimator can meet it for near-frontal markers: poses a few degrees apart render the same
+pixels (``tests/vision/test_vision_aruco.py``).
 
 Frames and conventions (stable; other rooms rely on them):
 

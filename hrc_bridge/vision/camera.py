@@ -25,29 +25,17 @@ sensor cropped around its centre: ``roi`` offset 320/200). That is a 76.9 deg ho
 vertical field of view.
 
 The simulation's camera model (``render_sensor``, used by the robot's hand cameras and the render
-worker through ``baxter.world.Renderer``, and by ``vision.sim``, hence by the tests and
-``bench/vision.py``): pybullet's TinyRenderer samples one point per pixel (aliased: a marker's pixels
-are pure black or white, textures are nearest-sampled), where a camera sensor integrates the light
-over each pixel's area. In the image regions of given hulls the model renders ``SENSOR_SUPERSAMPLE``
-times finer and box-averages (a 2 x 2-point integral over each pixel); elsewhere it keeps the plain
-render. A window of a pinhole camera is itself a pinhole camera (same focal lengths, principal point
-shifted by the window's origin: ``PinholeCamera.window``), so each region is one render of its own
-small camera pasted into the plain frame, equal to a full supersampled render inside the region
-(tests/vision compares them) at a fraction of its cost. The regions are the hulls' projections
-(``image_regions``: clipped at the near plane and to the image, padded by a pixel, overlapping ones
-merged); no hull in view, one plain render.
-
-The simulation's hulls are its **markers** (their black squares; ``baxter.world.Renderer`` and
-``vision.sim.Scene``): the only surfaces with detail finer than a pixel that a detector measures in
-grey levels (ArUco's sub-pixel corners: aliased, a near-frontal marker at 35 cm renders the same
-pixels for poses 5 deg apart, aruco.py; supersampled, every view of the dense sweep at 15-35 cm is
-within 2 deg). Around them are the uniform quiet zone and table, where one sample per pixel gives
-the same value. The coloured boxes are uniform too: their outlines feed the HSV detector's binary
-mask, which supersampling does not improve (measured at 15-35 cm: position errors 0.1-0.4 mm mean
-aliased, 0.2-1.5 mm supersampled, both far under the 10 mm goal: the anti-aliased rim pixels fall
-out of the colour ranges). Cost in the session's views (``bench/vision.py --only cost``): the
-markers' windows are ~4 % of the image and the frame costs ~1.45x the plain render (textured
-samples cost twice the others); a full 2x render ~5x; supersampling every object ~3.6x.
+worker through ``baxter.world.Renderer``, and by ``vision.sim``): pybullet's TinyRenderer samples
+one point per pixel, where a camera sensor integrates the light over each pixel's area. In the image
+regions of given hulls the model renders ``SENSOR_SUPERSAMPLE`` times finer and box-averages;
+elsewhere it keeps the plain render. A window of a pinhole camera is itself a pinhole camera (same
+focal lengths, principal point shifted by the window's origin: ``PinholeCamera.window``), so each
+region is one render of its own small camera pasted into the plain frame, equal to a full
+supersampled render inside the region (tests/vision compares them). The regions are the hulls'
+projections (``image_regions``: clipped at the near plane and to the image, padded by a pixel,
+overlapping ones merged); with no hull in view it is one plain render. The simulation's hulls are
+its markers, the only surfaces with detail finer than a pixel that a detector measures in grey
+levels (the choice and its costs: ``docs/decisions.md``).
 """
 
 from __future__ import annotations
@@ -474,7 +462,7 @@ def render(
     """Render the camera view of a pybullet client: RGB uint8 (H, W, 3), or (rgb, depth_m) with_depth.
 
     ``camera`` defaults to the Baxter left hand camera; ``renderer`` to ``ER_TINY_RENDERER`` (the
-    CPU renderer: the EGL renderer does not show custom textures, see ecosystem.md D.3). ``light``
+    CPU renderer: pybullet's EGL renderer does not show custom textures). ``light``
     overrides entries of ``DEFAULT_LIGHT``. The depth is metric distance along the optical axis.
 
     ``supersample`` k > 1 renders k x k samples per pixel and averages them (as a sensor integrates

@@ -1,6 +1,6 @@
 """HSV colour-object detection with a single-view pose from the object's known size.
 
-The original's ``CartesianEstimatorHSV`` (original_system.md section 4), per object in alphabetical
+The original's ``CartesianEstimatorHSV`` (its C++ HSV detector), per object in alphabetical
 order of name:
 
 1. BGR -> HSV (OpenCV, H in [0, 180]); ``inRange`` with inclusive bounds; if H.min > H.max the hue
@@ -17,8 +17,8 @@ order of name:
 Differences from the original, by measurement (tests/vision, bench/vision.py):
 
 - **Corners** (``corner_method="polygon"``, the default): the original takes ``minAreaRect``
-  corners, which forces an image-plane rectangle and loses the perspective (ecosystem.md E.4: 14 deg
-  plane-normal error against 4 deg for polygon corners). We start from the ``minAreaRect`` box
+  corners, which forces an image-plane rectangle and loses the perspective (a larger plane-normal
+  error than polygon corners). We start from the ``minAreaRect`` box
   (always the right topology, even for thin objects, where ``approxPolyDP`` picked wrong corners
   3-6 px off) and replace each side by a line fitted to the blob's outer boundary pixels near it
   (``refine_quad``; shifted half a pixel outwards: mask contours run through the centres of the

@@ -1,6 +1,6 @@
 """The detector nodes: ``hrc-bridge aruco-detector`` and ``hrc-bridge hsv-detector``.
 
-Same interfaces as the original's nodes (original_system.md section 1.6):
+Same interfaces as the original's detector nodes:
 
 - ``aruco_main``: ``aruco_ros/marker_publisher`` as ``baxter_aruco_<arm>``. Subscribes ``image`` and
   ``camera_info`` (remappable), publishes ``~markers`` (``aruco_msgs/MarkerArray``, the ScazLab
