@@ -25,7 +25,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "msg": ("hrc_bridge.msg.cli:msg_main", "rosmsg: show, info, md5, list, package, packages"),
     "srv": ("hrc_bridge.msg.cli:srv_main", "rossrv: show, info, md5, list, package, packages"),
     "bag": ("hrc_bridge.bag.cli:main", "rosbag: info, play, record, filter, check, reindex, ..."),
-    "evaluate": ("hrc_bridge.planner.cli:main", "offline evaluation of the supportive planner"),
+    "evaluate": ("hrc_bridge.evaluate.cli:main", "offline evaluation of the supportive planner"),
     "supportive-controller": ("hrc_bridge.planner.controller:main", "the planner process"),
     "action-provider": ("hrc_bridge.baxter.action_provider:main", "the robot process (pybullet Baxter)"),
     "builder": ("hrc_bridge.baxter.builder:main", "the simulated human builder"),

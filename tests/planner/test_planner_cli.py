@@ -4,7 +4,7 @@ import json
 import subprocess
 import sys
 
-from hrc_bridge.planner.cli import main
+from hrc_bridge.evaluate.cli import main
 
 
 def test_multitask_small_run_writes_json_and_png(tmp_path, capsys):

@@ -17,17 +17,33 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from hrc_bridge.errors import HrcBridgeError
 from hrc_bridge.planner import evaluation as ev
-from hrc_bridge.planner.htm import HTMError
 
 
-def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="hrc-bridge evaluate", description=__doc__.replace("``", ""),
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("experiment", choices=["multitask", "preference", "live"])
+@dataclass(frozen=True)
+class Verb:
+    """One ``evaluate`` verb: its help line, the options it adds, and what runs it.
+
+    Attributes:
+        help: the one-line help shown by ``hrc-bridge evaluate --help``.
+        add_arguments: adds the verb's options to its subparser.
+        run: runs the parsed arguments; returns the exit code. It raises ``ValueError``,
+            ``HrcBridgeError`` or ``OSError`` for bad input, which :func:`main` prints as one line.
+    """
+
+    help: str
+    add_arguments: Callable[[argparse.ArgumentParser], None]
+    run: Callable[[argparse.Namespace], int]
+
+
+def _paper_arguments(p: argparse.ArgumentParser) -> None:
+    """The options the paper's experiments (multitask, preference, live) share."""
     p.add_argument("--episodes", type=int, default=None,
                    help="episodes per cell (default 100; live: 1 per condition)")
     p.add_argument("--iterations", type=int, default=None, help="POMCP simulations per decision")
@@ -47,7 +63,6 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--p-values", default=None, help="preference: comma-separated p_H values")
     p.add_argument("--out", type=Path, default=Path("evaluation"), help="output folder (JSON, PNG)")
     p.add_argument("--no-plot", action="store_true", help="skip the PNG plot")
-    return p
 
 
 def _csv(text: str | None, allowed: list[str] | None, what: str) -> list[str] | None:
@@ -61,16 +76,8 @@ def _csv(text: str | None, allowed: list[str] | None, what: str) -> list[str] | 
     return items
 
 
-def main(argv: list[str]) -> int:
-    args = _parser().parse_args(argv)
-    try:
-        return _run(args)
-    except (ValueError, HTMError, OSError) as exc:
-        print(f"hrc-bridge evaluate: error: {exc}", file=sys.stderr)
-        return 1
-
-
-def _run(args: argparse.Namespace) -> int:
+def _run_paper(args: argparse.Namespace) -> int:
+    """Run one of the paper's experiments (``args.experiment``) and write its JSON and plot."""
     for name in ("episodes", "iterations", "particles", "horizon"):
         v = getattr(args, name)
         if v is not None and v < 1:
@@ -116,3 +123,34 @@ def _run(args: argparse.Namespace) -> int:
         print(f"plot: {png}")
     print(f"results: {path}")
     return 0
+
+
+# verb -> how it runs; a new verb is one entry here (its module adds its options and its runner)
+VERBS: dict[str, Verb] = {
+    "multitask": Verb("the three task structures with POMCP and the scripted policies (box plot)",
+                      _paper_arguments, _run_paper),
+    "preference": Verb("the assemble-leg task at 21 values of p_H (mean and spread plot)",
+                       _paper_arguments, _run_paper),
+    "live": Verb("one episode of the live task in conditions A and B (history tables)",
+                 _paper_arguments, _run_paper),
+}
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="hrc-bridge evaluate", description=__doc__.replace("``", ""),
+                                formatter_class=argparse.RawDescriptionHelpFormatter,
+                                epilog="options of a verb: hrc-bridge evaluate VERB --help")
+    sub = p.add_subparsers(dest="experiment", metavar="{" + ",".join(VERBS) + "}", required=True)
+    for name, verb in VERBS.items():
+        verb.add_arguments(sub.add_parser(name, help=verb.help, description=verb.help))
+    return p
+
+
+def main(argv: list[str]) -> int:
+    """Run ``hrc-bridge evaluate VERB ...``; bad input gives one line on stderr and exit code 1."""
+    args = _parser().parse_args(argv)
+    try:
+        return VERBS[args.experiment].run(args)
+    except (ValueError, HrcBridgeError, OSError) as exc:
+        print(f"hrc-bridge evaluate: error: {exc}", file=sys.stderr)
+        return 1
