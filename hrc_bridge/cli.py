@@ -26,14 +26,14 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "srv": ("hrc_bridge.msg.cli:srv_main", "rossrv: show, info, md5, list, package, packages"),
     "bag": ("hrc_bridge.bag.cli:main", "rosbag: info, play, record, filter, check, reindex, ..."),
     "evaluate": ("hrc_bridge.evaluate.cli:main", "offline evaluation of the supportive planner"),
-    "supportive-controller": ("hrc_bridge.planner.controller:main", "the planner process"),
+    "supportive-controller": ("hrc_bridge.controller.cli:main", "the planner process"),
     "action-provider": ("hrc_bridge.baxter.action_provider:main", "the robot process (pybullet Baxter)"),
     "builder": ("hrc_bridge.baxter.builder:main", "the simulated human builder"),
     "aruco-detector": ("hrc_bridge.vision.nodes:aruco_main", "ArUco marker detector node"),
     "hsv-detector": ("hrc_bridge.vision.nodes:hsv_main", "HSV colour object detector node"),
     "launch": ("hrc_bridge.launch:main", "roslaunch: start the processes of a launch file"),
-    "regress": ("hrc_bridge.bag.regress:main", "re-run the planner on a recorded session bag"),
-    "replay-peer": ("hrc_bridge.bag.replay_peer:main", "serve a recorded robot and human to a live planner"),
+    "regress": ("hrc_bridge.session.cli:regress_main", "re-run the planner on a recorded session bag"),
+    "replay-peer": ("hrc_bridge.session.cli:peer_main", "serve a recorded robot and human to a live planner"),
     "ros1-bridge": ("hrc_bridge.ros1_bridge:main", "bridge a live ROS 1 graph to hrc_bridge"),
 }
 

@@ -202,7 +202,7 @@ def _pump(stream: IO[bytes], sink: _Progress) -> None:
 
 
 def _read_back(result: ConditionResult, timer_path: Path) -> None:
-    from hrc_bridge.bag.regress import SessionError, load_session
+    from hrc_bridge.session.recording import SessionError, load_session
 
     try:
         session = load_session(result.bag)

@@ -1,6 +1,6 @@
 """The supportive planner: HTM -> supportive POMDP -> POMCP, baselines and offline evaluation.
 
-The core (every module here except ``controller``) is a pure library: it imports nothing from
-``hrc_bridge.transport``. The public API for the planner process is documented in
-:mod:`hrc_bridge.planner.pomcp`.
+A pure library: nothing here imports the transport, bags, sessions, the robot or vision. The front
+end a session drives (the controller node, ``regress``) is :mod:`hrc_bridge.planner.driver`; the
+planner record (what rebuilds a planner) is :mod:`hrc_bridge.planner.record`.
 """

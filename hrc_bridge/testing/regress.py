@@ -17,7 +17,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from hrc_bridge.bag.regress import Difference, RecordedSession, RegressionResult, load_session, regress
+from hrc_bridge.session.recording import RecordedSession, load_session
+from hrc_bridge.session.regress import Difference, RegressionResult, regress
 
 __all__ = [
     "Difference",

@@ -11,8 +11,9 @@ import sys
 
 import pytest
 
-from hrc_bridge.bag.regress import load_session, regress
 from hrc_bridge.launch import LAUNCH_SCRIPTS, PACKAGE_ROOT, free_port
+from hrc_bridge.session.recording import load_session
+from hrc_bridge.session.regress import regress
 from hrc_bridge.testing.plugin import session_regress  # noqa: F401  (the fixture users enable)
 
 BAGS = PACKAGE_ROOT / "bags"

@@ -6,7 +6,8 @@ import json
 
 import pytest
 
-from hrc_bridge.planner.controller import ControllerError, ObjectDB, RobotCall, Timer, observation_of
+from hrc_bridge.controller.mapping import ControllerError, ObjectDB, RobotCall, observation_of
+from hrc_bridge.controller.timer import Timer
 
 # the parameters modular_furniture.launch sets (dict order as in the file)
 LEFT = {"table_top": 200, "leg_1": 150, "leg_2": 151, "leg_3": 152, "leg_4": 153}

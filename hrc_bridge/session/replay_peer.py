@@ -7,8 +7,8 @@ moments. Every recorded event is anchored to the call before it (a ``DoAction`` 
 request of the planner); when the live planner makes the matching call, the events of that anchor
 are replayed at the same sim-time offsets, and the call is answered after the recorded duration. A
 planner that decides as the recorded one did gets the very same session back; one that departs is
-told at once: the peer logs the first unexpected call, answers it ``success=False`` and exits 1
-(``--keep-going`` serves on).
+told at once: the peer logs the first unexpected call, answers it ``success=False`` and stops
+(unless ``keep_going``).
 
 The timeline comes from the planner's own I/O log in the bag (``/supportive_controller/calls``:
 calls, replies, transcripts heard, presses, in order, on the planner's sim clock), which is exact;
@@ -17,17 +17,15 @@ for bags without it (other planners), from the recorded topics: the transport's 
 receipt times.
 
 The peer publishes ``/clock`` (``--speed`` sim seconds per wall second, default 10): run the planner
-with ``/use_sim_time`` set, as ``launch_scripts/replay.launch`` does. Exit code 0 if every call
-matched the recording.
+with ``/use_sim_time`` set, as ``launch_scripts/replay.launch`` does. The command line is
+``hrc-bridge replay-peer`` (:mod:`hrc_bridge.session.cli`).
 """
 
 from __future__ import annotations
 
-import argparse
 import bisect
 import heapq
 import json
-import sys
 import threading
 import time
 from collections.abc import Callable
@@ -35,14 +33,25 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-__all__ = ["Anchor", "Recording", "ReplayPeer", "load_recording", "main"]
+from hrc_bridge.bag import Bag
+from hrc_bridge.msg import Time, get_message_class, get_service_class
+from hrc_bridge.session.recording import (
+    ARMS,
+    CALLS_TOPIC,
+    SPEECH_SERVICE,
+    TRANSCRIPT_TOPIC,
+    button_topic,
+    doaction_service,
+    resolve_bag,
+)
 
-ARMS = ("left", "right")
-DOACTION = {f"/action_provider/service_{arm}": arm for arm in ARMS}
-SPEECH = "/svox_tts/speech"
-BUTTONS = [f"/robot/digital_io/{arm}_{cuff}_button/state" for arm in ARMS for cuff in ("upper", "lower")]
-TRANSCRIPT = "/speech_to_text/transcript"
-CALLS = "/supportive_controller/calls"
+__all__ = ["Anchor", "Recording", "ReplayPeer", "load_recording"]
+
+DOACTION = {doaction_service(arm): arm for arm in ARMS}
+SPEECH = SPEECH_SERVICE
+BUTTONS = [button_topic(arm, cuff) for arm in ARMS for cuff in ("upper", "lower")]
+TRANSCRIPT = TRANSCRIPT_TOPIC
+CALLS = CALLS_TOPIC
 
 
 @dataclass
@@ -80,14 +89,12 @@ def load_recording(path: str | Path) -> Recording:
     each call as it sends it); without that topic, the transport's request mirrors are used, which
     are published when the call is over (so recorded calls then take no time).
     """
-    from hrc_bridge.bag import Bag
-
     services = [*DOACTION, SPEECH]
     topics = [f"{s}/request" for s in services] + [f"{s}/response" for s in services] + BUTTONS + [TRANSCRIPT]
     clock_bag: list[float] = []
     clock_sim: list[float] = []
     raw: list[tuple[float, str, Any]] = []
-    with Bag(path) as bag:
+    with Bag(resolve_bag(path)) as bag:
         for topic, msg, t in bag.read_messages(topics=[*topics, CALLS, "/clock"]):
             if topic == "/clock":
                 clock_bag.append(t.to_sec())
@@ -164,8 +171,6 @@ def load_recording(path: str | Path) -> Recording:
 def _from_io_log(path: str, records: list[dict[str, Any]]) -> Recording:
     """A recording from the planner's own I/O log (``/supportive_controller/calls``): every call,
     reply, transcript heard and cuff press, in the order and at the sim times the planner saw them."""
-    from hrc_bridge.msg import get_message_class
-
     transcript = get_message_class("ros_speech2text/transcript")
     io_state = get_message_class("baxter_core_msgs/DigitalIOState")
     rec = Recording(path, float(records[0]["t"]), anchors={s: [] for s in [*DOACTION, SPEECH]})
@@ -196,7 +201,7 @@ def _from_io_log(path: str, records: list[dict[str, Any]]) -> Recording:
         elif kind == "heard":
             event(t, TRANSCRIPT, transcript(transcript=str(r["text"]), confidence=1.0))
         elif kind == "press":
-            topic = f"/robot/digital_io/{r['arm']}_upper_button/state"
+            topic = button_topic(r["arm"])
             event(t, topic, io_state(state=io_state.PRESSED))
             event(t + 0.05, topic, io_state(state=io_state.UNPRESSED))
     return rec
@@ -213,8 +218,6 @@ class ReplayPeer:
         log: Callable[[str], None] = print,
         keep_going: bool = False,
     ):
-        from hrc_bridge.msg import get_message_class
-
         self.rec, self.rospy, self.speed, self.log = recording, rospy, speed, log
         self.keep_going = keep_going
         self.next_call = {service: 0 for service in recording.anchors}
@@ -235,8 +238,6 @@ class ReplayPeer:
             (TRANSCRIPT, "ros_speech2text/transcript"),
         ]:
             self.pubs[topic] = rospy.Publisher(topic, get_message_class(type_name), queue_size=10)
-        from hrc_bridge.msg import get_service_class
-
         self.srv_types = {
             name: get_service_class("human_robot_collaboration_msgs/DoAction") for name in DOACTION
         }
@@ -251,8 +252,6 @@ class ReplayPeer:
         return self._t0_sim + (time.monotonic() - self._t0_wall) * self.speed
 
     def _publish_clock(self) -> None:
-        from hrc_bridge.msg import Time
-
         self.clock_pub.publish(self._clock_msg(clock=Time.from_sec(self.now())))
 
     def schedule(self, at: float, topic: str, msg: Any) -> None:
@@ -339,70 +338,3 @@ class ReplayPeer:
         if service == SPEECH:
             return cls(success=False)
         return cls(success=False, response="replay: the planner departed from the recording")
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``hrc-bridge replay-peer BAG [--speed S] [--idle-exit S] [--duration S]``."""
-    parser = argparse.ArgumentParser(
-        prog="hrc-bridge replay-peer",
-        description="Serve the recorded robot (DoAction, TTS) and human (cuff presses, speech) of a "
-        "session bag to a live planner process, with a /clock of its own. Exit 0 if every call of the "
-        "planner matched the recording.",
-    )
-    parser.add_argument("bag", help="a session bag")
-    parser.add_argument("--speed", type=float, default=10.0, help="sim seconds per wall second (default 10)")
-    parser.add_argument(
-        "--idle-exit",
-        type=float,
-        default=None,
-        metavar="S",
-        help="exit S wall seconds after the last recorded call was served",
-    )
-    parser.add_argument("--duration", type=float, default=None, metavar="S", help="exit after S wall seconds")
-    parser.add_argument(
-        "--keep-going",
-        action="store_true",
-        help="keep serving after the planner departed from the recording (default: exit 1)",
-    )
-    argv = list(sys.argv[1:] if argv is None else argv)
-    ros_args = [a for a in argv if ":=" in a]
-    opts = parser.parse_args([a for a in argv if ":=" not in a])
-    if opts.speed <= 0:
-        print("hrc-bridge replay-peer: --speed must be > 0", file=sys.stderr)
-        return 2
-    from hrc_bridge.bag import BagError
-
-    try:
-        recording = load_recording(opts.bag)
-    except (BagError, OSError) as exc:
-        print(f"hrc-bridge replay-peer: {exc}", file=sys.stderr)
-        return 2
-    calls = sum(len(a) for a in recording.anchors.values())
-    if not calls:
-        print(
-            f"hrc-bridge replay-peer: {opts.bag}: no recorded service calls (not a session bag?)",
-            file=sys.stderr,
-        )
-        return 2
-    from hrc_bridge import rospy
-
-    rospy.init_node("replay_peer", argv=["replay_peer", *ros_args], disable_signals=True)
-    peer = ReplayPeer(
-        recording, rospy, opts.speed, log=lambda s: print(s, flush=True), keep_going=opts.keep_going
-    )
-    import signal
-
-    signal.signal(signal.SIGINT, lambda *_: peer.stop())
-    signal.signal(signal.SIGTERM, lambda *_: peer.stop())
-    print(f"replay-peer: serving {calls} recorded calls of {opts.bag} at {opts.speed:g}x", flush=True)
-    try:
-        code = peer.run(opts.duration, opts.idle_exit)
-    finally:
-        rospy.signal_shutdown("replay finished")
-    served = peer.calls
-    print(
-        f"replay-peer: {served}/{calls} calls served, "
-        f"{'no divergence' if not peer.mismatches else 'diverged: ' + peer.mismatches[0]}",
-        flush=True,
-    )
-    return code

@@ -1,4 +1,4 @@
-"""The supportive controller (``hrc-bridge supportive-controller``, node ``/supportive_controller``).
+"""The supportive controller node ``/supportive_controller`` (``hrc-bridge supportive-controller``).
 
 hrc_bridge's version of the original ``hrc/scripts/supportive.py`` + ``BaseController``
 (``original_system.md`` section 5): it homes both arms, then loops: ask the planner for an action,
@@ -12,13 +12,9 @@ cuff presses, on its sim clock) on ``/supportive_controller/calls``, so that a s
 replayed to a live planner (``hrc-bridge replay-peer``); the original's timer JSON log is written
 to ``<path>/timer-<user>.json``.
 
-Mapping (section 5.2): ``bring <o>`` -> ``get_pass``, ``clear <o>`` -> ``cleanup`` on the left arm if
-the renamed object (``top`` -> ``table_top``, ``screws`` -> ``screws_box``, ``joints`` ->
-``brackets_box``) is in ``/action_provider/objects_left`` (``_N`` suffixes collapsed: ``leg_1..4`` ->
-``leg``), else on the right; ``hold H``/``hold V`` -> right ``hold_leg``/``hold_top`` with objects
-``[60, 180]``; ``wait`` and ``ask hold`` are speech only. Observations (5.3): the upper-cuff press of
-the serving arm (the human took the object) or success -> ``none``, ``No object detected`` ->
-``not-found``, any other failure -> ``fail``; a hold waits for the grasp and the release presses.
+The action <-> observation mapping is :mod:`hrc_bridge.controller.mapping`; the planner front end
+:mod:`hrc_bridge.planner.driver`; the topic names :mod:`hrc_bridge.session.recording`; the command
+line :mod:`hrc_bridge.controller.cli`.
 
 Fixes of the original's bugs (spec G9 and 5.3), on by default and not switchable:
 
@@ -36,57 +32,51 @@ Fixes of the original's bugs (spec G9 and 5.3), on by default and not switchable
   waits forever for a button; the next call waits for the (respawned) service again;
 * ``/ros_speech2text/speech_context`` is set (the original called ``get_param``).
 
-Planner: :mod:`hrc_bridge.planner` in its default (improved) mode on the paper's experiment model
-(:func:`~hrc_bridge.planner.supportive.experiment_params`: no ``ask hold``, preference drift
-0.2 %/step); ``--faithful`` selects the original's model, semantics and settings (12 actions,
-20 iterations, exploration 50, 200 particles, 3-subtask horizon).
-Decisions are computed synchronously with a fixed number of iterations, so a session is a pure
-function of the seed, the parameters and the observations, which is what ``regress`` relies on.
+A node sets up every piece of state its callbacks use before it subscribes: a latched or
+streaming topic (the cuff states, a transcript) may be delivered the moment the subscriber exists.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
-import os
-import re
-import signal
-import sys
 import threading
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
+from hrc_bridge.controller.mapping import BUTTON, ControllerError, ObjectDB, RobotCall, observation_of
+from hrc_bridge.controller.timer import Timer
+from hrc_bridge.msg import get_message_class
+from hrc_bridge.msgs.baxter_core_msgs.msg import DigitalIOState
+from hrc_bridge.msgs.human_robot_collaboration_msgs.srv import DoAction
+from hrc_bridge.msgs.ros_speech2text.msg import transcript
+from hrc_bridge.msgs.std_msgs.msg import String
+from hrc_bridge.msgs.svox_tts.srv import Speech
+from hrc_bridge.planner.driver import Planner, planner_code_digest
+from hrc_bridge.session.recording import (
+    ARMS,
+    CALLS_TOPIC,
+    CONFIG_TOPIC,
+    DECISION_TOPIC,
+    DECISION_TYPE,
+    INTERNAL_RECOVERY_PARAM,
+    SPEECH_CONTEXT_PARAM,
+    SPEECH_SERVICE,
+    TRANSCRIPT_TOPIC,
+    button_topic,
+    doaction_service,
+    session_config,
+)
+
 __all__ = [
-    "HOLD_OBJECTS",
-    "RENAMES",
+    "FINISHED_THRESHOLD",
     "ControllerOptions",
-    "ObjectDB",
-    "RobotCall",
+    "Outcome",
+    "RobotLink",
     "SupportiveController",
-    "Timer",
-    "main",
-    "observation_of",
 ]
 
-NODE_NAME = "supportive_controller"
-DECISION_TOPIC = "/supportive_controller/decision"
-CONFIG_TOPIC = "/supportive_controller/config"
-DECISION_TYPE = "hrc_bridge_msgs/SupportiveDecision"
-#: The planner's inputs and outputs as it saw them, one std_msgs/String JSON record each, stamped
-#: with its own (sim) clock and a sequence number: ``call`` (a service request sent), ``reply`` (its
-#: answer received), ``heard`` (a transcript), ``press`` (an upper-cuff press). replay-peer replays a
-#: session from this log: the recorder's receipt stamps lag under load, and the transport's service
-#: mirrors only appear once a call is over.
-CALLS_TOPIC = "/supportive_controller/calls"
-
-#: Planner object -> robot object name (``OBJECTS_RENAME`` of supportive.py).
-RENAMES = {"top": "table_top", "screws": "screws_box", "joints": "brackets_box"}
-#: The objects sent with hold requests, meant as the two cuff timeouts (spec G5).
-HOLD_OBJECTS = (60, 180)
-HOLD_ACTIONS = {"hold H": "hold_leg", "hold V": "hold_top", "hold": "hold_leg"}
 FINISHED_THRESHOLD = 0.8
 
 SAY_DONE_QUESTION = "Tell me when you are done."
@@ -96,232 +86,6 @@ SAY_NOT_UNDERSTOOD = "I didn't get what you meant."
 SAY_FINISHED = "I believe we are done here."
 DONE_CONTEXT = ["done", "I'm done", "finished"]
 HOLD_CONTEXT = ["Yes", "No", "don't"]
-
-NO_OBJECT = "No object detected"  # DoActionResponse.NO_OBJ
-BUTTON = "button"  # response recorded when the cuff press came before the service reply
-
-
-class ControllerError(RuntimeError):
-    """A session cannot go on (unknown action or object, no robot); one line naming the problem."""
-
-
-# -------------------------------------------------------------------------------------------------
-# Planner action -> robot call, response -> observation (no transport needed)
-
-
-@dataclass(frozen=True)
-class RobotCall:
-    """One ``DoAction`` request: which arm, which action, which object ids."""
-
-    arm: str
-    action: str
-    objects: tuple[int, ...]
-
-    def __str__(self) -> str:
-        return f"{self.arm} {self.action} {list(self.objects)}"
-
-
-class ObjectDB:
-    """The arms' object databases as the planner sees them (``_N`` ids collapsed, left first)."""
-
-    _SUFFIX = re.compile(r"(.*)_[0-9]+$")
-
-    def __init__(self, objects_left: Mapping[str, int], objects_right: Mapping[str, int]):
-        self.left = self.collapse(objects_left)
-        self.right = self.collapse(objects_right)
-
-    @classmethod
-    def collapse(cls, db: Mapping[str, int]) -> dict[str, list[int]]:
-        """``{'leg_1': 150, 'leg_2': 151}`` -> ``{'leg': [150, 151]}`` (dict order kept)."""
-        out: dict[str, list[int]] = {}
-        for name, oid in db.items():
-            match = cls._SUFFIX.match(str(name))
-            out.setdefault(match.group(1) if match else str(name), []).append(int(oid))
-        return out
-
-    def locate(self, planner_object: str) -> tuple[str, list[int]]:
-        """The arm and ids of a planner object; :class:`ControllerError` if neither arm has it."""
-        name = RENAMES.get(planner_object, planner_object)
-        if name in self.left:
-            return "left", self.left[name]
-        if name in self.right:
-            return "right", self.right[name]
-        raise ControllerError(f"object {planner_object!r} ({name}) is in neither arm's object database")
-
-    def call_for(self, action: str) -> RobotCall | None:
-        """The ``DoAction`` call of a planner action, or None for the speech-only ones."""
-        if action in ("wait", "ask hold"):
-            return None
-        if action in HOLD_ACTIONS:
-            return RobotCall("right", HOLD_ACTIONS[action], HOLD_OBJECTS)
-        verb, _, obj = action.partition(" ")
-        if verb in ("bring", "clear") and obj:
-            arm, ids = self.locate(obj)
-            return RobotCall(arm, "get_pass" if verb == "bring" else "cleanup", tuple(ids))
-        raise ControllerError(f"unknown planner action {action!r}")
-
-
-def observation_of(success: bool | None, response: str) -> str:
-    """The observation of a bring/clear outcome (spec 5.3); ``success=None``: the cuff came first."""
-    if success is None or success:
-        return "none"
-    if response == NO_OBJECT:
-        return "not-found"
-    return "fail"
-
-
-# -------------------------------------------------------------------------------------------------
-# The original's timer log
-
-
-class Timer:
-    """``timer.py``: a list of ``{timestamp, elapsed, value}`` records, saved as JSON.
-
-    ``clock`` returns the time in integer nanoseconds (``rospy.Time.now()``). Unlike the original,
-    :meth:`save` is atomic and is called after every step and on abort, so a log is never lost.
-    """
-
-    def __init__(self, path: str | os.PathLike[str] | None, clock: Callable[[], int]):
-        self.path = Path(path) if path else None
-        self.clock = clock
-        self.records: list[dict[str, Any]] = []
-        self.t0 = 0
-
-    def start(self) -> None:
-        self.t0 = self.clock()
-        self.log("started")
-
-    def log(self, value: Any) -> None:
-        now = self.clock()
-        self.records.append({"timestamp": str(now), "elapsed": (now - self.t0) / 1e9, "value": value})
-
-    def save(self) -> None:
-        if self.path is None:
-            return
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = self.path.with_name(self.path.name + ".tmp")
-        tmp.write_text(json.dumps(self.records))
-        os.replace(tmp, self.path)
-
-
-# -------------------------------------------------------------------------------------------------
-# The planner, as the controller drives it
-
-
-def apply_overrides(doc: dict[str, Any], overrides: Mapping[str, Any]) -> dict[str, Any]:
-    """A copy of a planner record (``PolicyRunner.to_dict()``) with parameters changed.
-
-    A name is looked up among the search parameters (``PlannerConfig``: ``iterations``,
-    ``exploration``, ``seed``, ...) first, then among the model's (``SupportiveParams``:
-    ``cost_hold``, ``p_preferences``, ...); an unknown name raises :class:`ValueError`.
-    """
-    doc = json.loads(json.dumps(doc))
-    for name, value in overrides.items():
-        if name in doc["planner"]:
-            doc["planner"][name] = value
-        elif name in doc["model"]["params"]:
-            doc["model"]["params"][name] = value
-        else:
-            raise ValueError(f"unknown planner parameter {name!r}")
-    return doc
-
-
-def planner_code_digest() -> str:
-    """SHA-256 of the planner library's source: a recorded session replays identically only on the
-    same planner code, so the record names the code it was made with."""
-    import hashlib
-
-    root = Path(__file__).resolve().parent
-    digest = hashlib.sha256()
-    for name in ("htm.py", "supportive.py", "belief.py", "pomcp.py"):
-        path = root / name
-        digest.update(name.encode() + b"\0" + (path.read_bytes() if path.is_file() else b""))
-    return digest.hexdigest()[:16]
-
-
-class Planner:
-    """The supportive planner (:class:`hrc_bridge.planner.pomcp.PolicyRunner`) as the controller
-    drives it: choose, update, report the belief, and record its configuration."""
-
-    def __init__(self, runner: Any):
-        self.runner = runner
-        self.history: list[str] = []  # flat, alternating action and observation (the timer log's)
-
-    @classmethod
-    def create(
-        cls, faithful: bool = False, seed: int = 0, overrides: Mapping[str, Any] | None = None
-    ) -> Planner:
-        """The live task's planner, with parameter overrides: default mode plans the paper's
-        experiment (:func:`~hrc_bridge.planner.supportive.experiment_params`), faithful mode the
-        original script's model and settings."""
-        from hrc_bridge.planner import pomcp
-        from hrc_bridge.planner.supportive import experiment_params
-
-        params = None if faithful else experiment_params()
-        doc = pomcp.make_runner("live", faithful=faithful, seed=seed, params=params).to_dict()
-        return cls.from_record(apply_overrides(doc, overrides or {}))
-
-    @classmethod
-    def from_record(cls, doc: dict[str, Any], overrides: Mapping[str, Any] | None = None) -> Planner:
-        """A fresh planner from a recorded configuration (same seed: same decisions)."""
-        from hrc_bridge.planner import pomcp
-
-        if overrides:
-            doc = apply_overrides(doc, overrides)
-        doc = {**doc, "history": []}
-        return cls(pomcp.PolicyRunner.from_dict(doc))
-
-    def record(self) -> dict[str, Any]:
-        """Task, model parameters, planner parameters and seed (JSON-able)."""
-        doc = self.runner.to_dict()
-        doc["history"] = []
-        return doc
-
-    @property
-    def faithful(self) -> bool:
-        return bool(self.runner.config.faithful)
-
-    @property
-    def seed(self) -> int:
-        return int(self.runner.config.seed)
-
-    def warm_up(self) -> None:
-        self.runner.warm_up()
-
-    def start(self) -> None:
-        """Plan in the background while the robot acts (a fixed budget: decisions stay reproducible)."""
-        self.runner.start()
-
-    def stop(self) -> None:
-        self.runner.stop()
-
-    def choose(self) -> tuple[str, float]:
-        start = time.perf_counter()
-        action = self.runner.get_action()
-        return action, time.perf_counter() - start
-
-    def update(self, action: str, observation: str) -> None:
-        self.runner.update(observation, action)
-        self.history += [action, observation]
-
-    @property
-    def p_h(self) -> float:
-        return float(self.runner.p_preference)
-
-    @property
-    def p_finished(self) -> float:
-        return float(self.runner.p_finished)
-
-    def htm_belief(self) -> tuple[list[str], list[float]]:
-        belief = self.runner.htm_belief
-        return list(belief), [float(v) for v in belief.values()]
-
-    def belief(self) -> list[float]:
-        return [float(v) for v in self.runner.belief]
-
-
-# -------------------------------------------------------------------------------------------------
-# The robot and the human, over the graph
 
 
 @dataclass
@@ -392,47 +156,35 @@ class RobotLink:
     """The planner's view of the robot and the human: arms, cuffs, speech out and speech in."""
 
     def __init__(self, rospy: Any, options: ControllerOptions, log: Callable[[str], None]):
-        from hrc_bridge.msgs.baxter_core_msgs.msg import DigitalIOState
-        from hrc_bridge.msgs.human_robot_collaboration_msgs.srv import DoAction
-        from hrc_bridge.msgs.ros_speech2text.msg import transcript
-        from hrc_bridge.msgs.svox_tts.srv import Speech
-
         self.rospy, self.options, self.log = rospy, options, log
         self.doaction = DoAction
         self.speech_type = Speech
         self.wake = threading.Condition()
-        self.pending: dict[str, Any] = {"left": _Finished(), "right": _Finished()}
+        self.pending: dict[str, Any] = {arm: _Finished() for arm in ARMS}
         self.proxies: dict[str, Any] = {}
-        self.presses = {"left": 0, "right": 0}
+        self.presses = {arm: 0 for arm in ARMS}
         self.transcripts: list[tuple[float, str]] = []  # (sim time heard, text)
         self.pressed_state = DigitalIOState.PRESSED
-        self._subs = [
-            rospy.Subscriber(
-                f"/robot/digital_io/{arm}_upper_button/state",
-                DigitalIOState,
-                self._on_button,
-                callback_args=arm,
-                queue_size=10,
-            )
-            for arm in ("left", "right")
-        ]
-        self._subs.append(
-            rospy.Subscriber("/speech_to_text/transcript", transcript, self._on_transcript, queue_size=10)
-        )
-        self._last_state = {"left": 0, "right": 0}
-        from hrc_bridge.msgs.std_msgs.msg import String
-
-        self._string = String
-        self.calls = rospy.Publisher(CALLS_TOPIC, String, queue_size=100)
+        self._last_state = {arm: 0 for arm in ARMS}
         self._io_lock = threading.Lock()
         self._io_seq = 0
+        # everything the callbacks touch exists before the first subscriber: a late joiner gets
+        # the cuff states and a transcript the moment it subscribes
+        self.calls = rospy.Publisher(CALLS_TOPIC, String, queue_size=100)
+        self._subs = [
+            rospy.Subscriber(
+                button_topic(arm), DigitalIOState, self._on_button, callback_args=arm, queue_size=10
+            )
+            for arm in ARMS
+        ]
+        self._subs.append(rospy.Subscriber(TRANSCRIPT_TOPIC, transcript, self._on_transcript, queue_size=10))
 
     def log_io(self, kind: str, **fields: Any) -> None:
         """One record of the planner's I/O log (see :data:`CALLS_TOPIC`)."""
         with self._io_lock:
             record = {"kind": kind, "seq": self._io_seq, "t": self.rospy.get_time(), **fields}
             self._io_seq += 1
-            self.calls.publish(self._string(data=json.dumps(record, sort_keys=True)))
+            self.calls.publish(String(data=json.dumps(record, sort_keys=True)))
 
     def log_call(self, service: str, **fields: Any) -> None:
         self.log_io("call", service=service, **fields)
@@ -490,13 +242,13 @@ class RobotLink:
     def proxy(self, arm: str) -> Any:
         if arm not in self.proxies:
             self.proxies[arm] = self.rospy.ServiceProxy(
-                f"/action_provider/service_{arm}", self.doaction, timeout=self.options.call_timeout
+                doaction_service(arm), self.doaction, timeout=self.options.call_timeout
             )
         return self.proxies[arm]
 
-    def wait_for_services(self, arms: Sequence[str] = ("left", "right")) -> None:
+    def wait_for_services(self, arms: Sequence[str] = ARMS) -> None:
         for arm in arms:
-            name = f"/action_provider/service_{arm}"
+            name = doaction_service(arm)
             try:
                 self.rospy.wait_for_service(name, timeout=self.options.service_timeout)
             except Exception as exc:
@@ -515,15 +267,15 @@ class RobotLink:
             # the last call failed at the transport level: the robot may be restarting
             service_wait = self.options.service_timeout if busy_timeout is None else busy_timeout
             try:
-                self.rospy.wait_for_service(f"/action_provider/service_{call.arm}", timeout=service_wait)
+                self.rospy.wait_for_service(doaction_service(call.arm), timeout=service_wait)
             except Exception:
                 if busy_timeout is None:
                     raise ControllerError(
-                        f"/action_provider/service_{call.arm} did not come back within "
+                        f"{doaction_service(call.arm)} did not come back within "
                         f"{service_wait:g} s after a failed call"
                     ) from None
-        self.log_call(f"/action_provider/service_{call.arm}", action=call.action, objects=list(call.objects))
-        service = f"/action_provider/service_{call.arm}"
+        service = doaction_service(call.arm)
+        self.log_call(service, action=call.action, objects=list(call.objects))
 
         def done(request: _Request) -> None:
             self.log_io("reply", service=service, success=bool(request.success), response=request.response)
@@ -546,7 +298,7 @@ class RobotLink:
     def home_both(self, timeout: float | None = None) -> None:
         """Send both arms home and wait (at most ``timeout`` per stage, default the call timeout)."""
         wait = self.options.call_timeout if timeout is None else timeout
-        requests = [self.start(RobotCall(arm, "home", ()), wait) for arm in ("left", "right")]
+        requests = [self.start(RobotCall(arm, "home", ()), wait) for arm in ARMS]
         for request in requests:
             request.done.wait(wait)
             if not request.success:
@@ -557,9 +309,9 @@ class RobotLink:
     def say(self, sentence: str, wait: bool = True) -> None:
         def speak() -> None:
             try:
-                self.log_call("/svox_tts/speech", mode=5, string=sentence)
+                self.log_call(SPEECH_SERVICE, mode=5, string=sentence)
                 proxy = self.rospy.ServiceProxy(
-                    "/svox_tts/speech", self.speech_type, timeout=self.options.speech_timeout
+                    SPEECH_SERVICE, self.speech_type, timeout=self.options.speech_timeout
                 )
                 result: list[Any] = []
                 worker = threading.Thread(target=lambda: result.append(_speak(proxy, sentence)), daemon=True)
@@ -568,7 +320,7 @@ class RobotLink:
                 failed = worker.is_alive() or (result and isinstance(result[0], BaseException))
                 self.log_io(
                     "reply",
-                    service="/svox_tts/speech",
+                    service=SPEECH_SERVICE,
                     success=not failed,
                     response="" if not failed else str(result[0] if result else "timeout"),
                 )
@@ -605,7 +357,7 @@ class RobotLink:
         """Say ``question`` without waiting and listen for one reply (the reply is *used*);
         returns the reply (or None), the listening mark and the end of the window (sim time)."""
         try:
-            self.rospy.set_param("/ros_speech2text/speech_context", context)
+            self.rospy.set_param(SPEECH_CONTEXT_PARAM, context)
         except Exception as exc:
             self.log(f"cannot set the speech context: {exc}")
         mark = self.listen_mark()  # listen from before the question, so a quick reply counts
@@ -621,9 +373,6 @@ def _speak(proxy: Any, sentence: str) -> Any:
     except BaseException as exc:
         return exc
 
-
-# -------------------------------------------------------------------------------------------------
-# The session loop
 
 
 @dataclass
@@ -648,9 +397,6 @@ class SupportiveController:
         options: ControllerOptions,
         log: Callable[[str], None] = print,
     ):
-        from hrc_bridge.msg import get_message_class
-        from hrc_bridge.msgs.std_msgs.msg import String
-
         self.rospy, self.planner, self.link, self.db, self.timer = rospy, planner, link, db, timer
         self.options, self.log = options, log
         self.decision_type = get_message_class(DECISION_TYPE)
@@ -661,15 +407,9 @@ class SupportiveController:
         self.robot_actions = 0
 
     def record_config(self) -> dict[str, Any]:
-        return {
-            "planner": self.planner.record(),
-            "planner_code": planner_code_digest(),
-            "seed": self.planner.seed,
-            "faithful": self.planner.faithful,
-            "objects_left": self.db.left,
-            "objects_right": self.db.right,
-            "finished_threshold": FINISHED_THRESHOLD,
-        }
+        """The session config latched on the config topic (``recording.session_config``)."""
+        return session_config(self.planner.record(), planner_code_digest(), self.db.left, self.db.right,
+                              FINISHED_THRESHOLD)
 
     # --- one action ----------------------------------------------------------------------------
 
@@ -726,7 +466,7 @@ class SupportiveController:
         aborted = True
         try:
             self.link.wait_for_services()
-            self.rospy.set_param("/action_provider/internal_recovery", True)
+            self.rospy.set_param(INTERNAL_RECOVERY_PARAM, True)
             self.link.home_both()
             self.planner.warm_up()
             self.planner.start()
@@ -802,130 +542,3 @@ class SupportiveController:
         )
         self.timer.save()
         self.step += 1
-
-
-# -------------------------------------------------------------------------------------------------
-# CLI
-
-
-def parse_override(text: str) -> tuple[str, Any]:
-    """``--set NAME=VALUE`` of the planner CLIs: VALUE as JSON when it parses, else as a string."""
-    name, sep, value = text.partition("=")
-    if not sep or not name:
-        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
-    try:
-        return name, json.loads(value)
-    except json.JSONDecodeError:
-        return name, value
-
-
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="hrc-bridge supportive-controller",
-        description="The supportive planner process (node /supportive_controller, the original "
-        "scripts/supportive.py): plans with POMCP on the paper's experiment model (no 'ask hold'; "
-        "--set ask_hold=true gives it back) and drives the robot until the task is done.",
-    )
-    parser.add_argument(
-        "path", nargs="?", default=None, help="directory for timer-<user>.json (none: no log)"
-    )
-    parser.add_argument("user", nargs="?", default="user", help="user name in the log file names")
-    parser.add_argument(
-        "--faithful", action="store_true",
-        help="the original script's model (12 actions, 1 %%/step preference drift), semantics and settings",
-    )
-    parser.add_argument("--seed", type=int, default=0, help="planner random seed (default 0)")
-    parser.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        type=parse_override,
-        default=[],
-        metavar="NAME=VALUE",
-        help="override a planner parameter (JSON value); repeatable",
-    )
-    parser.add_argument(
-        "--from-bag",
-        metavar="BAG",
-        help="use the planner configuration and seed recorded in a session bag "
-        "(with replay-peer: re-run a recorded session live)",
-    )
-    parser.add_argument("--max-steps", type=int, default=200, help="abort after this many decisions")
-    parser.add_argument("--call-timeout", type=float, default=900.0, help="wall seconds per DoAction call")
-    parser.add_argument(
-        "--service-timeout", type=float, default=60.0, help="wall seconds to wait for the robot's services"
-    )
-    return parser
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``hrc-bridge supportive-controller [path] [user] [options] [name:=remap ...]``."""
-    from hrc_bridge import rospy
-
-    argv = list(sys.argv[1:] if argv is None else argv)
-    ros_args = [a for a in argv if ":=" in a]
-    opts = build_parser().parse_args([a for a in argv if ":=" not in a])
-    options = ControllerOptions(
-        call_timeout=opts.call_timeout, service_timeout=opts.service_timeout, max_steps=opts.max_steps
-    )
-
-    def log(text: str) -> None:
-        print(text, flush=True)
-
-    try:
-        if opts.from_bag:
-            from hrc_bridge.bag.regress import SessionError, load_session
-
-            try:
-                record = load_session(opts.from_bag).config["planner"]
-            except SessionError as exc:
-                print(f"hrc-bridge supportive-controller: {exc}", file=sys.stderr)
-                return 2
-            planner = Planner.from_record(record, dict(opts.overrides))
-        else:
-            planner = Planner.create(opts.faithful, opts.seed, dict(opts.overrides))
-    except (ValueError, TypeError, KeyError) as exc:
-        print(f"hrc-bridge supportive-controller: bad planner configuration: {exc}", file=sys.stderr)
-        return 2
-    rospy.init_node(NODE_NAME, argv=["supportive_controller", *ros_args], disable_signals=True)
-    stop = threading.Event()
-
-    def on_signal(signum: int, _frame: object) -> None:
-        stop.set()
-        raise KeyboardInterrupt
-
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
-    try:
-        try:
-            objects_left = rospy.get_param("/action_provider/objects_left")
-            objects_right = rospy.get_param("/action_provider/objects_right")
-        except KeyError as exc:
-            print(
-                f"hrc-bridge supportive-controller: parameter {exc} is not set (is the robot side "
-                "launched? see launch_scripts/modular_furniture.launch)",
-                file=sys.stderr,
-            )
-            return 2
-        db = ObjectDB(objects_left, objects_right)
-        timer_path = Path(opts.path) / f"timer-{opts.user}.json" if opts.path else None
-        timer = Timer(timer_path, lambda: rospy.get_rostime().to_nsec())
-        link = RobotLink(rospy, options, log)
-        controller = SupportiveController(rospy, planner, link, db, timer, options, log)
-        log(
-            f"supportive controller: {'faithful' if opts.faithful else 'default'} planner, seed {opts.seed}; "
-            f"objects left {db.left}, right {db.right}"
-        )
-        code = controller.run()
-        time.sleep(0.3)  # let the last decision reach the recorder
-        return code
-    except KeyboardInterrupt:
-        return 130
-    except ControllerError as exc:
-        print(f"hrc-bridge supportive-controller: {exc}", file=sys.stderr)
-        return 1
-    except Exception as exc:  # a transport or parameter error: one line, the timer log is saved
-        print(f"hrc-bridge supportive-controller: {type(exc).__name__}: {exc}", file=sys.stderr)
-        return 1
-    finally:
-        rospy.signal_shutdown("supportive controller exiting")
