@@ -8,7 +8,79 @@ Invalid values raise :class:`ValueError` at construction, with a message naming 
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, fields, replace
+from enum import Enum
 from typing import Any
+
+__all__ = ["Backup", "BeliefKind", "HorizonType", "PlannerConfig", "Rollout", "SearchMode", "Successor"]
+
+
+class _Choice(str, Enum):
+    """A mode string of :class:`PlannerConfig`: compares equal to, prints and serialises as its
+    value (the string the command lines and planner records use)."""
+
+    def __str__(self) -> str:
+        return str(self.value)
+
+    @classmethod
+    def parse(cls, field_name: str, value: Any) -> _Choice:
+        """The member named by ``value``; ``ValueError`` naming the field and the choices."""
+        try:
+            return cls(value)
+        except ValueError:
+            choices = " or ".join(repr(m.value) for m in cls)
+            raise ValueError(f"{field_name} must be {choices}, not {value!r}") from None
+
+
+class SearchMode(_Choice):
+    """Which search runs: the original's semantics or the improved default (``faithful``)."""
+
+    FAITHFUL = "faithful"
+    IMPROVED = "default"
+
+
+class HorizonType(_Choice):
+    """What the search horizon counts: transitions (stopping at final) or HTM subtasks."""
+
+    TRANSITIONS = "transitions"
+    HTM = "htm"
+
+
+class Rollout(_Choice):
+    """The rollout policy: the belief-free task script or uniformly random actions."""
+
+    TASK = "task"
+    UNIFORM = "uniform"
+
+
+class Successor(_Choice):
+    """Faithful node beliefs: drawn from the rejection sampler's exact law, or the literal sampler."""
+
+    EXACT_LAW = "exact-law"
+    REJECTION = "rejection"
+
+
+class BeliefKind(_Choice):
+    """The improved mode's real belief: the exact Bayes filter or re-invigorated root particles."""
+
+    EXACT = "exact"
+    PARTICLES = "particles"
+
+
+class Backup(_Choice):
+    """The improved mode's value backup: running means (POMCP) or the best child's value."""
+
+    MEAN = "mean"
+    MAX = "max"
+
+
+#: The mode fields of :class:`PlannerConfig` and their enums.
+_CHOICES: dict[str, type[_Choice]] = {
+    "horizon_type": HorizonType,
+    "rollout": Rollout,
+    "successor": Successor,
+    "belief": BeliefKind,
+    "backup": Backup,
+}
 
 
 @dataclass(frozen=True)
@@ -21,14 +93,14 @@ class PlannerConfig:
     relative_exploration: bool = False
     n_particles: int = 150
     horizon: int = 100
-    horizon_type: str = "transitions"  # 'transitions' (stops at final) or 'htm' (subtask count)
+    horizon_type: HorizonType = HorizonType.TRANSITIONS
     max_steps: int = 100  # default mode: cap on the steps of one simulation (tree + rollout)
-    rollout: str = "task"  # 'task' or 'uniform'
+    rollout: Rollout = Rollout.TASK
     rollout_iterations: int = 1
     alpha: float = 0.001  # faithful value averages: recency weight
-    successor: str = "exact-law"  # faithful node beliefs: 'exact-law' or the literal 'rejection'
-    belief: str = "exact"  # default mode's real belief: 'exact' or 'particles'
-    backup: str = "mean"  # default mode: 'mean' (POMCP) or 'max'
+    successor: Successor = Successor.EXACT_LAW  # faithful node beliefs
+    belief: BeliefKind = BeliefKind.EXACT  # default mode's real belief
+    backup: Backup = Backup.MEAN  # default mode
     prune: float = 0.03  # default mode: drop actions that are pointless with this probability
     reuse_tree: bool = True  # default mode: keep the subtree of the real (action, observation)
     tie_margin: float = 1.0  # default mode: value difference below which the task script decides
@@ -42,14 +114,9 @@ class PlannerConfig:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        if self.horizon_type not in ("transitions", "htm"):
-            raise ValueError(f"horizon_type must be 'transitions' or 'htm', not {self.horizon_type!r}")
-        if self.rollout not in ("task", "uniform"):
-            raise ValueError(f"rollout must be 'task' or 'uniform', not {self.rollout!r}")
-        if self.successor not in ("exact-law", "rejection"):
-            raise ValueError(f"successor must be 'exact-law' or 'rejection', not {self.successor!r}")
-        if self.belief not in ("exact", "particles"):
-            raise ValueError(f"belief must be 'exact' or 'particles', not {self.belief!r}")
+        # the mode fields accept their strings (command lines, records) and hold the enums
+        for name, choice in _CHOICES.items():
+            object.__setattr__(self, name, choice.parse(name, getattr(self, name)))
         for name in ("iterations", "n_particles", "horizon", "max_steps", "rollout_iterations"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be at least 1")
@@ -75,8 +142,14 @@ class PlannerConfig:
         base.update(kw)
         return cls(**base)
 
+    @property
+    def mode(self) -> SearchMode:
+        """The search this configuration runs."""
+        return SearchMode.FAITHFUL if self.faithful else SearchMode.IMPROVED
+
     def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        """The fields as JSON values (mode fields as their strings)."""
+        return {k: (v.value if isinstance(v, Enum) else v) for k, v in asdict(self).items()}
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> PlannerConfig:

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import hashlib
 import time
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
@@ -24,10 +24,20 @@ from hrc_bridge.planner import pomcp, record
 from hrc_bridge.planner.htm import HTM
 from hrc_bridge.planner.supportive import experiment_params
 
-__all__ = ["Difference", "Planner", "RecordedStep", "ReplayResult", "planner_code_digest", "replay"]
+__all__ = [
+    "Difference",
+    "HistoryStep",
+    "Planner",
+    "RecordedStep",
+    "ReplayResult",
+    "history_steps",
+    "planner_code_digest",
+    "replay",
+]
 
 #: The modules whose code decides what the planner does (the digest of a record's code).
-_DECIDING_MODULES = ("htm.py", "supportive.py", "belief.py", "config.py", "pomcp.py")
+_DECIDING_MODULES = ("htm.py", "supportive.py", "belief.py", "config.py", "rollout.py", "search.py",
+                     "faithful.py", "improved.py", "runner.py", "record.py")
 
 
 def planner_code_digest() -> str:
@@ -145,7 +155,7 @@ class Planner:
 
 
 class RecordedStep(Protocol):
-    """One recorded decision, as :func:`replay` reads it."""
+    """One recorded decision, as :func:`replay` reads it (p_H values None: not compared)."""
 
     @property
     def step(self) -> int: ...
@@ -157,10 +167,26 @@ class RecordedStep(Protocol):
     def observation(self) -> str: ...
 
     @property
-    def p_h_before(self) -> float: ...
+    def p_h_before(self) -> float | None: ...
 
     @property
-    def p_h(self) -> float: ...
+    def p_h(self) -> float | None: ...
+
+
+@dataclass(frozen=True)
+class HistoryStep:
+    """A decision known by its action and observation only (a planner record's history)."""
+
+    step: int
+    action: str
+    observation: str
+    p_h_before: float | None = None
+    p_h: float | None = None
+
+
+def history_steps(history: Iterable[Sequence[str]]) -> list[HistoryStep]:
+    """The ``[action, observation]`` pairs of a planner record as steps for :func:`replay`."""
+    return [HistoryStep(i, str(a), str(o)) for i, (a, o) in enumerate(history)]
 
 
 @dataclass(frozen=True)
@@ -187,11 +213,15 @@ class ReplayResult:
 
 def replay(planner: Planner, steps: Iterable[RecordedStep], tolerance: float = 1e-6) -> ReplayResult:
     """Re-plan recorded decisions: warm up, then per step compare p_H before, the action and p_H
-    after the recorded observation; stop at the first that differs (by more than ``tolerance``)."""
+    after the recorded observation; stop at the first that differs (by more than ``tolerance``).
+
+    The one replay loop of the project: ``regress`` runs it on a session bag's decisions, and a
+    planner record's history replays with :func:`history_steps`.
+    """
     planner.warm_up()
     result = ReplayResult()
     for rec in steps:
-        if abs(planner.p_h - rec.p_h_before) > tolerance:
+        if rec.p_h_before is not None and abs(planner.p_h - rec.p_h_before) > tolerance:
             result.difference = Difference(rec.step, "p_H before the action", rec.p_h_before, planner.p_h)
             return result
         action, _ = planner.choose()
@@ -200,7 +230,7 @@ def replay(planner: Planner, steps: Iterable[RecordedStep], tolerance: float = 1
             result.difference = Difference(rec.step, "action", rec.action, action)
             return result
         planner.update(rec.action, rec.observation)
-        if abs(planner.p_h - rec.p_h) > tolerance:
+        if rec.p_h is not None and abs(planner.p_h - rec.p_h) > tolerance:
             result.difference = Difference(rec.step, "p_H after the observation", rec.p_h, planner.p_h)
             return result
         result.compared += 1

@@ -29,9 +29,12 @@ from typing import Any
 import numpy as np
 
 from hrc_bridge.planner.belief import MaxSamplesReached
+from hrc_bridge.planner.config import PlannerConfig
 from hrc_bridge.planner.htm import load_task
 from hrc_bridge.planner.policies import BASELINES, UnexpectedObservation
-from hrc_bridge.planner.pomcp import POMCP, PlannerConfig, clone
+from hrc_bridge.planner.protocol import PlannerPolicy
+from hrc_bridge.planner.runner import clone, make_search
+from hrc_bridge.planner.search import Search
 from hrc_bridge.planner.supportive import (
     SupportiveParams,
     SupportivePOMDP,
@@ -79,7 +82,7 @@ class Job:
     label: str = ""
 
 
-def run_episode(job: Job, episode: int, planner: POMCP | None, episode_seed: int = EPISODE_SEED,
+def run_episode(job: Job, episode: int, planner: Search | None, episode_seed: int = EPISODE_SEED,
                 trace: bool = False) -> EpisodeResult:
     """One episode of ``job``; ``planner`` is the warmed-up planner (copied, not modified)."""
     m = job.model
@@ -88,6 +91,7 @@ def run_episode(job: Job, episode: int, planner: POMCP | None, episode_seed: int
     rs = np.random.RandomState(seed)
     acts, obs, rews, pref, cpu = [], [], [], [], []
     calls0 = 0
+    pol: PlannerPolicy
     if job.policy == "pomcp":
         assert planner is not None
         pol = clone(planner)
@@ -115,11 +119,9 @@ def run_episode(job: Job, episode: int, planner: POMCP | None, episode_seed: int
         obs.append(m.observations[o])
         rews.append(r)
         try:
-            if isinstance(pol, POMCP):
-                pol.step(a, o)
+            pol.step(a, o)
+            if isinstance(pol, Search):
                 pref.append(round(pol.p_preference, 4))
-            else:
-                pol.step(o)
         except (MaxSamplesReached, UnexpectedObservation) as exc:
             error = f"{type(exc).__name__}: {exc}"
             break
@@ -127,7 +129,7 @@ def run_episode(job: Job, episode: int, planner: POMCP | None, episode_seed: int
             break
     return EpisodeResult(episode, seed, total, steps, world.is_final(s), acts, obs, rews, pref,
                          cpu if job.policy == "pomcp" else [],
-                         (pol.n_simulator_calls - calls0) if isinstance(pol, POMCP) else steps, error)
+                         (pol.n_simulator_calls - calls0) if isinstance(pol, Search) else steps, error)
 
 
 def scripted_returns(model: SupportivePOMDP, make_policy: Callable[[np.random.RandomState], Any],
@@ -147,7 +149,7 @@ def scripted_returns(model: SupportivePOMDP, make_policy: Callable[[np.random.Ra
             a = pol.get_action()
             s, o, r = model.world_step(s, a, rs)
             total += r
-            pol.step(o)
+            pol.step(a, o)
             if model.is_final(s):
                 break
         out.append(total)
@@ -181,7 +183,7 @@ def run_job(job: Job, episodes: int, jobs: int = 0, episode_seed: int = EPISODE_
     warm_cpu = 0.0
     if job.policy == "pomcp":
         assert job.config is not None
-        planner = POMCP(job.model, job.config)
+        planner = make_search(job.model, job.config)
         t0 = time.process_time()
         planner.search(job.config.warmup)
         warm_cpu = time.process_time() - t0

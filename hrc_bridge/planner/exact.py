@@ -97,8 +97,8 @@ class ChainPolicy:
         self.last = int(self.tables[self.q].flat[self._index()])
         return self.last
 
-    def step(self, o: int) -> None:
-        m, a, cap = self.model, self.last, self.cap
+    def step(self, a: int, o: int) -> None:
+        m, cap = self.model, self.cap
         if a <= A_HOLD_V and o == O_NONE:  # a completed subtask, or the final wait in clean
             self.q = m.leaf_successors[self.q][0] if self.q < m.n_leaves else m.htm_final
             if self.q != m.htm_final:

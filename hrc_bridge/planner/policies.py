@@ -84,8 +84,7 @@ class SupportiveSequencePolicy:
         self.last = a
         return a
 
-    def step(self, o: int) -> None:
-        a = self.last
+    def step(self, a: int, o: int) -> None:
         if o == O_FAIL:
             return
         if o not in (O_NONE, O_NOT_FOUND):

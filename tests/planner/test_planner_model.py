@@ -102,7 +102,7 @@ def test_repeat_never_ends_on_alternative_in_faithful_mode_but_does_in_default()
 
 
 def test_every_reachable_state_has_a_legal_action():
-    from hrc_bridge.planner.pomcp import _useful_actions
+    from hrc_bridge.planner.rollout import useful_actions as _useful_actions
 
     for name, params in [("live", sp.live_params()), ("alternative", sp.multitask_params("alternative"))]:
         m = _model(name, params)
