@@ -129,7 +129,8 @@ def run_condition(
     The launcher runs as a subprocess (``hrc-bridge launch --isolated``) so that each condition has
     its own Zenoh session and port, and the demo process stays off the graph.
     """
-    from hrc_bridge.launch import LAUNCH_SCRIPTS, load_launch
+    from hrc_bridge.launch import load_launch
+    from hrc_bridge.resources import launch_dir
 
     out = out or sys.stdout
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -146,7 +147,7 @@ def run_condition(
         "user": f"demo_{condition}",
         **(extra_args or {}),
     }
-    launch_file = LAUNCH_SCRIPTS / "supportive.launch"
+    launch_file = launch_dir() / "supportive.launch"
     load_launch(launch_file, args)  # bad arguments fail here, with file and line, before anything starts
     cmd = [
         sys.executable,

@@ -5,24 +5,38 @@ The package path is ``$HRC_BRIDGE_PACKAGE_PATH`` followed by ``$ROS_PACKAGE_PATH
 ``package.xml`` is a package (named by its ``<name>`` element, else by the folder) and is not
 descended into, and a folder holding a ``CATKIN_IGNORE`` file is skipped, as rospack does. The first
 package of a name found wins.
+
+:class:`RosPack` adds what hrc_bridge itself provides: ``hrc_bridge`` (the folder holding
+``launch_scripts/``: the checkout in an editable install, the installed package otherwise) and the
+stand-ins of the packages the original system's launch files include (``rosbridge_server``,
+``svox_tts``, ...: package data under ``hrc_bridge/launch/packages/``). A real package on the
+package path wins over a stand-in. :func:`find_node` finds a package's executables as ``rosrun``
+and roslaunch do.
 """
 
 from __future__ import annotations
 
 import os
 import re
+from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 
 from hrc_bridge.errors import HrcBridgeError
+from hrc_bridge.resources import launch_dir
 
 _NAME = re.compile(r"<name>\s*([^<\s]+)\s*</name>")
+#: the stand-in packages hrc_bridge ships (package data)
+STAND_INS = Path(__file__).resolve().parent / "launch" / "packages"
+#: sources of a :class:`Package`
+ON_PATH, OWN, STAND_IN = "package path", "hrc_bridge", "stand-in"
 
 
 class PackageNotFoundError(HrcBridgeError):
     """A package that is on no folder of the package path."""
 
 
-def package_path(env: dict[str, str] | None = None) -> list[Path]:
+def package_path(env: Mapping[str, str] | None = None) -> list[Path]:
     """The folders searched for packages: ``HRC_BRIDGE_PACKAGE_PATH``, then ``ROS_PACKAGE_PATH``."""
     env = os.environ if env is None else env
     roots: list[Path] = []
@@ -68,3 +82,102 @@ def get_pkg_dir(name: str, roots: list[Path] | None = None) -> Path:
     except KeyError:
         where = os.pathsep.join(map(str, package_path() if roots is None else roots)) or "(empty)"
         raise PackageNotFoundError(f"package {name!r} not found on the package path {where}") from None
+
+
+@dataclass(frozen=True)
+class Package:
+    """A resolved package: its ``name``, folder, and where it came from (``source``)."""
+
+    name: str
+    path: Path
+    source: str  # ON_PATH, OWN or STAND_IN
+
+    @property
+    def on_path(self) -> bool:
+        return self.source == ON_PATH
+
+    def describe(self) -> str:
+        """One line: which folder is used, and why."""
+        if self.source == STAND_IN:
+            return f"{self.name}: hrc_bridge's stand-in {self.path} (no {self.name} on the package path)"
+        if self.source == OWN:
+            return f"{self.name}: {self.path}"
+        if (STAND_INS / self.name / "package.xml").is_file():
+            return f"{self.name}: {self.path} (package path; wins over hrc_bridge's stand-in)"
+        return f"{self.name}: {self.path} (package path)"
+
+
+def own_root() -> Path:
+    """``$(find hrc_bridge)``: the folder holding ``launch_scripts/`` (and ``bags/``)."""
+    return launch_dir().parent
+
+
+class RosPack:
+    """The packages of one package path plus hrc_bridge's own, crawled once (like ``rospkg.RosPack``).
+
+    Args:
+        roots: the folders to search (default: :func:`package_path` of ``env``).
+        env: the environment whose package path is used (default: ``os.environ``).
+    """
+
+    def __init__(self, roots: list[Path] | None = None, env: Mapping[str, str] | None = None) -> None:
+        self.roots = package_path(env) if roots is None else list(roots)
+        self._found: dict[str, Path] | None = None
+
+    def on_path(self) -> dict[str, Path]:
+        """The packages on the package path, name -> folder."""
+        if self._found is None:
+            self._found = find_packages(self.roots)
+        return self._found
+
+    def find(self, name: str) -> Package:
+        """Resolve ``name``: ``hrc_bridge`` itself, the package path, then hrc_bridge's stand-ins.
+
+        Raises:
+            PackageNotFoundError: none of them has it.
+        """
+        if name == "hrc_bridge":
+            return Package(name, own_root(), OWN)
+        if name in self.on_path():
+            return Package(name, self.on_path()[name], ON_PATH)
+        if (STAND_INS / name / "package.xml").is_file():
+            return Package(name, STAND_INS / name, STAND_IN)
+        where = os.pathsep.join(map(str, self.roots)) or "empty: set ROS_PACKAGE_PATH"
+        raise PackageNotFoundError(f"package {name!r} not found (package path: {where})")
+
+
+def stand_ins() -> list[str]:
+    """The names of the stand-in packages hrc_bridge ships."""
+    return sorted(p.name for p in STAND_INS.iterdir() if (p / "package.xml").is_file())
+
+
+def find_node(package_dir: Path, name: str) -> list[Path]:
+    """The executable files called ``name`` below ``package_dir`` (as roslib's ``find_node``).
+
+    Hidden folders are skipped; the list is sorted, so a caller can report an ambiguity.
+    """
+    found: list[Path] = []
+    for folder, dirs, files in os.walk(package_dir, followlinks=True):
+        dirs[:] = sorted(d for d in dirs if not d.startswith("."))
+        if name in files:
+            path = Path(folder) / name
+            if path.is_file() and os.access(path, os.X_OK):
+                found.append(path)
+    return sorted(found)
+
+
+def python_paths(packages: Mapping[str, Path]) -> list[Path]:
+    """The folders to put on ``sys.path`` so packages' Python modules import as under catkin.
+
+    A catkin package's ``setup.py`` installs ``src/<module>`` or ``<module>`` (beside
+    ``package.xml``) into the workspace's Python path; this gives ``<pkg>/src`` when it holds a
+    Python package, and ``<pkg>`` when ``<pkg>/<pkg>/__init__.py`` exists.
+    """
+    out: list[Path] = []
+    for name, folder in packages.items():
+        src = folder / "src"
+        if src.is_dir() and any((child / "__init__.py").is_file() for child in src.iterdir()):
+            out.append(src)
+        if (folder / name / "__init__.py").is_file():
+            out.append(folder)
+    return out

@@ -2,7 +2,8 @@
     <!-- The robot side of the supportive experiment: hrc_bridge's version of the original
          hrc/launch/modular_furniture.launch (same structure, names, params and remaps). The C++ action
          provider on a real Baxter becomes a pybullet Baxter process serving the same interfaces;
-         GUI viewers and rosbridge have no counterpart and are reported as skipped. -->
+         GUI viewers have no counterpart and are reported as skipped. rosbridge_server, svox_tts and
+         ros_speech2text resolve to real packages on the package path, else to hrc_bridge's stand-ins. -->
 
     <!-- SIMULATION (hrc_bridge only) -->
     <arg name="seed"                default="0"/>      <!-- random seed of the simulated world -->
@@ -12,6 +13,7 @@
     <arg name="fault_ik"            default="0"/>
     <arg name="provider_respawn"    default="true"/>   <!-- restart the robot process if it dies -->
     <arg name="camera_rate"         default="2"/>      <!-- sim Hz of the published hand-camera images -->
+    <arg name="rosbridge"           default="false"/>  <!-- the websocket bridge (web interface) -->
     <!-- the robot process owns the clock: every node runs on sim time -->
     <param name="/use_sim_time" value="true"/>
 
@@ -26,7 +28,7 @@
     </include>
 
     <!-- ROSBRIDGE -->
-    <node pkg="rosbridge_server" type="rosbridge_websocket" name="rosbridge_websocket" output="log"/>
+    <include file="$(find rosbridge_server)/launch/rosbridge_websocket.launch" if="$(arg rosbridge)"/>
 
     <!-- HSV DETECTION -->
     <node name="image_view_hsv" pkg="image_view" type="image_view" respawn="false" output="log">
@@ -84,10 +86,10 @@
 
     <!-- VISUALIZATION & MISC -->
 
-    <include file="$(find hrc_bridge)/launch_scripts/svox_tts.launch" />
+    <include file="$(find svox_tts)/launch/svox_tts.launch" />
 
     <!-- Send recognized speech to baxter screen: ros_speech2text's text goes to the display. In
          hrc_bridge the simulated builder (supportive.launch) is the speaker and gets this remap. -->
     <remap from="/speech_to_text/text" to="/svox_tts/speech_output"/>
-    <node pkg="ros_speech2text" type="s2t.py" name="speech_to_text" output="screen"/>
+    <include file="$(find ros_speech2text)/launch/ros_speech2text.launch"/>
 </launch>

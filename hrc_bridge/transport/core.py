@@ -10,6 +10,11 @@ Topics and services never need it (peers find each other through the rendezvous 
 ``tcp/127.0.0.1:<HRC_BRIDGE_ZENOH_PORT>``) and connecting to ``--connect`` endpoints: run one per
 host and connect the routers to span machines; local nodes keep using the default port.
 Like roscore it sets ``/run_id``, ``/rosdistro`` and ``/rosversion``.
+
+One parameter server per graph: ``hrc-bridge core`` refuses to start while a server answers on
+the graph (:func:`param_server_up`: a query on the server's keys, so any server counts, the
+launcher's embedded one or ``ros1-bridge`` serving a ROS master's). A ``--router`` joining a graph
+that has one routes without serving parameters, and loads its ``--param`` values into that server.
 """
 
 from __future__ import annotations
@@ -19,16 +24,42 @@ import json
 import signal
 import sys
 import threading
+import time
 import uuid
 from collections.abc import Sequence
 from typing import Any
 
+import yaml
 import zenoh
 
 from hrc_bridge import msg as _msg
+from hrc_bridge.transport import keys
 from hrc_bridge.transport.exceptions import ROSException, TransportException
-from hrc_bridge.transport.params import ParamServer, ParamTree
-from hrc_bridge.transport.session import get_session, peer_config, zenoh_error, zenoh_port
+from hrc_bridge.transport.params import DISCOVERY_WINDOW, ParamClient, ParamServer, ParamTree
+from hrc_bridge.transport.session import get_session, joined_at, peer_config, zenoh_error, zenoh_port
+
+
+class CoreError(ROSException):
+    """The core cannot start: another parameter server runs on the graph."""
+
+
+def param_server_up(session: zenoh.Session, window: float | None = None, timeout: float = 2.0) -> bool:
+    """Whether a parameter server answers on the graph of ``session``.
+
+    Asks the server's ``has`` key, so whatever serves the protocol counts. A session that has just
+    joined may not see the server's queryable yet: the question is repeated until ``window`` s have
+    passed (default: :data:`DISCOVERY_WINDOW` after the process-wide session opened).
+    """
+    joined = joined_at(session)
+    start = time.monotonic() if window is not None else joined
+    window = DISCOVERY_WINDOW if window is None else window
+    while True:
+        replies = list(session.get(keys.param_key("has"), payload=b'{"key": "/"}', timeout=timeout))
+        if replies:
+            return True
+        if start is None or time.monotonic() - start > window:
+            return False
+        time.sleep(0.05)
 
 
 class Core:
@@ -36,15 +67,21 @@ class Core:
 
     def __init__(self, *, router: bool = False, listen: Sequence[str] | None = None,
                  connect: Sequence[str] | None = None, params: dict[str, Any] | None = None,
-                 rosout: bool = True) -> None:
+                 rosout: bool = True, exclusive: bool = False, join: bool = False) -> None:
+        """``exclusive``: refuse to start (:class:`CoreError`) while another parameter server runs;
+        ``join`` (with ``exclusive``): instead route only, loading ``params`` into that server."""
         self.router = router
+        self.exclusive = exclusive
+        self.join = join
+        self.serving = True
         self.listen = list(listen or [])
         self.connect = list(connect or [])
         self.params = ParamTree()
         self.params.set("/run_id", str(uuid.uuid1()))
         self.params.set("/rosdistro", "noetic\n")
         self.params.set("/rosversion", "1.15.15\n")
-        for key, value in (params or {}).items():
+        self.given = dict(params or {})
+        for key, value in self.given.items():
             self.params.set(key, value)
         self._rosout = rosout
         self._session: zenoh.Session | None = None
@@ -55,7 +92,13 @@ class Core:
         self._agg_pub: Any = None
 
     def start(self) -> Core:
-        if self._server is not None:
+        """Open the session, then serve the parameters and aggregate ``/rosout``.
+
+        Raises:
+            CoreError: ``exclusive`` and another parameter server runs (without ``join``).
+            TransportException: the router cannot listen where asked.
+        """
+        if self._server is not None or not self.serving:
             return self
         if self.router:
             listen = self.listen or [f"tcp/127.0.0.1:{zenoh_port()}"]
@@ -68,6 +111,19 @@ class Core:
             self._own_session = True
         else:
             self._session = get_session()
+        if self.exclusive and param_server_up(self._session, DISCOVERY_WINDOW if self.connect else None):
+            if not self.join:
+                if self._own_session:
+                    self._session.close()
+                self._session = None
+                raise CoreError(
+                    "cannot run as another parameter server is already running on this graph "
+                    f"(HRC_BRIDGE_ZENOH_PORT={zenoh_port()}): stop it first, or use it")
+            client = ParamClient(self._session)
+            for key, value in self.given.items():
+                client.request("set", key, value=value)
+            self.serving = False
+            return self
         self._server = ParamServer(self._session, self.params)
         if self._rosout:
             from hrc_bridge.transport.node import Node
@@ -120,8 +176,6 @@ def main(argv: list[str] | None = None) -> int:
     if (args.listen or args.connect) and not args.router:
         print("hrc-bridge core: --listen/--connect need --router", file=sys.stderr)
         return 2
-    import yaml
-
     params: dict[str, Any] = {}
     for item in args.param:
         key, sep, value = item.partition("=")
@@ -138,13 +192,14 @@ def main(argv: list[str] | None = None) -> int:
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
     try:
-        core = Core(router=args.router, listen=args.listen, connect=args.connect, params=params).start()
+        core = Core(router=args.router, listen=args.listen, connect=args.connect, params=params,
+                    exclusive=True, join=args.router).start()
     except (ROSException, ValueError) as exc:
         print(f"hrc-bridge core: {exc}", file=sys.stderr)
         return 1
     where = ", ".join(args.listen) if args.listen else f"tcp/127.0.0.1:{zenoh_port()}"
-    print(f"hrc-bridge core: parameter server up ({'router on ' if args.router else 'peer, port '}{where})",
-          flush=True)
+    what = "parameter server up" if core.serving else "routing; the graph's parameter server is used"
+    print(f"hrc-bridge core: {what} ({'router on ' if args.router else 'peer, port '}{where})", flush=True)
     try:
         while not stop.wait(0.5):
             pass

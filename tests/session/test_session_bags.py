@@ -12,10 +12,11 @@ import sys
 import pytest
 
 from hrc_bridge.bag.regress import load_session, regress
-from hrc_bridge.launch import LAUNCH_SCRIPTS, PACKAGE_ROOT, free_port
+from hrc_bridge.launch import free_port
+from hrc_bridge.resources import bags_dir, launch_dir
 from hrc_bridge.testing.plugin import session_regress  # noqa: F401  (the fixture users enable)
 
-BAGS = PACKAGE_ROOT / "bags"
+BAGS = bags_dir()
 SESSIONS = {"A": BAGS / "session_A.bag", "B": BAGS / "session_B.bag"}
 
 
@@ -98,7 +99,7 @@ def test_replay_peer_reproduces_session_b(tmp_path):
     proc = hrc(
         "launch",
         "--isolated",
-        str(LAUNCH_SCRIPTS / "replay.launch"),
+        str(launch_dir() / "replay.launch"),
         f"bag:={SESSIONS['B']}",
         "speed:=40",
         f"log_path:={tmp_path}",
@@ -119,7 +120,7 @@ def test_replay_peer_reports_a_departing_planner(tmp_path):
     proc = hrc(
         "launch",
         "--isolated",
-        str(LAUNCH_SCRIPTS / "replay.launch"),
+        str(launch_dir() / "replay.launch"),
         f"bag:={SESSIONS['B']}",
         "speed:=40",
         f"log_path:={tmp_path}",

@@ -7,9 +7,9 @@ import subprocess
 import sys
 
 from hrc_bridge import demo
-from hrc_bridge.launch import PACKAGE_ROOT
+from hrc_bridge.resources import bags_dir
 
-BAGS = PACKAGE_ROOT / "bags"
+BAGS = bags_dir()
 
 
 def test_read_back_tables_and_plot(tmp_path):

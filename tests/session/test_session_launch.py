@@ -14,8 +14,9 @@ import pytest
 
 from hrc_bridge import launch
 from hrc_bridge.launch import LaunchConfig, Launcher, LaunchError, NodeSpec, load_launch
+from hrc_bridge.resources import launch_dir
 
-SCRIPTS = launch.LAUNCH_SCRIPTS
+SCRIPTS = launch_dir()
 
 
 def write(tmp_path: Path, name: str, body: str) -> Path:
@@ -70,11 +71,11 @@ def test_supportive_launch_mirrors_the_original():
     assert {
         "/image_view_hsv",
         "/image_view_AR_left",
-        "/rosbridge_websocket",
         "/baxter_display",
         "/svox_tts",
         "/speech_to_text",
     } == skipped
+    assert {"hrc_bridge", "svox_tts", "ros_speech2text"} <= set(config.packages)
     faithful = load_launch(SCRIPTS / "supportive.launch", {"faithful": "true", "record": "false"})
     assert "--faithful" in faithful.node("supportive_controller").argv
     assert "/record_session" not in [n.name for n in faithful.nodes]
@@ -267,7 +268,7 @@ def _spec(name: str, code: str, **kw) -> NodeSpec:
 
 def _run(config: LaunchConfig, timeout: float, **kw) -> tuple[Launcher, str, float]:
     out = io.StringIO()
-    launcher = Launcher(config, embedded_core=False, out=out, **kw)
+    launcher = Launcher(config, param_server="off", out=out, **kw)
     start = time.monotonic()
     try:
         launcher.start()
@@ -321,7 +322,7 @@ def test_shutdown_escalates_sigint_sigterm_sigkill():
               " print('bye', flush=True)")
     config = LaunchConfig(nodes=[_spec("/stubborn", stubborn), _spec("/polite", polite)])
     out = io.StringIO()
-    launcher = Launcher(config, embedded_core=False, out=out, sigint_timeout=0.5, sigterm_timeout=0.5)
+    launcher = Launcher(config, param_server="off", out=out, sigint_timeout=0.5, sigterm_timeout=0.5)
     launcher.start()
     deadline = time.monotonic() + 20
     while not ("[stubborn] ready" in out.getvalue() and "[polite] ready" in out.getvalue()) and (
