@@ -103,7 +103,7 @@ HRC_BRIDGE_NODES = frozenset(
         "exec",
     }
 )
-_TOOLS = frozenset({"bag", "topic", "service", "param", "exec"})
+_TOOLS = frozenset({"bag", "topic", "service", "param"})  # their parsers take no ROS args
 
 
 def node_type(pkg: str, type_: str) -> NodeType | None:
