@@ -26,6 +26,8 @@ setup(
             "msg/definitions/*/msg/*.msg",
             "msg/definitions/*/srv/*.srv",
             "planner/tasks/*.json",
+            "launch/packages/*/package.xml",
+            "launch/packages/*/launch/*.launch",
         ],
         "hrc_bridge.launch_scripts": ["*.launch"],
         "hrc_bridge.bags": ["*.bag", "*.md"],
