@@ -89,6 +89,7 @@ class Registry:
         for half in (spec.request, spec.response):
             self.msgs[half.full_name] = half
             self.service_halves[half.full_name] = spec.full_name
+        self._packages = None
 
     def find_msg(self, name: str) -> MsgSpec | None:
         spec = self.msgs.get(name)

@@ -4,8 +4,11 @@ The program runs in a Python interpreter whose imports are redirected by
 :func:`hrc_bridge.msg.compat.install`: ``rospy`` is :mod:`hrc_bridge.rospy`, ``actionlib`` is
 :mod:`hrc_bridge.transport.actionlib` (``actionlib.msg`` the message package), ``<pkg>.msg`` and
 ``<pkg>.srv`` are the generated classes. ROS packages of your own (``<pkg>/msg/*.msg``,
-``<pkg>/action/*.action``) are registered first from ``--package-path DIR`` and
-``$HRC_BRIDGE_PACKAGE_PATH``, so ``from my_pkg.msg import FooAction`` works too.
+``<pkg>/srv/*.srv``, ``<pkg>/action/*.action``) are registered first, from ``--package-path DIR``
+and the whole package path (``$HRC_BRIDGE_PACKAGE_PATH`` and ``$ROS_PACKAGE_PATH``, found as
+rospack finds packages), so ``from my_pkg.msg import FooAction`` works too; types hrc_bridge
+already knows keep their bundled definitions. The packages' Python modules import as in a catkin
+workspace (``<pkg>/src`` or ``<pkg>/<pkg>`` on ``sys.path``, see :func:`hrc_bridge.rospack.python_paths`).
 
 Accepted forms (everything after ``--``):
 
@@ -23,13 +26,22 @@ A missing program is a one-line error with exit code 127 (like a shell), a bad o
 from __future__ import annotations
 
 import argparse
+import hashlib
 import os
 import re
+import runpy
 import shutil
 import sys
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+
+from hrc_bridge.errors import HrcBridgeError
+from hrc_bridge.msg import compat
+from hrc_bridge.msg.spec import parse_msg, parse_srv
+from hrc_bridge.msg.types import Registry, register_definition, registry
+from hrc_bridge.rospack import RosPack, package_path, python_paths
+from hrc_bridge.transport.actionlib import PACKAGE_PATH_ENV, ActionException, load_action_file
 
 PROG = "hrc-bridge exec"
 
@@ -55,7 +67,7 @@ _PYTHON_NAME = re.compile(r"^python(\d+(\.\d+)?)?$")
 _FLAG_OPTIONS = frozenset("bBdEhiIOqsSuvx")
 
 
-class ExecError(Exception):
+class ExecError(HrcBridgeError):
     """A command that cannot be run: one line, with the exit code to use."""
 
     def __init__(self, message: str, code: int = 127) -> None:
@@ -63,27 +75,89 @@ class ExecError(Exception):
         self.code = code
 
 
-def install_hook(package_path: Sequence[str] | str | None = None) -> list[str]:
-    """Install the compat import hook and register the packages on ``package_path`` (in this process)."""
-    from hrc_bridge.msg import compat
-    from hrc_bridge.transport.actionlib import load_package_path
+def message_packages(extra: Sequence[str | os.PathLike[str]] = (),
+                     env: Mapping[str, str] | None = None) -> dict[str, Path]:
+    """The packages whose types :func:`register_packages` registers, name -> folder.
 
-    registered = load_package_path(package_path)
+    First each ``extra`` folder and each ``$HRC_BRIDGE_PACKAGE_PATH`` entry that holds ``msg/``,
+    ``srv/`` or ``action/`` itself, or whose subfolders do (named by their folder, package.xml or
+    not); then every package rospack finds on the package path. The first of a name wins.
+    """
+    env = os.environ if env is None else env
+    found: dict[str, Path] = {}
+    entries = [Path(p) for p in extra] + [
+        Path(p) for p in env.get(PACKAGE_PATH_ENV, "").split(os.pathsep) if p
+    ]
+    for root in entries:
+        candidates = [root] if _has_types(root) else sorted(root.iterdir()) if root.is_dir() else []
+        for folder in candidates:
+            if _has_types(folder):
+                found.setdefault(folder.name, folder)
+    for name, folder in RosPack(package_path(env)).on_path().items():
+        if _has_types(folder):
+            found.setdefault(name, folder)
+    return found
+
+
+def _has_types(folder: Path) -> bool:
+    return any((folder / kind).is_dir() for kind in ("msg", "srv", "action"))
+
+
+def register_packages(extra: Sequence[str | os.PathLike[str]] = (),
+                      env: Mapping[str, str] | None = None) -> list[str]:
+    """Register the ``msg/``, ``srv/`` and ``action/`` files of :func:`message_packages`.
+
+    Returns the names registered; a type already known (bundled, Noetic, or registered before) is
+    left as it is.
+
+    Raises:
+        ExecError: a definition file is unreadable or malformed (code 2).
+    """
+    reg = registry()
+    registered: list[str] = []
+    for pkg, folder in message_packages(extra, env).items():
+        try:
+            texts = {f"{pkg}/{p.stem}": p.read_text() for p in sorted((folder / "msg").glob("*.msg"))}
+            overlay = Registry(parent=reg)
+            for name, text in texts.items():
+                overlay.add_msg(parse_msg(text, name))
+            for name in texts:
+                if reg.find_msg(name) is None:
+                    register_definition(name, overlay.full_text(name))
+                    registered.append(name)
+            for path in sorted((folder / "srv").glob("*.srv")):
+                name = f"{pkg}/{path.stem}"
+                if name not in reg.srvs:
+                    reg.add_srv(parse_srv(path.read_text(), name))
+                    registered.append(name)
+            for path in sorted((folder / "action").glob("*.action")):
+                load_action_file(path, pkg)
+                registered.append(f"{pkg}/{path.stem}")
+        except (OSError, ValueError, ActionException) as exc:
+            raise ExecError(f"package {pkg} ({folder}): {exc}", 2) from exc
+    return registered
+
+
+def install_hook(package_path: Sequence[str] | str | None = None) -> list[str]:
+    """Install the compat import hook, register the packages' types and put their Python modules on
+    ``sys.path`` (in this process); ``package_path`` adds folders to search first."""
+    if isinstance(package_path, str):
+        package_path = [p for p in package_path.split(os.pathsep) if p]
+    registered = register_packages(package_path or ())
+    for folder in python_paths(RosPack().on_path()):
+        if str(folder) not in sys.path:
+            sys.path.append(str(folder))
     compat.install()
     return registered
 
 
 def bootstrap(argv: Sequence[str]) -> None:
     """Child side: ``argv`` is ``script ARGS`` or ``-m module ARGS`` or ``-c code ARGS``."""
-    import runpy
-
-    from hrc_bridge.transport.actionlib import ActionException
-
     try:
         install_hook()
-    except ActionException as exc:
+    except ExecError as exc:
         print(f"{PROG}: {exc}", file=sys.stderr)
-        raise SystemExit(2) from None
+        raise SystemExit(2) from exc
     argv = list(argv)
     if argv[0] == "-m":
         sys.argv = [argv[1], *argv[2:]]
@@ -161,8 +235,6 @@ def command_argv(command: Sequence[str]) -> tuple[list[str], bool]:
 
 def _site_dir() -> str:
     """A directory holding our ``sitecustomize.py``: one per user and content, reused by every exec."""
-    import hashlib
-
     digest = hashlib.sha1(SITECUSTOMIZE.encode()).hexdigest()[:12]
     path = Path(tempfile.gettempdir()) / f"hrc-bridge-exec-{os.getuid()}-{digest}"
     target = path / "sitecustomize.py"
@@ -176,8 +248,6 @@ def _site_dir() -> str:
 
 def main(argv: list[str]) -> int:
     """``hrc-bridge exec [--package-path DIR]... -- CMD [ARGS...]``; does not return on success."""
-    from hrc_bridge.transport.actionlib import PACKAGE_PATH_ENV
-
     parser = argparse.ArgumentParser(
         prog=PROG,
         description="Run an unmodified rospy program (rospy, actionlib, <pkg>.msg/.srv) on hrc_bridge.",
