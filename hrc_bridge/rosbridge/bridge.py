@@ -186,6 +186,9 @@ class Feed:
         self.sinks: dict[int, Sink] = {}
         self._lock = threading.Lock()
         self._list: tuple[Sink, ...] = ()
+        #: the last message of a latched publisher: handed to every sink that joins later, as a
+        #: ROS subscriber of its own would get it
+        self.latched: Outgoing | None = None
         if type_ is None:
             self._sub: Any = RawSubscriber(topic, self._on_raw, node=bridge.node)
         else:
@@ -195,6 +198,9 @@ class Feed:
         with self._lock:
             self.sinks[key] = sink
             self._list = tuple(self.sinks.values())
+            latched = self.latched
+        if latched is not None:
+            sink(latched)
 
     def remove(self, key: int) -> bool:
         """Drop one sink; True when none is left (the caller then closes the feed)."""
@@ -205,11 +211,16 @@ class Feed:
 
     def _on_msg(self, msg: Message) -> None:
         out = Outgoing(self.topic, msg, None, time.time())
+        header = getattr(msg, "_connection_header", None)
+        if header and header.get("latching") == "1":
+            self.latched = out
         for sink in self._list:
             sink(out)
 
     def _on_raw(self, data: bytes, info: ConnectionInfo) -> None:
         out = Outgoing(self.topic, None, data, info.receipt_time)
+        if info.latched:
+            self.latched = out
         for sink in self._list:
             sink(out)
 

@@ -6,16 +6,15 @@ crosses the real server and the real transport.
 
 from __future__ import annotations
 
-import threading
 import time
 from collections.abc import Iterator
 
 import pytest
-
-from hrc_bridge import rospy
 from hrc_bridge.msgs.human_robot_collaboration_msgs.srv import DoAction, DoActionResponse
 from hrc_bridge.msgs.sensor_msgs.msg import Image
 from hrc_bridge.msgs.std_msgs.msg import String
+
+from hrc_bridge import rospy
 
 roslibpy = pytest.importorskip("roslibpy")
 
