@@ -8,7 +8,7 @@ ROS1_DEBS := ros-core python3-rospy python3-rosbag python3-genmsg python3-genpy 
   python3-rosgraph-msgs python3-actionlib-msgs python3-actionlib ros-std-msgs ros-geometry-msgs \
   ros-sensor-msgs ros-tf2-msgs ros-rosgraph-msgs ros-actionlib-msgs
 
-.PHONY: setup demo test ros1-oracle lint bench clean
+.PHONY: setup demo test ros1-oracle web-deps lint bench clean
 
 $(BIN)/hrc-bridge: setup.py
 	$(PY) -m venv --system-site-packages $(VENV)
@@ -27,7 +27,16 @@ ros1-oracle:
 	       apt-get install -y -qq --no-install-recommends $(ROS1_DEBS) >/dev/null; } \
 	  || echo "ROS 1 oracle not installed (needs root): its interop tests will be skipped"
 
-test: setup ros1-oracle
+# Debian's Chromium and npm's roslib (in the project-local .cache/web) for the browser tests.
+web-deps:
+	@[ -x /usr/bin/chromium ] || { [ "$$(id -u)" = 0 ] && apt-get update -qq && DEBIAN_FRONTEND=noninteractive \
+	       apt-get install -y -qq --no-install-recommends chromium >/dev/null; } \
+	  || echo "chromium not installed (needs root): the browser tests will be skipped"
+	@[ -f .cache/web/node_modules/roslib/build/roslib.min.js ] || { mkdir -p .cache/web && \
+	  npm install --prefix .cache/web --no-audit --no-fund --silent roslib@1 >/dev/null; } \
+	  || echo "npm roslib not installed: the roslibjs test will be skipped"
+
+test: setup ros1-oracle web-deps
 	$(BIN)/python -m pytest -n 2 $(ARGS) tests
 
 lint: setup

@@ -41,9 +41,14 @@ setup(
         "PyYAML>=6",
         "tqdm>=4.60",
         "matplotlib>=3.7",
+        "websockets>=13",
+        "cbor2>=5.4",
+        "Pillow>=9",
+        "mcap>=1.1",
+        "mcap-ros1-support>=0.7",
     ],
     extras_require={
-        "test": ["pytest>=8", "pytest-timeout>=2", "pytest-xdist>=3", "ruff>=0.5"],
+        "test": ["pytest>=8", "pytest-timeout>=2", "pytest-xdist>=3", "ruff>=0.5", "roslibpy>=1.5"],
     },
     entry_points={
         "console_scripts": ["hrc-bridge = hrc_bridge.cli:main"],
