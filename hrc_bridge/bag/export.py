@@ -4,7 +4,11 @@
 * ``jsonl``: one object per message, ``{"topic", "time" (ns), "type", "msg"}``, the message as
   plain data (times as ``{secs, nsecs}``, ``uint8[]`` as base64, as rosbridge does);
 * ``png``: ``sensor_msgs/Image`` (rgb8, bgr8, rgba8, bgra8, mono8, mono16, 8UC1/3) and
-  ``sensor_msgs/CompressedImage`` messages, one ``frame%06d.png`` per message in the output folder.
+  ``sensor_msgs/CompressedImage`` messages, one ``frame%06d.png`` per message in the output folder;
+* ``mcap``: the whole bag (or the topics named) as MCAP with the ``ros1`` profile: one ``ros1msg``
+  schema per type (the bag's full definition text), one ``ros1`` channel per connection (with its
+  md5sum, callerid and latching as channel metadata), the messages' raw bytes unchanged in bag time
+  order, log time = bag time (what Foxglove and ``mcap-ros1-support`` read).
 """
 
 from __future__ import annotations
@@ -61,6 +65,45 @@ def image_array(msg: Any) -> Any:
     elif enc == "rgba8":
         img = cv2.cvtColor(img, cv2.COLOR_RGBA2BGRA)
     return img
+
+
+def export_mcap(bag: str, topics: list[str] | None, out: str) -> int:
+    """Write ``bag`` (only ``topics`` if given) to the MCAP file ``out``; returns the message count."""
+    from mcap.writer import CompressionType, Writer
+
+    with Reader(bag) as reader:
+        missing = [t for t in topics or [] if t not in reader.topics]
+        if missing:
+            raise BagError(f"{bag}: no topic {missing[0]} in the bag")
+        total = sum(info.count for name, info in reader.topics.items() if not topics or name in topics)
+        bar = progress(total, f"exporting {bag} to MCAP")
+        n = 0
+        with open(out, "wb") as stream:
+            writer = Writer(stream, compression=CompressionType.ZSTD)
+            writer.start(profile="ros1", library="hrc_bridge")
+            schemas: dict[tuple[str, str], int] = {}
+            channels: dict[int, int] = {}
+            for conn in reader.connections:
+                if topics and conn.topic not in topics:
+                    continue
+                key = (conn.type, conn.definition)
+                if key not in schemas:
+                    schemas[key] = writer.register_schema(conn.type, "ros1msg", conn.definition.encode())
+                meta = {"md5sum": conn.md5sum, "latching": "1" if conn.latching else "0"}
+                if conn.callerid:
+                    meta["callerid"] = conn.callerid
+                channels[conn.id] = writer.register_channel(conn.topic, "ros1", schemas[key], meta)
+            seqs: dict[int, int] = {}
+            for conn, stamp, data in reader.messages(topics=topics or None):
+                channel = channels[conn.id]
+                seqs[channel] = seqs.get(channel, -1) + 1
+                writer.add_message(channel, log_time=stamp, data=bytes(data), publish_time=stamp,
+                                   sequence=seqs[channel])
+                n += 1
+                bar.update(1)
+            writer.finish()
+        bar.close()
+    return n
 
 
 def export(bag: str, topic: str, fmt: str, out: str | None) -> int:
@@ -127,17 +170,26 @@ def main(argv: list[str]) -> int:
         description="Export a topic of a bag to CSV (rostopic echo -p layout), JSON Lines, or PNG files.",
     )
     parser.add_argument("bag", metavar="BAGFILE")
-    parser.add_argument("topic", metavar="TOPIC")
+    parser.add_argument("topic", metavar="TOPIC", nargs="*",
+                        help="the topic (csv, jsonl, png: exactly one; mcap: any, default all)")
     parser.add_argument(
         "-f",
         "--format",
-        choices=["csv", "jsonl", "png"],
+        choices=["csv", "jsonl", "png", "mcap"],
         default="csv",
-        help="output format (default csv; png for image topics)",
+        help="output format (default csv; png for image topics; mcap: the bag as MCAP, ROS 1 encoding)",
     )
-    parser.add_argument("-o", "--output", help="output file (csv, jsonl; default stdout) or folder (png)")
+    parser.add_argument("-o", "--output",
+                        help="output file (csv, jsonl; default stdout; mcap: default BAG.mcap) or folder (png)")
     args = parser.parse_args(argv)
-    n = export(args.bag, args.topic, args.format, args.output)
+    if args.format == "mcap":
+        out = args.output or str(Path(args.bag).with_suffix(".mcap"))
+        n = export_mcap(args.bag, args.topic or None, out)
+        print(f"{args.bag}: {n} messages -> {out}", file=sys.stderr)
+        return 0
+    if len(args.topic) != 1:
+        parser.error(f"--format {args.format} exports exactly one topic")
+    n = export(args.bag, args.topic[0], args.format, args.output)
     if args.output:
-        print(f"{args.topic}: {n} messages -> {args.output}", file=sys.stderr)
+        print(f"{args.topic[0]}: {n} messages -> {args.output}", file=sys.stderr)
     return 0
