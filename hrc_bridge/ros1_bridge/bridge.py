@@ -1,4 +1,5 @@
-"""The bridge: one process, real ``rospy`` on the ROS 1 side, hrc_bridge's transport on the other.
+"""The bridge: one process, a ROS 1 node of its own (``node``, TCPROS) on one side, hrc_bridge's
+transport on the other.
 
 ``Bridge.step()`` polls the ROS master (``getSystemState``, ``getTopicTypes``, ``getPid``) and the
 hrc_bridge graph (liveliness watchers, so changes there wake the loop at once) and reconciles the
@@ -17,7 +18,7 @@ which are the same name), so nothing bridged one way comes back.
 
 Failures it survives: the master going away (the mirrors stay, nothing is created or removed
 until it is back) and restarting (a new pid, or back after being unreachable: the bridge
-re-registers every publisher, subscriber and service of its rospy node, which rospy itself never
+re-registers every publisher, subscriber and service of its node, which rospy itself never
 does); a ROS node dying (the master still lists it, but its connection closes and the zenoh side
 of that publisher is withdrawn; a replacement is mirrored anew); an hrc_bridge node dying (its
 liveliness tokens vanish and its mirrors are closed); a ROS service dying or hanging mid-call
@@ -39,7 +40,7 @@ from typing import Any
 import zenoh
 
 from hrc_bridge.ros1_bridge.master import Master, MasterError, SystemState
-from hrc_bridge.ros1_bridge.rosenv import import_rospy
+from hrc_bridge.ros1_bridge.node import RosNode
 from hrc_bridge.ros1_bridge.services import RosToZenohService, ZenohToRosService
 from hrc_bridge.ros1_bridge.tcpros import ServiceCallError, TcprosClient
 from hrc_bridge.ros1_bridge.topics import RosToZenoh, ZenohToRos
@@ -68,7 +69,7 @@ class BridgeConfig:
     to_ros: bool = True
     service_timeout: float = 300.0
     master_timeout: float | None = None  # None: wait for the master as long as it takes
-    queue_size: int | None = None  # rospy publisher queue; None publishes synchronously
+    queue_size: int | None = None  # ROS-side publisher queue; None publishes synchronously
     quiet: bool = False
 
 
@@ -98,7 +99,7 @@ class Bridge:
             raise ValueError(f"--bridge-ns {ns!r} must be one zenoh key chunk (no '/', '#', '?', '$')")
         self.service_timeout = config.service_timeout
         self.queue_size = config.queue_size
-        self.rospy: Any = None
+        self.ros: RosNode | None = None
         self.node: Any = None
         self.ros_name = "/" + config.name.strip("/")
         self.master = Master(self.master_uri, self.ros_name, timeout=2.0)
@@ -117,6 +118,7 @@ class Bridge:
         self._master_down = False
         self._probe_retry: dict[tuple[str, str], float] = {}
         self.restarts = 0
+        self.shutdown_requested = threading.Event()
 
     # --- life cycle ----------------------------------------------------------------------------
     def log(self, text: str) -> None:
@@ -145,10 +147,7 @@ class Bridge:
                 time.sleep(0.5)
 
     def start(self, stop: threading.Event | None = None) -> None:
-        """Import rospy, join the ROS master and the hrc_bridge graph, start watching both."""
-        self.rospy = import_rospy()
-        import rosgraph.network
-
+        """Join the ROS master (as a node of its own) and the hrc_bridge graph, start watching both."""
         from hrc_bridge.transport import graph
         from hrc_bridge.transport.node import Node
         from hrc_bridge.transport.session import ENV_NS
@@ -158,18 +157,17 @@ class Bridge:
             os.environ[ENV_NS] = self.config.bridge_ns
         ns = os.environ.get("ROS_NAMESPACE", "").strip("/")
         self.ros_name = f"/{ns}/{self.config.name.strip('/')}" if ns else "/" + self.config.name.strip("/")
+        self.master.caller_id = self.ros_name
         # the name is how both sides recognise the bridge's own traffic: it must be unique
         if self.ros_name in self._hrc_nodes(graph):
             raise ValueError(f"an hrc_bridge node named {self.ros_name} already runs "
                              "(another bridge? give each one its own --name)")
         self.wait_for_master(stop)
-        if self.master.node_alive(self.ros_name):  # rospy would take the name over: the other one dies
+        if self.master.node_alive(self.ros_name):  # the master would shut the other one down
             raise ValueError(f"a ROS node named {self.ros_name} already runs "
                              "(another bridge? give each one its own --name)")
-        self.tcpros = TcprosClient(rosgraph.network, self.ros_name)
-        self.rospy.init_node(self.config.name.strip("/"), argv=[], disable_signals=True,
-                             disable_rostime=True, disable_rosout=True)
-        self.ros_name = self.rospy.get_caller_id()
+        self.tcpros = TcprosClient(self.ros_name)
+        self.ros = RosNode(self.ros_name, self.master, log=self.log, on_shutdown=self._on_shutdown)
         base = self.ros_name.rsplit("/", 1)[-1]
         self.node = Node(base, namespace=self.ros_name[: -len(base)] or "/", disable_rosout=True,
                          disable_rostime=True)
@@ -183,6 +181,12 @@ class Bridge:
         self.log(f"bridging ROS master {self.master_uri} <-> hrc_bridge as {self.ros_name} "
                  f"(bridge namespace {self.node.bridge_ns})")
 
+    def _on_shutdown(self, reason: str) -> None:
+        """The master (or ``rosnode kill``) asked the bridge's ROS node to stop."""
+        self.log(reason)
+        self.shutdown_requested.set()
+        self._wake.set()
+
     @staticmethod
     def _hrc_nodes(graph: Any) -> list[str]:
         """The hrc_bridge nodes, once this process's session has met its peers (bounded: 2 s)."""
@@ -195,7 +199,7 @@ class Bridge:
         return graph.nodes(timeout=3.0)
 
     def close(self) -> None:
-        """Close every mirror, leave both graphs (rospy unregisters from the master if it can)."""
+        """Close every mirror, leave both graphs (unregistering from the master if it answers)."""
         for watcher in self._watchers:
             try:
                 watcher.close() if hasattr(watcher, "close") else watcher.undeclare()
@@ -205,17 +209,14 @@ class Bridge:
             for mirror in table.values():
                 mirror.close()
             table.clear()
-        if self.rospy is not None:
-            try:
-                self.rospy.signal_shutdown("ros1-bridge exit")
-            except Exception:  # rospy never initialised
-                pass
+        if self.ros is not None:
+            self.ros.close()
         if self.node is not None:
             self.node.shutdown("ros1-bridge exit")
 
     def run(self, stop: threading.Event) -> None:
         """Poll and reconcile every ``interval`` seconds (sooner on hrc_bridge graph changes)."""
-        while not stop.is_set():
+        while not stop.is_set() and not self.shutdown_requested.is_set():
             try:
                 self.step()
             except Exception as exc:  # one bad topic or a transient failure must not end the bridge
@@ -308,30 +309,10 @@ class Bridge:
         return state
 
     def _reregister(self) -> bool:
-        """Register every endpoint of the bridge's rospy node with a (new) master; False if it fails.
-
-        rospy registers once and never again, and its own retry loop blocks without a bound, so
-        the bridge calls the master itself (bounded) and hands the publishers of each subscription
-        to rospy's registration manager, which connects to them as after any ``publisherUpdate``.
-        """
-        from rospy.impl.registration import (
-            RegManager,
-            get_registration_listeners,
-            get_service_manager,
-            get_topic_manager,
-        )
-
-        api = self.rospy.core.get_node_uri()
-        managers = [rl for rl in get_registration_listeners().listeners if isinstance(rl, RegManager)]
+        """Register every endpoint of the bridge's node with a (new) master; False if it fails."""
+        assert self.ros is not None
         try:
-            for name, type_name in get_topic_manager().get_publications():
-                self.master.call("registerPublisher", name, type_name, api)
-            for name, type_name in get_topic_manager().get_subscriptions():
-                uris = self.master.call("registerSubscriber", name, type_name, api)
-                for reg in managers:
-                    reg.publisher_update(name, list(uris))
-            for name, uri in get_service_manager().get_services():
-                self.master.call("registerService", name, uri, api)
+            self.ros.reregister()
         except MasterError as exc:
             self.log(f"re-registration failed ({exc}); retrying")
             return False
@@ -353,8 +334,6 @@ class Bridge:
                 mirror = None
             if mirror is None:
                 self.topics_r2z[name] = RosToZenoh(self, name, state.types[name])
-        for mirror in self.topics_r2z.values():
-            mirror.poll()
 
     def _reconcile_ros_services(self, state: SystemState) -> None:
         want = {name for name, nodes in state.services.items()
@@ -411,7 +390,7 @@ class Bridge:
                 definition = self._definitions.get((name, md5), "")
             try:
                 self.topics_z2r[name] = ZenohToRos(self, name, type_name, md5, definition, latched)
-            except Exception as exc:  # rospy refuses (e.g. a name the bridge's node uses itself)
+            except Exception as exc:  # the master refuses (e.g. a name the bridge's node uses itself)
                 self.log(f"zenoh -> ROS: cannot mirror {name}: {exc}")
 
     def _reconcile_hrc_services(self, state: SystemState) -> None:
@@ -429,5 +408,5 @@ class Bridge:
             if name not in self.services_z2r:
                 try:
                     self.services_z2r[name] = ZenohToRosService(self, name, type_name, md5)
-                except Exception as exc:  # rospy refuses the name
+                except Exception as exc:  # the master refuses the name
                     print(f"[ros1-bridge] zenoh -> ROS: cannot serve {name}: {exc}", file=sys.stderr)

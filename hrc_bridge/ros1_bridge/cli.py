@@ -9,7 +9,6 @@ import threading
 
 from hrc_bridge.ros1_bridge.bridge import DEFAULT_SERVICE_DENY, Bridge, BridgeConfig
 from hrc_bridge.ros1_bridge.master import MasterError
-from hrc_bridge.ros1_bridge.rosenv import ENV_PATH, RospyUnavailable
 
 
 def _positive(text: str) -> float:
@@ -27,9 +26,9 @@ def build_parser() -> argparse.ArgumentParser:
         prog="hrc-bridge ros1-bridge",
         description="Bridge a live ROS 1 graph (ROS_MASTER_URI) and hrc_bridge both ways: topics and "
         "services as raw bytes in the zenoh-bridge-ros1 key format, with types, md5s, message "
-        "definitions and latching carried across. Needs a real rospy (Debian python3-rospy or a "
-        f"sourced ROS Noetic; {ENV_PATH}=DIR[:DIR] says where else to look). The hrc_bridge side is "
-        "configured by HRC_BRIDGE_ZENOH_PORT / HRC_BRIDGE_ZENOH_CONFIG like every hrc_bridge process.")
+        "definitions and latching carried across. The bridge is a ROS 1 node by protocol (XML-RPC and "
+        "TCPROS on $ROS_IP / $ROS_HOSTNAME, default 127.0.0.1): no ROS install is needed. "
+        "The hrc_bridge side is configured by HRC_BRIDGE_ZENOH_PORT / HRC_BRIDGE_ZENOH_CONFIG like every hrc_bridge process.")
     p.add_argument("--master", metavar="URI", help="ROS master URI (default: $ROS_MASTER_URI)")
     p.add_argument("--name", default="hrc_ros1_bridge",
                    help="node name of the bridge on both sides (default: %(default)s)")
@@ -56,13 +55,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--master-timeout", type=_positive, default=None, metavar="SECONDS",
                    help="give up when the master does not answer at start (default: keep waiting)")
     p.add_argument("--queue-size", type=int, default=None, metavar="N",
-                   help="queue of the ROS-side publishers (default: none, publish synchronously)")
+                   help="queue of the ROS-side publishers, written by a thread each, oldest dropped "
+                   "when full (default: none, publish synchronously)")
     p.add_argument("-q", "--quiet", action="store_true", help="do not print what is being bridged")
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the bridge until SIGINT/SIGTERM; exit 2 when rospy or the master is missing."""
+    """Run the bridge until SIGINT/SIGTERM (or the master's shutdown); exit 2 when the master is missing."""
     args = build_parser().parse_args(sys.argv[1:] if argv is None else argv)
     config = BridgeConfig(
         name=args.name, master_uri=args.master, bridge_ns=args.bridge_ns, interval=args.interval,
@@ -84,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         try:
             bridge.start(stop)
-        except (RospyUnavailable, MasterError) as exc:
+        except MasterError as exc:
             if stop.is_set():
                 return 0
             print(f"hrc-bridge ros1-bridge: {exc}", file=sys.stderr)

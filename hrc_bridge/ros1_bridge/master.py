@@ -48,6 +48,10 @@ class Master:
         self.caller_id = caller_id
         self.timeout = timeout
 
+    def transport(self) -> xmlrpc.client.Transport:
+        """An XML-RPC transport with this client's timeout (for calls to other nodes)."""
+        return _TimeoutTransport(self.timeout)
+
     def call(self, method: str, *args: Any) -> Any:
         """``method(caller_id, *args)`` on the master; its value (``MasterError`` on failure)."""
         return self._call(method, *args)

@@ -10,8 +10,9 @@ the reply the response body). Errors keep their meaning on each side:
   hrc_bridge server, the mirror publishes each call on ``<service>/request`` and
   ``<service>/response`` while someone subscribes, so ``hrc-bridge bag record -a`` records the
   calls to ROS services too (for services whose types we bundle).
-- zenoh -> ROS: a ``rospy.Service`` with a raw service class forwards the request with a zenoh
-  ``get``; an ``reply_err`` becomes a ``rospy.ServiceException``, so ``rosservice call`` prints it.
+- zenoh -> ROS: a service of the bridge's TCPROS node forwards the request with a zenoh ``get``;
+  a ``reply_err`` becomes the TCPROS error reply (``ok = 0``) with rospy's wording, so
+  ``rosservice call`` prints it as from a rospy server.
 """
 
 from __future__ import annotations
@@ -23,27 +24,11 @@ import zenoh
 
 from hrc_bridge import msg as _msg
 from hrc_bridge.ros1_bridge.tcpros import ServiceCallError
-from hrc_bridge.ros1_bridge.topics import known_definition
 from hrc_bridge.transport import keys
 from hrc_bridge.transport.topics import Publisher
 
 # rospy prefixes handler errors with this; hrc_bridge servers already did
 _ROSPY_PREFIX = "service cannot process request: "
-
-
-def raw_service_class(rospy: Any, type_name: str, md5sum: str) -> type:
-    """A rospy service class whose request/response are ``AnyMsg`` subclasses (raw bodies)."""
-    known = bool(service_definition(type_name, md5sum))
-
-    def half(suffix: str) -> type:
-        full = type_name + suffix
-        text = known_definition(full, _msg.md5sum(full)) if known else ""
-        return type("Raw_" + full.replace("/", "_"), (rospy.AnyMsg,),
-                    {"__slots__": (), "_type": full, "_md5sum": md5sum, "_full_text": text})
-
-    return type("RawService_" + type_name.replace("/", "_"), (),
-                {"_type": type_name, "_md5sum": md5sum, "_request_class": half("Request"),
-                 "_response_class": half("Response")})
 
 
 def service_definition(type_name: str, md5sum: str) -> str:
@@ -133,7 +118,7 @@ class RosToZenohService:
 
 
 class ZenohToRosService:
-    """An hrc_bridge service offered on ROS: a ``rospy.Service`` forwarding raw requests to zenoh."""
+    """An hrc_bridge service offered on ROS by the bridge's node, forwarding raw requests to zenoh."""
 
     def __init__(self, ctx: Any, name: str, type_name: str, md5sum: str) -> None:
         self.ctx = ctx
@@ -141,31 +126,24 @@ class ZenohToRosService:
         self.type = type_name
         self.md5sum = md5sum
         self.calls = 0
-        self._cls = raw_service_class(ctx.rospy, type_name, md5sum)
         self._querier = ctx.node.session.declare_querier(
             keys.data_key(type_name, md5sum, name, "*"), timeout=ctx.service_timeout)
-        self._srv = ctx.rospy.Service(name, self._cls, self._handle)
+        self._srv = ctx.ros.serve(name, type_name, md5sum, self._handle)
         ctx.log(f"zenoh -> ROS: service {name} [{type_name}]")
 
-    def _handle(self, request: Any) -> Any:
-        rospy = self.ctx.rospy
-        for reply in self._querier.get(payload=request._buff or b""):
+    def _handle(self, request: bytes) -> tuple[bool, bytes]:
+        for reply in self._querier.get(payload=request):
             if reply.ok is not None:
-                response = self._cls._response_class()
-                response._buff = reply.ok.payload.to_bytes()
                 self.calls += 1
-                return response
+                return True, reply.ok.payload.to_bytes()
             text = reply.err.payload.to_bytes().decode(errors="replace") if reply.err else ""
             if text == "Timeout":
                 text = f"no response from hrc_bridge within {self.ctx.service_timeout:g} s"
-            raise rospy.ServiceException(text.removeprefix(_ROSPY_PREFIX))
-        raise rospy.ServiceException(f"service [{self.name}] unavailable on hrc_bridge")
+            return False, (_ROSPY_PREFIX + text.removeprefix(_ROSPY_PREFIX)).encode()
+        return False, f"{_ROSPY_PREFIX}service [{self.name}] unavailable on hrc_bridge".encode()
 
     def close(self) -> None:
-        try:
-            self._srv.shutdown("bridge mirror closed")
-        except Exception:  # rospy already shut down / master gone
-            pass
+        self.ctx.ros.unserve(self._srv)
         try:
             self._querier.undeclare()
         except Exception:  # session already closed

@@ -16,6 +16,11 @@ import oracle
 from hrc_bridge.testing.graph import Process, RosGraph
 
 ROS_PY = "/usr/bin/python3"
+# the bridge is a ROS node by protocol: it runs with ROS's Python packages made unimportable
+NO_ROSPY = ("import runpy, sys\n"
+            "for m in ('rospy', 'rosgraph', 'genpy', 'genmsg', 'roslib', 'rosbag'): sys.modules[m] = None\n"
+            "sys.argv[0] = 'hrc-bridge'\n"
+            "runpy.run_module('hrc_bridge', run_name='__main__', alter_sys=True)\n")
 
 
 class RosMaster:
@@ -70,7 +75,7 @@ class Ros1:
 
     def start_bridge(self, *args: str, wait: bool = True) -> Process:
         ros = {k: v for k, v in self.master.env.items() if k.startswith("ROS_")}
-        argv = [sys.executable, "-m", "hrc_bridge", "ros1-bridge", "--interval", "0.1", *args]
+        argv = [sys.executable, "-c", NO_ROSPY, "ros1-bridge", "--interval", "0.1", *args]
         self.bridge = self.graph.spawn(argv, name="bridge", env=ros)
         if wait:
             self.bridge.wait_output("bridging ROS master", timeout=60)

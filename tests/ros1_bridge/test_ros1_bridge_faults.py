@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 
@@ -110,19 +109,8 @@ while not rospy.is_shutdown():
     assert ros1.bridge.returncode is None
 
 
-def test_missing_rospy_is_one_clear_line(tmp_path):
-    env = dict(os.environ, HRC_BRIDGE_ROSPY_PATH=str(tmp_path), ROS_MASTER_URI="http://127.0.0.1:9")
-    env.pop("PYTHONPATH", None)
-    res = subprocess.run([sys.executable, "-m", "hrc_bridge", "ros1-bridge"], env=env, capture_output=True,
-                         text=True, timeout=60)
-    assert res.returncode == 2
-    lines = res.stderr.strip().splitlines()
-    assert len(lines) == 1, res.stderr
-    assert "python3-rospy" in lines[0] and "Noetic" in lines[0]
-
-
 def test_bad_options_are_one_line(monkeypatch, capsys):
-    """Option errors are found before rospy is even looked for (in-process: nothing is imported)."""
+    """Option errors are one line each (in-process: the bridge never imports ROS's rospy)."""
     monkeypatch.delenv("ROS_MASTER_URI", raising=False)
     for argv, expected in (([], "ROS_MASTER_URI"),
                            (["--master", "http://127.0.0.1:9", "--allow", "("], "bad regular expression"),
@@ -145,18 +133,3 @@ def test_no_master_is_one_line():
     assert res.returncode == 2, res.stderr
     expected = f"hrc-bridge ros1-bridge: no ROS master at http://127.0.0.1:{port} after 1 s"
     assert res.stderr.strip().splitlines() == [expected]
-
-
-@oracle.requires_ros1
-def test_rospy_found_where_told_and_appended():
-    """``HRC_BRIDGE_ROSPY_PATH`` finds Debian's rospy; the directory goes last on ``sys.path``, so
-    this interpreter's own packages (zenoh, numpy) still win."""
-    code = ("import sys; from hrc_bridge.ros1_bridge import import_rospy; r = import_rospy(); "
-            "import numpy; print(r.__file__); print(sys.path[-1]); print(numpy.__file__)")
-    env = dict(os.environ, HRC_BRIDGE_ROSPY_PATH="/nonexistent:/usr/lib/python3/dist-packages")
-    res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=60)
-    assert res.returncode == 0, res.stderr
-    rospy_file, last, numpy_file = res.stdout.split()
-    assert rospy_file.startswith("/usr/lib/python3/dist-packages/rospy/")
-    assert last == "/usr/lib/python3/dist-packages"
-    assert not numpy_file.startswith("/usr/lib/python3/dist-packages")
