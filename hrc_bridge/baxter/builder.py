@@ -62,6 +62,7 @@ from hrc_bridge.baxter.layout import ASSEMBLY_SPOTS
 from hrc_bridge.msg import Time, get_message_class
 
 LEGS = ("leg_1", "leg_2", "leg_3", "leg_4")
+PARTS = (*LEGS, "table_top")
 ASK_DONE = "Tell me when you are done."
 ASK_HOLD = "Do you want me to hold?"
 #: actions by which the robot brings the builder something
@@ -90,13 +91,49 @@ def live_htm() -> list[Subtask]:
     return tasks
 
 
+#: the subtask after which each tool is no longer needed (index into ``live_htm()``)
+TOOL_LAST_USE = {"brackets_box": 6, "screwdriver": 7, "screws_box": 7}
+#: the hold that helps each kind of subtask (``Subtask.hold``)
+HOLD_ACTIONS = {"h": "hold_leg", "v": "hold_top"}
+
+
 @dataclass
 class Settings:
+    """The human model's parameters (all times in sim seconds; every one a command-line flag).
+
+    Attributes:
+        condition: "A" wants holds, "B" does not.
+        seed: seeds the duration jitter.
+        leg_time: work of "Assemble leg i" without help.
+        top_time: work of "Assemble leg i to top" without help.
+        fetch_time: the walk to a pool and back for a part or tool the robot did not bring (a
+            brought one costs nothing).
+        hold_saving: the fraction of a subtask's work she saves while a wanted hold of that
+            subtask's kind (hold_leg for a leg, hold_top for leg-to-top) is in place: she screws
+            hands-free instead of steadying the part, so work goes ``1 / (1 - hold_saving)`` times
+            faster for as long as the part is in the gripper. Sized in docs/decisions.md.
+        refuse_time: an unwanted hold (Condition B) stops her work: she turns to the arm, presses
+            the lower cuff (the error signal) and turns back; on top of that she waits, not
+            working, until the arm has left (its hold action is over).
+        clutter_time: per subtask, per tool lying on the table after its last use
+            (``TOOL_LAST_USE``): the time she loses working around it, until someone clears it.
+        reaction: before pressing a cuff button.
+        answer_delay: before answering a question.
+        patience: how long she waits for an object the robot is bringing before fetching it.
+        grace: after the robot's last bring (get, get_pass, pass) before she fetches.
+        jitter: relative random variation of every duration (uniform, +-).
+        repeat_answers: say every answer twice, ``repeat_gap`` apart.
+        repeat_gap: see ``repeat_answers``.
+    """
+
     condition: str = "A"
     seed: int = 0
     leg_time: float = 45.0
     top_time: float = 30.0
     fetch_time: float = 20.0
+    hold_saving: float = 0.4
+    refuse_time: float = 5.0
+    clutter_time: float = 8.0
     reaction: float = 1.0
     answer_delay: float = 1.5
     patience: float = 60.0
@@ -118,6 +155,13 @@ class BuilderState:
     holds_refused: int = 0
     taken: list[str] = field(default_factory=list)
     done: bool = False
+    started_at: float = 0.0  # sim time she began the first subtask
+    finished_at: float = 0.0  # sim time she finished the last one
+    work_time: float = 0.0  # sim s spent working on subtasks (assembling)
+    fetch_time: float = 0.0  # sim s spent fetching what the robot did not bring
+    hold_lost: float = 0.0  # sim s her work stood still because of unwanted holds
+    hold_saved: float = 0.0  # sim s of unaided work that wanted holds saved her
+    clutter_time: float = 0.0  # sim s lost working around tools left on the table
 
 
 class Builder:
@@ -141,6 +185,9 @@ class Builder:
         self._handled_waits: set[tuple[str, str, float]] = set()
         self.task_done_flag = False  # the current subtask's work is finished
         self._pending_done = False  # "Tell me when you are done." heard, not answered yet
+        self._received_since_wait: dict[str, float] = {}  # arm -> sim time its last wait arrived
+        self._refuse_until = 0.0  # sim time until which she is busy signalling an unwanted hold
+        # every piece of state the callbacks use exists above: a latched topic may call back at once
         M = get_message_class
         String = M("std_msgs/String")
         rospy.Subscriber("/clock", M("rosgraph_msgs/Clock"), self._on_clock, queue_size=1)
@@ -167,7 +214,6 @@ class Builder:
             "/speech_to_text/transcript", M("ros_speech2text/transcript"), queue_size=10
         )
         self.pub_state = rospy.Publisher("/builder/state", String, latch=True, queue_size=1)
-        self._received_since_wait: dict[str, float] = {}
 
     # inputs -------------------------------------------------------------------------------------
 
@@ -246,6 +292,13 @@ class Builder:
             "done": st.done,
             "condition": self.s.condition,
             "time": round(self.now(), 3),
+            "started_at": round(st.started_at, 3),
+            "finished_at": round(st.finished_at, 3),
+            "work_time": round(st.work_time, 3),
+            "fetch_time": round(st.fetch_time, 3),
+            "hold_lost": round(st.hold_lost, 3),
+            "hold_saved": round(st.hold_saved, 3),
+            "clutter_time": round(st.clutter_time, 3),
         }
         self.pub_state.publish(get_message_class("std_msgs/String")(data=json.dumps(data, sort_keys=True)))
 
@@ -289,6 +342,7 @@ class Builder:
                         self.state.holds_accepted += 1
                     else:
                         self.state.holds_refused += 1
+                        self._refuse_until = now + self._jitter(self.s.refuse_time)
                 self.publish_state()
         for text in heard:
             if text.strip() == ASK_HOLD:
@@ -314,7 +368,10 @@ class Builder:
     # the task -----------------------------------------------------------------------------------
 
     def _present(self, name: str) -> bool:
-        return self.objects.get(name) == "workspace"
+        """On the workspace, or her part in the right gripper for a hold (legs and the top are
+        left-arm objects: only a hold puts them in the right gripper)."""
+        where = self.objects.get(name)
+        return where == "workspace" or (where == "right_gripper" and name in PARTS)
 
     def _free_legs(self) -> list[str]:
         return [leg for leg in LEGS if self._present(leg) and leg not in self.state.assembled]
@@ -359,6 +416,14 @@ class Builder:
                 return False
         self.state.phase = f"fetching {name}"
         self.publish_state()
+        started = self.now()
+        try:
+            result = yield from self._fetch_walk(name, need)
+        finally:
+            self.state.fetch_time += self.now() - started
+        return result
+
+    def _fetch_walk(self, name: str, need: str) -> Generator[None, None, bool]:
         yield from self._sleep(self._jitter(self.s.fetch_time))
         # never reach into a pool while the robot arm of that pool picks there
         pool_arm = {"left_pool": "left", "right_pool": "right"}
@@ -414,6 +479,7 @@ class Builder:
                 yield  # somebody else has it right now: look again
 
     def _run_task(self) -> Generator[None, None, None]:
+        self.state.started_at = self.now()
         for index, task in enumerate(self.tasks):
             self.state.subtask = index
             self.task_done_flag = False
@@ -422,24 +488,74 @@ class Builder:
             yield from self._gather(task)
             self.state.phase = "working"
             self.publish_state()
+            with self._lock:
+                leg = self._free_legs()[0] if "leg" in task.needs and self._free_legs() else None
             base = self.s.leg_time if task.hold == "h" else self.s.top_time
-            yield from self._sleep(self._jitter(base))
-            if "leg" in task.needs:
-                with self._lock:
-                    legs = self._free_legs()
-                if legs:
-                    leg = legs[0]
-                    self.state.assembled.append(leg)
-                    self.carry(leg, ASSEMBLY_SPOTS[leg])
+            yield from self._work(task, self._jitter(base))
+            clutter = self._clutter(index)
+            if clutter:
+                self.state.phase = "working around tools left on the table"
+                started = self.now()
+                yield from self._sleep(self._jitter(self.s.clutter_time) * clutter)
+                self.state.clutter_time += self.now() - started
             self.task_done_flag = True
             self.state.phase = "finished subtask"
             self.publish_state()
+            if leg is not None:
+                # a held leg leaves the gripper when she presses at hold_end (task_done_flag)
+                end = self.now() + 10.0
+                while self.now() < end and self.objects.get(leg) == "right_gripper":
+                    yield
+                self.state.assembled.append(leg)
+                self.carry(leg, ASSEMBLY_SPOTS[leg])
             yield from self._sleep(0.5)
         self.state.done = True
+        self.state.finished_at = self.now()
         self.state.subtask = len(self.tasks)
         self.state.phase = "done"
         self.task_done_flag = True
         self.publish_state()
+
+    def _held_for(self, task: Subtask) -> bool:
+        """A wanted hold of this subtask's kind is in place: the part is in the right gripper."""
+        if self.s.condition != "A":
+            return False
+        with self._lock:
+            info = self.waiting["right"]
+        return info.get("wait") == "hold_end" and info.get("action") == HOLD_ACTIONS[task.hold]
+
+    def _interrupted(self) -> bool:
+        """An unwanted hold stops her work: from the arm's hold until it has left, and while she
+        signals it (``refuse_time``)."""
+        if self.s.condition == "A":
+            return False
+        if self.now() < self._refuse_until:
+            return True
+        with self._lock:
+            state, action, _ = self.arm_state["right"]
+        return state == "WORKING" and action.startswith("hold")
+
+    def _work(self, task: Subtask, duration: float) -> Generator[None, None, None]:
+        """``duration`` of unaided work, faster while held, standing still while interrupted."""
+        left = duration
+        last = self.now()
+        while left > 1e-9:
+            yield
+            now = self.now()
+            dt, last = now - last, now
+            if self._interrupted():
+                self.state.hold_lost += dt
+                continue
+            rate = 1.0 / (1.0 - self.s.hold_saving) if self._held_for(task) else 1.0
+            done = min(left, dt * rate)
+            self.state.work_time += done / rate
+            self.state.hold_saved += done - done / rate
+            left -= done
+
+    def _clutter(self, index: int) -> int:
+        """How many tools lie on the table though their last subtask is before ``index``."""
+        with self._lock:
+            return sum(1 for tool, last in TOOL_LAST_USE.items() if last < index and self._present(tool))
 
     def run(self, exit_when_done: bool, timeout: float) -> int:
         """Run until done (with ``exit_when_done``) or shutdown; 1 if /clock never arrives."""
@@ -490,6 +606,24 @@ def build_parser() -> argparse.ArgumentParser:
         "--fetch-time", type=float, default=d.fetch_time, help="sim s to fetch a missing object"
     )
     parser.add_argument(
+        "--hold-saving",
+        type=float,
+        default=d.hold_saving,
+        help="fraction of a subtask's work saved while a wanted hold of its kind is in place (A)",
+    )
+    parser.add_argument(
+        "--refuse-time",
+        type=float,
+        default=d.refuse_time,
+        help="sim s an unwanted hold (B) costs her to signal it, besides waiting for the arm to leave",
+    )
+    parser.add_argument(
+        "--clutter-time",
+        type=float,
+        default=d.clutter_time,
+        help="sim s per subtask per tool left on the table after its last use",
+    )
+    parser.add_argument(
         "--reaction", type=float, default=d.reaction, help="sim s before pressing a cuff button"
     )
     parser.add_argument("--answer-delay", type=float, default=d.answer_delay, help="sim s before answering")
@@ -526,6 +660,8 @@ def main(argv: list[str] | None = None) -> int:
         "leg_time",
         "top_time",
         "fetch_time",
+        "refuse_time",
+        "clutter_time",
         "reaction",
         "answer_delay",
         "patience",
@@ -535,6 +671,9 @@ def main(argv: list[str] | None = None) -> int:
         if getattr(args, name) < 0:
             print(f"hrc-bridge builder: --{name.replace('_', '-')} must be >= 0", file=sys.stderr)
             return 2
+    if not 0 <= args.hold_saving < 1:
+        print("hrc-bridge builder: --hold-saving must be in [0, 1)", file=sys.stderr)
+        return 2
     if not 0 <= args.jitter < 1:
         print("hrc-bridge builder: --jitter must be in [0, 1)", file=sys.stderr)
         return 2

@@ -330,6 +330,7 @@ class World:
             self.body_names[body] = obj.name
         self.hands: dict[str, HumanHand] = {}
         self.holders: dict[str, str] = {}  # object -> "left_gripper" | "right_gripper" | "human"
+        self._held_parts: dict[str, tuple] = {}  # part in a gripper for a hold -> its pose before
         self.cameras = {arm: baxter_hand_camera(arm) for arm in baxter_model.ARMS}
         self.renderer = Renderer(list(self.objects))
         self.renders = 0
@@ -444,6 +445,29 @@ class World:
             maxForce=200,
             physicsClientId=self.client,
         )
+
+    # holds --------------------------------------------------------------------------------------
+
+    def place_in_hand(self, name: str, arm: str) -> None:
+        """Put the human's part ``name`` into ``arm``'s gripper for a hold (the gripper then
+        ``attach``es it): its pose is kept for :meth:`take_from_hand`, and it collides with nothing
+        while held (she steadies it against the arm; the fingers never had to grasp it)."""
+        body = self.objects[name]
+        self._held_parts[name] = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
+        p.setCollisionFilterGroupMask(body, -1, 0, 0, physicsClientId=self.client)
+        ee_pos, ee_quat = self.robot.link_pose(f"{arm}_gripper")
+        p.resetBasePositionAndOrientation(body, ee_pos, ee_quat, physicsClientId=self.client)
+        p.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=self.client)
+
+    def take_from_hand(self, name: str) -> None:
+        """The human takes a held part back (after the gripper let go): where it was before the hold."""
+        pose = self._held_parts.pop(name, None)
+        if pose is None:
+            return
+        body = self.objects[name]
+        p.resetBasePositionAndOrientation(body, pose[0], pose[1], physicsClientId=self.client)
+        p.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=self.client)
+        p.setCollisionFilterGroupMask(body, -1, 1, -1, physicsClientId=self.client)
 
     # cameras ------------------------------------------------------------------------------------
 

@@ -8,9 +8,11 @@ constraint (checked: no object ever jumps between two physics steps).
 from __future__ import annotations
 
 import numpy as np
+import pybullet as pb
 import pytest
 
 from hrc_bridge.baxter import actions as act
+from hrc_bridge.baxter.layout import WORKSPACE_SPOTS
 
 
 class Harness:
@@ -204,3 +206,48 @@ def test_recovery_puts_the_part_back_and_busy_requests_queue(harness):
     harness.auto_press["left"] = "upper"
     harness.do("left", "release", [])
     harness.do("left", "home", [])
+
+
+def test_a_hold_has_her_part_in_the_gripper_and_on_camera():
+    """hold_leg with a leg on the workspace: after the grasp press the leg is in the right gripper
+    (region, pose at the hand, rendered in the right hand camera's view) for the whole hold; after
+    the release press it lies where it was. With no leg on the workspace the hold grasps nothing."""
+    h = Harness(seed=5)
+    try:
+        r, w = h.robot, h.robot.world
+        w.human_carry("leg_3", WORKSPACE_SPOTS["leg_3"])
+        r.run_until(lambda: not w.human_busy("leg_3"), 30)
+        for _ in range(50):
+            r.step()
+        before = np.asarray(w.object_pose("leg_3")[0])
+        assert w.region("leg_3") == "workspace"
+        h.auto_press["right"] = None
+        reply = r.request("right", "hold_leg", [60, 180])
+        assert r.run_until(lambda: r.waits["right"].get("wait") == "hold_start", 60)
+        r.press("right", "upper", 1)
+        r.press("right", "upper", 0)
+        assert r.run_until(lambda: r.waits["right"].get("wait") == "hold_end", 30)
+        assert w.region("leg_3") == "right_gripper"
+        hand = np.asarray(w.robot.link_pose("right_gripper")[0])
+        assert np.linalg.norm(np.asarray(w.object_pose("leg_3")[0]) - hand) < 0.03
+        for _ in range(200):  # it stays there while she works
+            r.step()
+        assert w.region("leg_3") == "right_gripper"
+        # the right hand camera sees it: its rendered view changes when the leg is taken away
+        body = w.objects["leg_3"]
+        pose = pb.getBasePositionAndOrientation(body, physicsClientId=w.client)
+        assert "leg_3" in w.visible_objects(w.cameras["right"], w.camera_pose("right"))
+        held_view = w.camera_image("right").astype(int)
+        pb.resetBasePositionAndOrientation(body, [5, 5, 5], pose[1], physicsClientId=w.client)
+        w._frames.clear()
+        without = w.camera_image("right").astype(int)
+        pb.resetBasePositionAndOrientation(body, pose[0], pose[1], physicsClientId=w.client)
+        w._frames.clear()
+        assert (np.abs(held_view - without).sum(axis=2) > 30).mean() > 0.1
+        r.press("right", "upper", 1)
+        r.press("right", "upper", 0)
+        assert r.run_until(reply.event.is_set, 60) and reply.success
+        assert w.region("leg_3") == "workspace"
+        assert np.linalg.norm(np.asarray(w.object_pose("leg_3")[0]) - before) < 0.005
+    finally:
+        h.robot.close()

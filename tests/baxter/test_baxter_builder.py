@@ -30,11 +30,11 @@ FAST = [
 
 
 class Session:
-    def __init__(self, tmp, condition: str, builder: bool = True) -> None:
+    def __init__(self, tmp, condition: str, builder: bool = True, rtf: float = 10) -> None:
         self.graph = RosGraph(tmp, core=True)
         self.condition = condition
         self.robot = self.graph.spawn(
-            ["hrc-bridge", "action-provider", "--real-time-factor", "10"], name="robot"
+            ["hrc-bridge", "action-provider", "--real-time-factor", str(rtf)], name="robot"
         )
         if builder:
             self.start_builder()
@@ -161,3 +161,27 @@ def test_builder_bad_arguments():
         timeout=60,
     )
     assert res.returncode == 2 and "--leg-time" in res.stderr
+
+
+def test_builder_joins_late_while_an_arm_waits_at_a_hand_over(tmp_path, request):
+    """Issue 13: the robot side first, an arm already waiting at a pass (its latched /sim/right/
+    waiting is up), then the builder. Its callbacks run at once on the latched topics; the state
+    they use exists before it subscribes, so it takes the object and the get_pass succeeds."""
+    from hrc_bridge.msg import get_message_class
+
+    s = Session(tmp_path, "A", builder=False, rtf=2)  # the pass waits 60 s sim: 30 s for her to start
+    request.addfinalizer(s.close)
+    waits: list[dict] = []
+    s.rospy.Subscriber(
+        "/sim/right/waiting", get_message_class("std_msgs/String"), lambda m: waits.append(json.loads(m.data))
+    )
+    replies = []
+    call = threading.Thread(target=lambda: replies.append(s.right("get_pass", [1])))
+    call.start()
+    waiting = lambda: any(w.get("wait") == "pass" for w in waits)  # noqa: E731
+    s.graph.wait_for(waiting, 60, "the right arm waiting at a pass")
+    s.start_builder()
+    call.join(90)
+    assert [(r.success, r.response) for r in replies] == [(True, "")], s.builder.stderr()
+    s.graph.wait_for(lambda: "screwdriver" in s.state.get("taken", []), 10, "the screwdriver taken")
+    assert "Traceback" not in s.builder.stderr()
