@@ -14,6 +14,7 @@ from collections.abc import Callable
 from typing import Any
 
 from hrc_bridge import rospy as _rospy
+from hrc_bridge.rosgraph import names as _graph_names
 from hrc_bridge.rospy.exceptions import ROSException
 from hrc_bridge.rospy.impl.validators import ParameterInvalid
 from hrc_bridge.transport import names as _names
@@ -75,8 +76,14 @@ def _caller_id() -> str:
 
 
 def resolve_name(name: str, caller_id: str | None = None) -> str:
-    """``name`` resolved for ``caller_id`` (default: this node, ``/unnamed`` before ``init_node``)."""
-    return _rospy.resolve_name(name, caller_id)
+    """``name`` resolved for ``caller_id`` (default: this node, ``/unnamed`` before ``init_node``).
+
+    As rospy's: the name is canonicalized, not validated (``foo//bar`` is ``foo/bar``), and the
+    node's remappings apply to the result.
+    """
+    node = default_node()
+    remappings = node.remappings if node is not None else _resolved_mappings
+    return _graph_names.resolve_name(name, _caller_id() if caller_id is None else caller_id, remappings)
 
 
 def remap_name(name: str, caller_id: str | None = None, resolved: bool = True) -> str:
