@@ -360,6 +360,14 @@ class BufferCore:
             return (False, str(exc)) if return_debug_tuple else False
         return (True, "") if return_debug_tuple else True
 
+    def can_transform_core(self, target_frame: str, source_frame: str, time: Any) -> tuple[bool, str]:
+        """tf2's core call: ``(possible, error message)`` without waiting."""
+        return self.can_transform(target_frame, source_frame, time, return_debug_tuple=True)
+
+    def lookup_transform_full_core(self, target_frame: str, target_time: Any, source_frame: str,
+                                   source_time: Any, fixed_frame: str) -> Any:
+        return self.lookup_transform_full(target_frame, target_time, source_frame, source_time, fixed_frame)
+
     def _frame_exists(self, frame_id: str) -> bool:
         with self._cond:
             return frame_id in self._frames
