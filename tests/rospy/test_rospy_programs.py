@@ -76,29 +76,38 @@ def _run_ours(ros_graph, program: Program) -> str:
     return proc.stdout()
 
 
-def _run_debian(tmp_path: Path, program: Program) -> str:
-    with oracle.roscore(tmp_path) as env:
-        partners = [subprocess.Popen([oracle.SYSTEM_PYTHON, str(PROGRAMS_DIR / p[0]), *p[1:]], env=env,
-                                     cwd=PROGRAMS_DIR, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-                    for p in program.partners]
-        try:
-            run = subprocess.run([oracle.SYSTEM_PYTHON, str(PROGRAMS_DIR / program.script), *program.args],
-                                 env=env, cwd=PROGRAMS_DIR, capture_output=True, text=True, timeout=90)
-        finally:
-            for p in partners:
-                p.terminate()
-                p.wait(10)
+@pytest.fixture(scope="module")
+def debian_master(tmp_path_factory):
+    """One real ``rosmaster`` for the module's Debian runs (the programs use distinct names)."""
+    if not oracle.ROS1:
+        yield None
+        return
+    with oracle.roscore(tmp_path_factory.mktemp("roscore")) as env:
+        yield env
+
+
+def _run_debian(env: dict, program: Program) -> str:
+    partners = [subprocess.Popen([oracle.SYSTEM_PYTHON, str(PROGRAMS_DIR / p[0]), *p[1:]], env=env,
+                                 cwd=PROGRAMS_DIR, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                for p in program.partners]
+    try:
+        run = subprocess.run([oracle.SYSTEM_PYTHON, str(PROGRAMS_DIR / program.script), *program.args],
+                             env=env, cwd=PROGRAMS_DIR, capture_output=True, text=True, timeout=90)
+    finally:
+        for p in partners:
+            p.terminate()
+            p.wait(10)
     assert run.returncode == 0, run.stdout + run.stderr
     return run.stdout
 
 
 @pytest.mark.parametrize("name", sorted(PROGRAMS))
-def test_rospy_program(name, ros_graph, tmp_path, request):
+def test_rospy_program(name, ros_graph, debian_master, request):
     program = PROGRAMS[name]
     if program.xfail:
         request.applymarker(pytest.mark.xfail(reason=program.xfail, strict=False))
     out = _run_ours(ros_graph, program)
     for line in program.expect:
         assert line in out.splitlines(), f"{line!r} not in the output of {program.script}:\n{out}"
-    if program.oracle and oracle.ROS1:
-        assert _comparable(out) == _comparable(_run_debian(tmp_path, program))
+    if program.oracle and debian_master is not None:
+        assert _comparable(out) == _comparable(_run_debian(debian_master, program))

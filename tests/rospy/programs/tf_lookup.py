@@ -40,6 +40,7 @@ print("can", bool(buf.can_transform('world', 'camera', t0 + rospy.Duration(0.45)
 print("interpolated", fmt(buf.lookup_transform('world', 'base', t0 + rospy.Duration(0.45))))
 print("chained", fmt(buf.lookup_transform('world', 'camera', t0 + rospy.Duration(0.45))))
 print("inverse", fmt(buf.lookup_transform('camera', 'world', t0 + rospy.Duration(0.3))))
+buf.can_transform('world', 'base', t0 + rospy.Duration(0.9), rospy.Duration(10))  # all ten have arrived
 print("latest stamp", buf.lookup_transform('world', 'camera', rospy.Time(0)).header.stamp.to_sec())
 for name, args in [("unknown", ('world', 'nowhere', rospy.Time(0))),
                    ("future", ('world', 'base', t0 + rospy.Duration(5))),
