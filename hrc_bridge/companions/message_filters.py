@@ -80,8 +80,10 @@ def _stamp(msg: Any, allow_headerless: bool, who: str) -> Time | None:
     if stamp is not None:
         return stamp
     if not allow_headerless:
-        logwarn(f"{who}: cannot use message filters with non-stamped messages "
-                "(use the 'allow_headerless' constructor option to auto-assign ROS time)")
+        logwarn(
+            f"{who}: cannot use message filters with non-stamped messages "
+            "(use the 'allow_headerless' constructor option to auto-assign ROS time)"
+        )
         return None
     return Time.now()
 
@@ -116,12 +118,18 @@ class Cache(SimpleFilter):
     def getInterval(self, from_stamp: Time, to_stamp: Time) -> list[Any]:
         """The messages stamped in ``[from_stamp, to_stamp]``."""
         with self.lock:
-            return [m for m, t in zip(self.cache_msgs, self.cache_times, strict=True) if from_stamp <= t <= to_stamp]
+            return [
+                m
+                for m, t in zip(self.cache_msgs, self.cache_times, strict=True)
+                if from_stamp <= t <= to_stamp
+            ]
 
     def getElemAfterTime(self, stamp: Time) -> Any:
         """The first message stamped at or after ``stamp`` (``None`` if none)."""
         with self.lock:
-            return next((m for m, t in zip(self.cache_msgs, self.cache_times, strict=True) if t >= stamp), None)
+            return next(
+                (m for m, t in zip(self.cache_msgs, self.cache_times, strict=True) if t >= stamp), None
+            )
 
     def getElemBeforeTime(self, stamp: Time) -> Any:
         """The last message stamped at or before ``stamp`` (``None`` if none)."""
@@ -154,8 +162,9 @@ class _Synchronizer(SimpleFilter):
 
     def connectInput(self, fs: Sequence[SimpleFilter]) -> None:
         self.queues: list[dict[Time, Any]] = [{} for _ in fs]
-        self.input_connections = [f.registerCallback(self.add, q, i) for i, (f, q) in
-                                  enumerate(zip(fs, self.queues, strict=True))]
+        self.input_connections = [
+            f.registerCallback(self.add, q, i) for i, (f, q) in enumerate(zip(fs, self.queues, strict=True))
+        ]
 
     def _check_reset(self) -> None:
         if not self.enable_reset:
@@ -195,8 +204,14 @@ class TimeSynchronizer(_Synchronizer):
 class ApproximateTimeSynchronizer(_Synchronizer):
     """Calls back with one message of each filter when their stamps lie within ``slop`` seconds."""
 
-    def __init__(self, fs: Sequence[SimpleFilter], queue_size: int, slop: float,
-                 allow_headerless: bool = False, reset: bool = False) -> None:
+    def __init__(
+        self,
+        fs: Sequence[SimpleFilter],
+        queue_size: int,
+        slop: float,
+        allow_headerless: bool = False,
+        reset: bool = False,
+    ) -> None:
         super().__init__(fs, queue_size, reset)
         self.slop = Duration.from_sec(slop)
         self.allow_headerless = allow_headerless
@@ -211,7 +226,7 @@ class ApproximateTimeSynchronizer(_Synchronizer):
             if my_queue_index is None:
                 search_queues = self.queues
             else:
-                search_queues = self.queues[:my_queue_index] + self.queues[my_queue_index + 1:]
+                search_queues = self.queues[:my_queue_index] + self.queues[my_queue_index + 1 :]
             candidates = []  # per other queue: its stamps within slop, nearest first
             for queue in search_queues:
                 near = sorted((s for s in queue if abs(s - stamp) <= self.slop), key=lambda s: abs(s - stamp))
@@ -229,4 +244,3 @@ class ApproximateTimeSynchronizer(_Synchronizer):
                     for q, t in qt:
                         del q[t]
                     break
-

@@ -38,9 +38,19 @@ from hrc_bridge.msg import get_message_class
 from hrc_bridge.transport.clock import Duration, Time
 from hrc_bridge.transport.topics import Publisher, Subscriber
 
-__all__ = ["Buffer", "BufferCore", "ConnectivityException", "ExtrapolationException",
-           "InvalidArgumentException", "LookupException", "StaticTransformBroadcaster", "TimeoutException",
-           "TransformBroadcaster", "TransformException", "TransformListener"]
+__all__ = [
+    "Buffer",
+    "BufferCore",
+    "ConnectivityException",
+    "ExtrapolationException",
+    "InvalidArgumentException",
+    "LookupException",
+    "StaticTransformBroadcaster",
+    "TimeoutException",
+    "TransformBroadcaster",
+    "TransformException",
+    "TransformListener",
+]
 
 TransformStamped = get_message_class("geometry_msgs/TransformStamped")
 TFMessage = get_message_class("tf2_msgs/TFMessage")
@@ -73,8 +83,14 @@ class TimeoutException(TransformException):
 def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     ax, ay, az, aw = a
     bx, by, bz, bw = b
-    return np.array([aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz])
+    return np.array(
+        [
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz,
+        ]
+    )
 
 
 def _quat_conj(q: np.ndarray) -> np.ndarray:
@@ -154,7 +170,7 @@ class _FrameCache:
 
     def at(self, stamp: int, child: str) -> tuple[str, _Tf]:
         """The parent and the (interpolated) transform at ``stamp`` (0: the latest)."""
-        if self.static or stamp == 0 or len(self.stamps) == 1 and self.stamps[0] == stamp:
+        if self.static or stamp == 0 or (len(self.stamps) == 1 and self.stamps[0] == stamp):
             return self.samples[-1] if stamp == 0 or self.static else self.samples[0]
         first, last = self.stamps[0], self.stamps[-1]
         if stamp < first or stamp > last:
@@ -163,7 +179,8 @@ class _FrameCache:
             raise ExtrapolationException(
                 f"Lookup would require extrapolation into the {when}.  Requested time {stamp / 1e9:.9f} but "
                 f"the {'earliest' if when == 'past' else 'latest'} data is at time {edge / 1e9:.9f}, "
-                f"when looking up transform from frame [{child}]")
+                f"when looking up transform from frame [{child}]"
+            )
         i = bisect.bisect_left(self.stamps, stamp)
         if self.stamps[i] == stamp:
             return self.samples[i]
@@ -194,8 +211,11 @@ class BufferCore:
     MAX_DEPTH = 1000
 
     def __init__(self, cache_time: Any = None) -> None:
-        self.cache_time = Duration(10) if cache_time is None else (
-            cache_time if isinstance(cache_time, Duration) else Duration.from_sec(float(cache_time)))
+        self.cache_time = (
+            Duration(10)
+            if cache_time is None
+            else (cache_time if isinstance(cache_time, Duration) else Duration.from_sec(float(cache_time)))
+        )
         self._cache_ns = self.cache_time.to_nsec()
         self._frames: dict[str, _FrameCache] = {}
         self._cond = threading.Condition()
@@ -241,11 +261,14 @@ class BufferCore:
     # --- queries -------------------------------------------------------------------------------------
     def _check_frame(self, frame: str, arg: str) -> str:
         if not frame:
-            raise InvalidArgumentException(f"Invalid argument passed to lookupTransform argument {arg} in tf2 "
-                                           "frame_ids cannot be empty")
+            raise InvalidArgumentException(
+                f"Invalid argument passed to lookupTransform argument {arg} in tf2 frame_ids cannot be empty"
+            )
         if frame.startswith("/"):
-            raise InvalidArgumentException(f'Invalid argument "{frame}" passed to lookupTransform argument '
-                                           f"{arg} - in tf2 frame_ids cannot start with a '/'")
+            raise InvalidArgumentException(
+                f'Invalid argument "{frame}" passed to lookupTransform argument '
+                f"{arg} - in tf2 frame_ids cannot start with a '/'"
+            )
         if frame not in self._frames:
             raise LookupException(f'"{frame}" passed to lookupTransform argument {arg} does not exist. ')
         return frame
@@ -272,7 +295,8 @@ class BufferCore:
         if common is None:
             raise ConnectivityException(
                 f"Could not find a connection between '{target}' and '{source}' because they are not part of "
-                "the same tree.Tf has two or more unconnected trees.")
+                "the same tree.Tf has two or more unconnected trees."
+            )
         links = up_source[: up_source.index(common)] + up_target[: up_target.index(common)]
         if stamp == 0:
             stamp = self._latest_common(links)
@@ -313,11 +337,19 @@ class BufferCore:
         self._wait(lambda: self._can(target_frame, source_frame, time), timeout)
         return self.lookup_transform_core(target_frame, source_frame, time)
 
-    def lookup_transform_full(self, target_frame: str, target_time: Any, source_frame: str, source_time: Any,
-                              fixed_frame: str, timeout: Any = None) -> Any:
-        """``source_frame`` at ``source_time`` to ``target_frame`` at ``target_time`` through ``fixed_frame``."""
-        self._wait(lambda: self._can_full(target_frame, target_time, source_frame, source_time, fixed_frame),
-                   timeout)
+    def lookup_transform_full(
+        self,
+        target_frame: str,
+        target_time: Any,
+        source_frame: str,
+        source_time: Any,
+        fixed_frame: str,
+        timeout: Any = None,
+    ) -> Any:
+        """``source_frame`` at ``source_time`` to ``target_frame`` at ``target_time``, via ``fixed_frame``."""
+        self._wait(
+            lambda: self._can_full(target_frame, target_time, source_frame, source_time, fixed_frame), timeout
+        )
         with self._cond:
             target = self._check_frame(target_frame, "target_frame")
             source = self._check_frame(source_frame, "source_frame")
@@ -340,8 +372,14 @@ class BufferCore:
             return False
         return True
 
-    def can_transform(self, target_frame: str, source_frame: str, time: Any, timeout: Any = None,
-                      return_debug_tuple: bool = False) -> Any:
+    def can_transform(
+        self,
+        target_frame: str,
+        source_frame: str,
+        time: Any,
+        timeout: Any = None,
+        return_debug_tuple: bool = False,
+    ) -> Any:
         """True when ``lookup_transform`` would succeed (waiting up to ``timeout`` for it)."""
         self._wait(lambda: self._can(target_frame, source_frame, time), timeout)
         try:
@@ -350,10 +388,19 @@ class BufferCore:
             return (False, str(exc)) if return_debug_tuple else False
         return (True, "") if return_debug_tuple else True
 
-    def can_transform_full(self, target_frame: str, target_time: Any, source_frame: str, source_time: Any,
-                           fixed_frame: str, timeout: Any = None, return_debug_tuple: bool = False) -> Any:
-        self._wait(lambda: self._can_full(target_frame, target_time, source_frame, source_time, fixed_frame),
-                   timeout)
+    def can_transform_full(
+        self,
+        target_frame: str,
+        target_time: Any,
+        source_frame: str,
+        source_time: Any,
+        fixed_frame: str,
+        timeout: Any = None,
+        return_debug_tuple: bool = False,
+    ) -> Any:
+        self._wait(
+            lambda: self._can_full(target_frame, target_time, source_frame, source_time, fixed_frame), timeout
+        )
         try:
             self.lookup_transform_full(target_frame, target_time, source_frame, source_time, fixed_frame)
         except TransformException as exc:
@@ -364,8 +411,9 @@ class BufferCore:
         """tf2's core call: ``(possible, error message)`` without waiting."""
         return self.can_transform(target_frame, source_frame, time, return_debug_tuple=True)
 
-    def lookup_transform_full_core(self, target_frame: str, target_time: Any, source_frame: str,
-                                   source_time: Any, fixed_frame: str) -> Any:
+    def lookup_transform_full_core(
+        self, target_frame: str, target_time: Any, source_frame: str, source_time: Any, fixed_frame: str
+    ) -> Any:
         return self.lookup_transform_full(target_frame, target_time, source_frame, source_time, fixed_frame)
 
     def _frame_exists(self, frame_id: str) -> bool:
@@ -380,17 +428,23 @@ class BufferCore:
                 if not cache.samples:
                     continue
                 oldest = 0 if cache.static else cache.stamps[0]
-                lines += [f"{child}:", f"  parent: '{cache.samples[-1][0]}'",
-                          f"  broadcaster: '{cache.authority}'",
-                          f"  most_recent_transform: {cache.latest() / 1e9:.6f}",
-                          f"  oldest_transform: {oldest / 1e9:.6f}",
-                          f"  buffer_length: {(cache.latest() - oldest) / 1e9:.3f}"]
+                lines += [
+                    f"{child}:",
+                    f"  parent: '{cache.samples[-1][0]}'",
+                    f"  broadcaster: '{cache.authority}'",
+                    f"  most_recent_transform: {cache.latest() / 1e9:.6f}",
+                    f"  oldest_transform: {oldest / 1e9:.6f}",
+                    f"  buffer_length: {(cache.latest() - oldest) / 1e9:.3f}",
+                ]
         return "\n".join(lines) + ("\n" if lines else "")
 
     def all_frames_as_string(self) -> str:
         with self._cond:
-            return "".join(f"Frame {child} exists with parent {cache.samples[-1][0]}.\n"
-                           for child, cache in sorted(self._frames.items()) if cache.samples)
+            return "".join(
+                f"Frame {child} exists with parent {cache.samples[-1][0]}.\n"
+                for child, cache in sorted(self._frames.items())
+                if cache.samples
+            )
 
     def _getFrameStrings(self) -> list[str]:
         with self._cond:
@@ -419,23 +473,38 @@ class Buffer(BufferCore):
     def __init__(self, cache_time: Any = None, debug: bool = True) -> None:
         super().__init__(cache_time)
 
-    def transform(self, object_stamped: Any, target_frame: str, timeout: Any = None,
-                  new_type: Any = None) -> Any:
+    def transform(
+        self, object_stamped: Any, target_frame: str, timeout: Any = None, new_type: Any = None
+    ) -> Any:
         """``object_stamped`` expressed in ``target_frame`` (at its own stamp)."""
         do = tf2_geometry_msgs.TRANSFORMS.get(object_stamped._type)
         if do is None:
             raise TypeError(f"Type {object_stamped._type} is not loaded or supported")
-        transform = self.lookup_transform(target_frame, object_stamped.header.frame_id,
-                                          object_stamped.header.stamp, timeout)
+        transform = self.lookup_transform(
+            target_frame, object_stamped.header.frame_id, object_stamped.header.stamp, timeout
+        )
         return do(object_stamped, transform)
 
-    def transform_full(self, object_stamped: Any, target_frame: str, target_time: Any, fixed_frame: str,
-                       timeout: Any = None, new_type: Any = None) -> Any:
+    def transform_full(
+        self,
+        object_stamped: Any,
+        target_frame: str,
+        target_time: Any,
+        fixed_frame: str,
+        timeout: Any = None,
+        new_type: Any = None,
+    ) -> Any:
         do = tf2_geometry_msgs.TRANSFORMS.get(object_stamped._type)
         if do is None:
             raise TypeError(f"Type {object_stamped._type} is not loaded or supported")
-        transform = self.lookup_transform_full(target_frame, target_time, object_stamped.header.frame_id,
-                                               object_stamped.header.stamp, fixed_frame, timeout)
+        transform = self.lookup_transform_full(
+            target_frame,
+            target_time,
+            object_stamped.header.frame_id,
+            object_stamped.header.stamp,
+            fixed_frame,
+            timeout,
+        )
         return do(object_stamped, transform)
 
 
@@ -447,8 +516,13 @@ class TransformListener:
         queue_size: the subscribers' queue (default unbounded, as the original's ``None``).
     """
 
-    def __init__(self, buffer: BufferCore, queue_size: int | None = None, buff_size: int = 65536,
-                 tcp_nodelay: bool = False) -> None:
+    def __init__(
+        self,
+        buffer: BufferCore,
+        queue_size: int | None = None,
+        buff_size: int = 65536,
+        tcp_nodelay: bool = False,
+    ) -> None:
         self.buffer = buffer
         self.tf_sub = Subscriber("/tf", TFMessage, self.callback, queue_size=queue_size)
         self.tf_static_sub = Subscriber("/tf_static", TFMessage, self.static_callback, queue_size=queue_size)

@@ -179,7 +179,8 @@ class ImportFinder(importlib.abc.MetaPathFinder):
         return self._message_spec(fullname, record=True)
 
     def _module_spec(self, fullname: str, target: str) -> importlib.machinery.ModuleSpec:
-        return importlib.machinery.ModuleSpec(fullname, _Loader(lambda: importlib.import_module(target), True))
+        make = _Loader(lambda: importlib.import_module(target), True)
+        return importlib.machinery.ModuleSpec(fullname, make)
 
 
 #: the process's one finder

@@ -34,17 +34,31 @@ class Program:
 
 
 PROGRAMS = {
-    "talker_listener": Program("listener.py", partners=(("talker.py", "_count:=1000"),),
-                               expect=("I heard 3 messages starting with 'hello'",)),
-    "talker_listener_class": Program("talker_listener_class.py", args=("numbers:=/remapped",),
-                                     expect=("consecutive True 5 /remapped",)),
-    "add_two_ints": Program("add_two_ints_client.py", args=("3", "4"), partners=(("add_two_ints_server.py",),),
-                            expect=("Requesting 3+4", "3 + 4 = 7"), oracle=False),
-    "subscribe_notification": Program("subscribe_notification.py",
-                                      expect=("greeted True", "subscribe /greetings", "unsubscribe /greetings 0"),
-                                      xfail="SubscribeListener is the transport helper's (issue 18)"),
-    "connection_header": Program("connection_header.py", expect=("received True", "cookies oatmeal"),
-                                 xfail="publisher headers= are the transport helper's (issue 18)"),
+    "talker_listener": Program(
+        "listener.py",
+        partners=(("talker.py", "_count:=1000"),),
+        expect=("I heard 3 messages starting with 'hello'",),
+    ),
+    "talker_listener_class": Program(
+        "talker_listener_class.py", args=("numbers:=/remapped",), expect=("consecutive True 5 /remapped",)
+    ),
+    "add_two_ints": Program(
+        "add_two_ints_client.py",
+        args=("3", "4"),
+        partners=(("add_two_ints_server.py",),),
+        expect=("Requesting 3+4", "3 + 4 = 7"),
+        oracle=False,
+    ),
+    "subscribe_notification": Program(
+        "subscribe_notification.py",
+        expect=("greeted True", "subscribe /greetings", "unsubscribe /greetings 0"),
+        xfail="SubscribeListener is the transport helper's (issue 18)",
+    ),
+    "connection_header": Program(
+        "connection_header.py",
+        expect=("received True", "cookies oatmeal"),
+        xfail="publisher headers= are the transport helper's (issue 18)",
+    ),
     "rostopic_list": Program("rostopic_list.py", expect=("getUri 1 True", "lookupNode unknown -1 ''")),
     "rosgraph_master": Program("rosgraph_master.py", expect=("MasterError MasterError True", "online True")),
     "params": Program("params.py", expect=("search /robot", "raw getParam missing -1")),
@@ -70,8 +84,9 @@ def _run_ours(ros_graph, program: Program) -> str:
     env = {"HRC_BRIDGE_PACKAGE_PATH": str(PACKAGES)}
     for partner in program.partners:
         ros_graph.spawn(_hrc_exec(*partner), name=Path(partner[0]).stem, env=env, cwd=PROGRAMS_DIR)
-    proc = ros_graph.spawn(_hrc_exec(program.script, *program.args), name=Path(program.script).stem, env=env,
-                           cwd=PROGRAMS_DIR)
+    proc = ros_graph.spawn(
+        _hrc_exec(program.script, *program.args), name=Path(program.script).stem, env=env, cwd=PROGRAMS_DIR
+    )
     assert proc.wait(90) == 0, proc.stdout() + proc.stderr()
     return proc.stdout()
 
@@ -87,12 +102,25 @@ def debian_master(tmp_path_factory):
 
 
 def _run_debian(env: dict, program: Program) -> str:
-    partners = [subprocess.Popen([oracle.SYSTEM_PYTHON, str(PROGRAMS_DIR / p[0]), *p[1:]], env=env,
-                                 cwd=PROGRAMS_DIR, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-                for p in program.partners]
+    partners = [
+        subprocess.Popen(
+            [oracle.SYSTEM_PYTHON, str(PROGRAMS_DIR / p[0]), *p[1:]],
+            env=env,
+            cwd=PROGRAMS_DIR,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        for p in program.partners
+    ]
     try:
-        run = subprocess.run([oracle.SYSTEM_PYTHON, str(PROGRAMS_DIR / program.script), *program.args],
-                             env=env, cwd=PROGRAMS_DIR, capture_output=True, text=True, timeout=90)
+        run = subprocess.run(
+            [oracle.SYSTEM_PYTHON, str(PROGRAMS_DIR / program.script), *program.args],
+            env=env,
+            cwd=PROGRAMS_DIR,
+            capture_output=True,
+            text=True,
+            timeout=90,
+        )
     finally:
         for p in partners:
             p.terminate()

@@ -20,20 +20,40 @@ from hrc_bridge import rosgraph, roslib, rospy
 from hrc_bridge.rospy import names as rnames
 from hrc_bridge.rospy.impl.validators import ParameterInvalid
 
-SUBMODULES = ["client", "core", "exceptions", "impl", "impl.init", "impl.paramserver", "impl.registration",
-              "impl.simtime", "impl.tcpros", "impl.tcpros_base", "impl.transport", "impl.validators", "msg",
-              "msproxy", "names", "numpy_msg", "rosconsole", "rostime", "service", "timer", "topics"]
+SUBMODULES = [
+    "client",
+    "core",
+    "exceptions",
+    "impl",
+    "impl.init",
+    "impl.paramserver",
+    "impl.registration",
+    "impl.simtime",
+    "impl.tcpros",
+    "impl.tcpros_base",
+    "impl.transport",
+    "impl.validators",
+    "msg",
+    "msproxy",
+    "names",
+    "numpy_msg",
+    "rosconsole",
+    "rostime",
+    "service",
+    "timer",
+    "topics",
+]
 
-RUFF_FREE_IMPORTS = """
+SURFACE = """
 import json, importlib, rospy
 mods = {m: sorted(n for n in dir(importlib.import_module('rospy.' + m)) if not n.startswith('_'))
-        for m in %r}
+        for m in SUBMODULES}
 print(json.dumps({'all': sorted(rospy.__all__), 'mods': mods}))
-""" % (SUBMODULES,)
+""".replace("SUBMODULES", repr(SUBMODULES))
 
 
 def _debian_surface() -> dict:
-    run = oracle.run_py(RUFF_FREE_IMPORTS)
+    run = oracle.run_py(SURFACE)
     assert run.returncode == 0, run.stderr.decode()
     return json.loads(run.stdout)
 
@@ -45,35 +65,66 @@ def test_rospy_all_and_submodules_as_debians():
     assert all(hasattr(rospy, n) for n in real["all"])
     # each submodule holds the public names rospy's does that programs use (its own functions and classes)
     ours = {m: set(dir(__import__("hrc_bridge.rospy." + m, fromlist=["x"]))) for m in SUBMODULES}
-    for module, names in {"exceptions": ["ROSException", "TransportTerminated", "TransportInitError"],
-                          "rostime": ["Time", "Duration", "get_rostime", "set_rostime_initialized",
-                                      "is_wallclock", "wallsleep"],
-                          "names": ["scoped_name", "resolve_name", "get_mappings", "valid_name", "global_name",
-                                    "canonicalize_name", "TOPIC_ANYTYPE"],
-                          "msg": ["AnyMsg", "args_kwds_to_message", "serialize_message", "deserialize_messages"],
-                          "topics": ["Publisher", "Subscriber", "SubscribeListener"],
-                          "client": ["init_node", "get_master", "spin", "wait_for_message"],
-                          "core": ["parse_rosrpc_uri", "get_ros_root", "is_initialized", "signal_shutdown"],
-                          "impl.validators": ["ParameterInvalid", "non_empty"],
-                          "timer": ["Rate", "Timer", "TimerEvent", "sleep"]}.items():
+    for module, names in {
+        "exceptions": ["ROSException", "TransportTerminated", "TransportInitError"],
+        "rostime": [
+            "Time",
+            "Duration",
+            "get_rostime",
+            "set_rostime_initialized",
+            "is_wallclock",
+            "wallsleep",
+        ],
+        "names": [
+            "scoped_name",
+            "resolve_name",
+            "get_mappings",
+            "valid_name",
+            "global_name",
+            "canonicalize_name",
+            "TOPIC_ANYTYPE",
+        ],
+        "msg": ["AnyMsg", "args_kwds_to_message", "serialize_message", "deserialize_messages"],
+        "topics": ["Publisher", "Subscriber", "SubscribeListener"],
+        "client": ["init_node", "get_master", "spin", "wait_for_message"],
+        "core": ["parse_rosrpc_uri", "get_ros_root", "is_initialized", "signal_shutdown"],
+        "impl.validators": ["ParameterInvalid", "non_empty"],
+        "timer": ["Rate", "Timer", "TimerEvent", "sleep"],
+    }.items():
         assert set(names) <= set(real["mods"][module]), module
         assert set(names) <= ours[module], module
 
 
 def test_rospy_submodules_import_under_exec(tmp_path):
-    code = ("import rospy, rospy.rostime, rospy.impl.validators, rosgraph.names, roslib.names, roslib.packages\n"
-            "from rospy.exceptions import ROSException\n"
-            "import hrc_bridge.rospy\n"
-            "print(rospy is hrc_bridge.rospy, rospy.rostime is hrc_bridge.rospy.rostime, ROSException is rospy.ROSException)")
-    run = subprocess.run([sys.executable, "-m", "hrc_bridge", "exec", "--", "python", "-c", code], cwd=tmp_path,
-                         capture_output=True, text=True, timeout=60)
+    code = (
+        "import rospy, rospy.rostime, rospy.impl.validators, rosgraph.names, roslib.names, roslib.packages\n"
+        "from rospy.exceptions import ROSException\n"
+        "import hrc_bridge.rospy\n"
+        "print(rospy is hrc_bridge.rospy, rospy.rostime is hrc_bridge.rospy.rostime,"
+        " ROSException is rospy.ROSException)"
+    )
+    run = subprocess.run(
+        [sys.executable, "-m", "hrc_bridge", "exec", "--", "python", "-c", code],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert run.returncode == 0, run.stderr
     assert run.stdout.split() == ["True", "True", "True"]
 
 
-@pytest.mark.parametrize("caller_id,name,expected", [
-    ("/", "/name", "name"), ("/", "/ns/name", "ns/name"), ("/ns", "/ns/name", "ns/name"),
-    ("/ns/node", "/ns/name", "name"), ("/ns/", "/ns/name", "ns/name"), ("/ns/ns2/", "/ns/name", "name")])
+@pytest.mark.parametrize(
+    "caller_id,name,expected",
+    [
+        ("/", "/name", "name"),
+        ("/", "/ns/name", "ns/name"),
+        ("/ns", "/ns/name", "ns/name"),
+        ("/ns/node", "/ns/name", "name"),
+        ("/ns/", "/ns/name", "ns/name"),
+        ("/ns/ns2/", "/ns/name", "name"),
+    ],
+)
 def test_rospy_names_scoped_name(caller_id, name, expected):
     assert rnames.scoped_name(caller_id, name) == expected
 
@@ -84,38 +135,82 @@ def test_rospy_names_scoped_name_needs_a_global_caller():
             rnames.scoped_name(caller_id, "/name")
 
 
-@pytest.mark.parametrize("name,node,expected", [
-    ("", "/", "/"), ("", None, "/"), ("", "/node", "/"), ("", "/ns1/node", "/ns1/"), ("foo", "", "/foo"),
-    ("foo", None, "/foo"), ("foo/", "", "/foo"), ("/foo", "", "/foo"), ("/foo/", "/bar", "/foo"),
-    ("foo", "/ns1/ns2", "/ns1/foo"), ("foo", "/ns1/ns2/", "/ns1/foo"), ("foo", "/ns1/ns2/ns3/", "/ns1/ns2/foo"),
-    ("foo//bar", "/ns1/ns2", "/ns1/foo/bar"), ("foo//bar//", "/ns1/ns2/ns3", "/ns1/ns2/foo/bar"),
-    ("~foo", "/", "/foo"), ("~foo", "/node", "/node/foo"), ("~foo/", "/ns1/ns2", "/ns1/ns2/foo"),
-    ("~foo/bar", "/ns1/ns2", "/ns1/ns2/foo/bar")])
+@pytest.mark.parametrize(
+    "name,node,expected",
+    [
+        ("", "/", "/"),
+        ("", None, "/"),
+        ("", "/node", "/"),
+        ("", "/ns1/node", "/ns1/"),
+        ("foo", "", "/foo"),
+        ("foo", None, "/foo"),
+        ("foo/", "", "/foo"),
+        ("/foo", "", "/foo"),
+        ("/foo/", "/bar", "/foo"),
+        ("foo", "/ns1/ns2", "/ns1/foo"),
+        ("foo", "/ns1/ns2/", "/ns1/foo"),
+        ("foo", "/ns1/ns2/ns3/", "/ns1/ns2/foo"),
+        ("foo//bar", "/ns1/ns2", "/ns1/foo/bar"),
+        ("foo//bar//", "/ns1/ns2/ns3", "/ns1/ns2/foo/bar"),
+        ("~foo", "/", "/foo"),
+        ("~foo", "/node", "/node/foo"),
+        ("~foo/", "/ns1/ns2", "/ns1/ns2/foo"),
+        ("~foo/bar", "/ns1/ns2", "/ns1/ns2/foo/bar"),
+    ],
+)
 def test_rospy_names_resolve_name(name, node, expected):
     assert rnames.resolve_name(name, node) == expected
 
 
 def test_rospy_names_canonicalize_and_anytype():
-    cases = [("", ""), ("/", "/"), ("foo", "foo"), ("/foo/", "/foo"), ("/foo/bar//", "/foo/bar"),
-             ("/foo//bar", "/foo/bar"), ("//foo/bar", "/foo/bar"), ("foo//bar", "foo/bar"), ("foo/bar/", "foo/bar")]
+    cases = [
+        ("", ""),
+        ("/", "/"),
+        ("foo", "foo"),
+        ("/foo/", "/foo"),
+        ("/foo/bar//", "/foo/bar"),
+        ("/foo//bar", "/foo/bar"),
+        ("//foo/bar", "/foo/bar"),
+        ("foo//bar", "foo/bar"),
+        ("foo/bar/", "foo/bar"),
+    ]
     assert [rnames.canonicalize_name(a) for a, _ in cases] == [b for _, b in cases]
     assert rnames.TOPIC_ANYTYPE == rnames.SERVICE_ANYTYPE == "*"
 
 
 def test_rospy_names_mappings(monkeypatch):
-    monkeypatch.setattr(rnames, "_mappings", roslib.names.load_mappings(
-        ["__name:=newname", "__log:=blah", "_param:=value", "foo:=bar", "/baz:=a/b", "~car:=c/d/e"]))
-    assert rnames.get_mappings() == {"__name": "newname", "__log": "blah", "foo": "bar", "/baz": "a/b",
-                                     "~car": "c/d/e"}
+    monkeypatch.setattr(
+        rnames,
+        "_mappings",
+        roslib.names.load_mappings(
+            ["__name:=newname", "__log:=blah", "_param:=value", "foo:=bar", "/baz:=a/b", "~car:=c/d/e"]
+        ),
+    )
+    assert rnames.get_mappings() == {
+        "__name": "newname",
+        "__log": "blah",
+        "foo": "bar",
+        "/baz": "a/b",
+        "~car": "c/d/e",
+    }
     rnames.initialize_mappings("/ns/name")
-    assert rnames.get_resolved_mappings() == {"__name": "newname", "__log": "blah", "/ns/foo": "/ns/bar",
-                                              "/baz": "/ns/a/b", "/ns/name/car": "/ns/c/d/e"}
+    assert rnames.get_resolved_mappings() == {
+        "__name": "newname",
+        "__log": "blah",
+        "/ns/foo": "/ns/bar",
+        "/baz": "/ns/a/b",
+        "/ns/name/car": "/ns/c/d/e",
+    }
     rnames.initialize_mappings("/name")
     assert rnames.get_resolved_mappings()["/name/car"] == "/c/d/e"
 
 
 def test_rospy_names_validators():
-    resolved, unresolved, glob = rnames.valid_name("p", True), rnames.valid_name("p", False), rnames.global_name("p")
+    resolved, unresolved, glob = (
+        rnames.valid_name("p", True),
+        rnames.valid_name("p", False),
+        rnames.global_name("p"),
+    )
     assert resolved("~name", "/node") == "/node/name" and resolved("name", "/node") == "/name"
     assert unresolved("~name", "/node") == "~name"
     assert glob("/", "/node") == "/" and glob("/name", "/node") == "/name"
@@ -135,7 +230,7 @@ def test_rospy_time_arithmetic_and_pickling():
     assert d * 2 == rospy.Duration(3, 400000000) and -d == rospy.Duration(-1, -700000000)
     assert rospy.Duration(-1, 300000000).to_nsec() == -700000000
     with pytest.raises(TypeError):
-        t + t  # noqa: B018 (rospy refuses Time + Time)
+        t + t
     for value in (t, d, rospy.Time(), rospy.Duration(-3)):
         assert pickle.loads(pickle.dumps(value)) == value
     assert rospy.rostime.Time is rospy.Time and rospy.rostime.Duration is rospy.Duration
@@ -207,9 +302,16 @@ def test_rospy_core_uris_and_ros_root(monkeypatch):
 
 def test_rosgraph_and_roslib_names(tmp_path, monkeypatch):
     names = rosgraph.names
-    assert names.ns_join("/a", "b") == "/a/b" and names.ns_join("~", "b") == "~b" and names.ns_join("a", "/b") == "/b"
+    assert (
+        names.ns_join("/a", "b") == "/a/b"
+        and names.ns_join("~", "b") == "~b"
+        and names.ns_join("a", "/b") == "/b"
+    )
     assert names.make_global_ns("foo") == "/foo/" and names.namespace("/a/b/c") == "/a/b/"
-    assert names.resolve_name("~p", "/ns/node") == "/ns/node/p" and names.resolve_name("p", "/ns/node") == "/ns/p"
+    assert (
+        names.resolve_name("~p", "/ns/node") == "/ns/node/p"
+        and names.resolve_name("p", "/ns/node") == "/ns/p"
+    )
     assert names.is_legal_name("/a/b") and not names.is_legal_name("a b") and names.is_legal_base_name("a1")
     assert names.get_ros_namespace(env={"ROS_NAMESPACE": "robot"}, argv=[]) == "/robot/"
     assert names.anonymous_name("talker").startswith("talker_")
@@ -233,9 +335,12 @@ def test_master_api_shapes(ros_graph):
     pub = rospy.Publisher("/probe/out", String, queue_size=1)
     raw = rospy.get_master()
     me = rospy.get_name()
-    ros_graph.wait_for(lambda: ["/probe/out", "std_msgs/String"] in raw.getPublishedTopics("/")[2], 10,
-                       "the publication on the graph")
-    code, msg, (pubs, subs, srvs) = raw.getSystemState()
+    ros_graph.wait_for(
+        lambda: ["/probe/out", "std_msgs/String"] in raw.getPublishedTopics("/")[2],
+        10,
+        "the publication on the graph",
+    )
+    code, msg, (pubs, _subs, _srvs) = raw.getSystemState()
     assert code == 1 and isinstance(msg, str) and ["/probe/out", [me]] in pubs
     assert raw.lookupNode(me)[0] == 1 and raw.lookupNode("/nobody")[:1] == [-1]
     assert raw.lookupService("/no_service")[0] == -1
@@ -245,7 +350,7 @@ def test_master_api_shapes(ros_graph):
     assert raw["/probe/k"] == 3 and "/probe/k" in raw
     del raw["/probe/k"]
     with pytest.raises(KeyError):
-        raw["/probe/k"]  # noqa: B018
+        raw["/probe/k"]
     master = rosgraph.Master("/probe_tool")
     assert ["/probe/out", "std_msgs/String"] in master.getTopicTypes()
     with pytest.raises(rosgraph.MasterError):

@@ -1,6 +1,5 @@
 #!/usr/bin/env python
 # The ROS wiki's service client (`import *`, a ServiceProxy, usage from the command line).
-from __future__ import print_function
 
 import sys
 

@@ -1,9 +1,8 @@
 #!/usr/bin/env python
 # The ROS wiki's service server, written with `import *` as the tutorial does.
-from __future__ import print_function
 
-from beginner_tutorials.srv import *
 import rospy
+from beginner_tutorials.srv import *
 
 
 def handle_add_two_ints(req):

@@ -4,13 +4,13 @@ import io
 import pickle
 
 import rospy
-import rospy.rostime
-import rospy.names
-import rospy.msg
 import rospy.impl.validators
-from rospy.exceptions import ROSException, ROSInterruptException, ROSTimeMovedBackwardsException
+import rospy.msg
+import rospy.names
+import rospy.rostime
 from rospy.core import parse_rosrpc_uri
-from std_msgs.msg import String, Header
+from rospy.exceptions import ROSException, ROSInterruptException, ROSTimeMovedBackwardsException
+from std_msgs.msg import Header, String
 
 print("hierarchy", issubclass(ROSInterruptException, ROSException), issubclass(ROSInterruptException, KeyboardInterrupt),
       issubclass(ROSTimeMovedBackwardsException, ROSInterruptException),
@@ -48,5 +48,5 @@ print("pickle", pickle.loads(pickle.dumps(t)) == t, pickle.loads(pickle.dumps(d)
 print("anymsg", rospy.AnyMsg._type, rospy.AnyMsg._md5sum)
 try:
     rospy.AnyMsg().serialize(io.BytesIO())
-except Exception as e:
+except Exception:
     print("AnyMsg serialize refused")

@@ -4,8 +4,8 @@
 import time
 
 import rospy
-from std_msgs.msg import String
 from geometry_msgs.msg import PoseStamped
+from std_msgs.msg import String
 
 rospy.init_node('lister')
 pubs = [rospy.Publisher('/survey/pose', PoseStamped, queue_size=1),

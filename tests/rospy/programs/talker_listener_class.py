@@ -6,7 +6,7 @@ import rospy
 from std_msgs.msg import Int32
 
 
-class Echo(object):
+class Echo:
     def __init__(self):
         self.done = threading.Event()
         self.values = []
