@@ -889,9 +889,15 @@ class ClientGoalHandle:
         return hash(self.comm_state_machine)
 
     def cancel(self) -> None:
-        """Ask the server to cancel this goal (state WAITING_FOR_CANCEL_ACK)."""
+        """Ask the server to cancel this goal (state WAITING_FOR_CANCEL_ACK).
+
+        As C++ actionlib: ignored once the goal is done, has its result under way, or is being
+        recalled or preempted already, so a late cancel never revives a finished goal.
+        """
         with self.comm_state_machine.mutex:
             csm = self.comm_state_machine
+            if csm.state in _NOT_CANCELLABLE:
+                return
             csm.send_cancel_fn(GoalID(stamp=rospy.Time(0), id=csm.action_goal.goal_id.id))
             csm.transition_to(CommState.WAITING_FOR_CANCEL_ACK)
 
@@ -923,6 +929,10 @@ class ClientGoalHandle:
             return GoalStatus.LOST
 
 
+#: comm states in which ``ClientGoalHandle.cancel`` does nothing
+_NOT_CANCELLABLE = frozenset(
+    {CommState.WAITING_FOR_RESULT, CommState.RECALLING, CommState.PREEMPTING, CommState.DONE}
+)
 NO_TRANSITION = -1
 INVALID_TRANSITION = -2
 _S, _C = GoalStatus, CommState
@@ -1039,6 +1049,8 @@ class CommStateMachine:
         self.mutex = threading.RLock()
         self.latest_goal_status = GoalStatus(status=GoalStatus.PENDING)
         self.latest_result: Any = None
+        #: server stamp of the newest message that showed this goal (None: none arrived yet)
+        self.seen_stamp: Any = None
 
     def __eq__(self, o: object) -> bool:
         return isinstance(o, CommStateMachine) and self.action_goal.goal_id.id == o.action_goal.goal_id.id
@@ -1049,7 +1061,30 @@ class CommStateMachine:
     def set_state(self, state: int) -> None:
         self.state = state
 
-    def update_status(self, status_array: GoalStatusArray) -> None:
+    def _saw_goal(self, stamp: Any) -> None:
+        if self.seen_stamp is None or stamp > self.seen_stamp:
+            self.seen_stamp = stamp
+
+    def _forgotten_by(self, status_array: GoalStatusArray) -> bool:
+        """Whether a status array without this goal means the server forgot it.
+
+        Status, feedback and result travel on separate topics, each drained by its own thread, so
+        an array the server published *before* it received the goal can be handled after the
+        goal's feedback moved it on. Only an array the server stamped after the newest message
+        that showed the goal says it forgot the goal (actionlib's LOST); before any such message
+        nothing does (a goal still on its way is not lost). Unstamped arrays are taken at face
+        value, as actionlib does.
+        """
+        stamp = status_array.header.stamp
+        if self.seen_stamp is None:
+            return False
+        if stamp.is_zero() or self.seen_stamp.is_zero():
+            return True
+        return stamp > self.seen_stamp
+
+    def update_status(self, status_array: GoalStatusArray, stamp: Any = None) -> None:
+        """Apply the server's status of this goal; ``stamp``: when the server sent it (default:
+        the array's stamp)."""
         with self.mutex:
             if self.state == CommState.DONE:
                 return
@@ -1060,10 +1095,11 @@ class CommStateMachine:
                     CommState.WAITING_FOR_GOAL_ACK,
                     CommState.WAITING_FOR_RESULT,
                     CommState.DONE,
-                ):
+                ) and self._forgotten_by(status_array):
                     self.latest_goal_status.status = GoalStatus.LOST  # the server forgot the goal
                     self.transition_to(CommState.DONE)
                 return
+            self._saw_goal(status_array.header.stamp if stamp is None else stamp)
             self.latest_goal_status = status
             nxt = _TRANSITIONS[self.state].get(status.status)
             if nxt is None:
@@ -1093,7 +1129,7 @@ class CommStateMachine:
                 return
             array = GoalStatusArray()
             array.status_list = [action_result.status]
-            self.update_status(array)
+            self.update_status(array, action_result.header.stamp)
             self.transition_to(CommState.DONE)
 
     def update_feedback(self, action_feedback: Any) -> None:
@@ -1106,7 +1142,7 @@ class CommStateMachine:
             # applied first, so a client never sees feedback for a goal it still thinks is pending
             array = GoalStatusArray()
             array.status_list = [action_feedback.status]
-            self.update_status(array)
+            self.update_status(array, action_feedback.header.stamp)
         if self.feedback_cb:
             self.feedback_cb(ClientGoalHandle(self), action_feedback.feedback)
 
@@ -1261,6 +1297,9 @@ class SimpleActionClient:
         self.active_cb: Callable | None = None
         self.feedback_cb: Callable | None = None
         self.done_condition = threading.Condition()
+        #: held while a goal is sent, so its first transitions (they may come before
+        #: ``send_goal`` returns) find it tracked
+        self._tracking = threading.RLock()
 
     def wait_for_server(self, timeout: Any = None) -> bool:
         """True once the server is connected; False after ``timeout`` (0 or None: wait for ever)."""
@@ -1274,12 +1313,13 @@ class SimpleActionClient:
         feedback_cb: Callable | None = None,
     ) -> None:
         """Send ``goal``, forgetting (not cancelling) any previous one."""
-        self.stop_tracking_goal()
-        self.done_cb = done_cb
-        self.active_cb = active_cb
-        self.feedback_cb = feedback_cb
-        self.simple_state = SimpleGoalState.PENDING
-        self.gh = self.action_client.send_goal(goal, self._handle_transition, self._handle_feedback)
+        with self._tracking:
+            self.stop_tracking_goal()
+            self.done_cb = done_cb
+            self.active_cb = active_cb
+            self.feedback_cb = feedback_cb
+            self.simple_state = SimpleGoalState.PENDING
+            self.gh = self.action_client.send_goal(goal, self._handle_transition, self._handle_feedback)
 
     def send_goal_and_wait(self, goal: Any, execute_timeout: Any = None, preempt_timeout: Any = None) -> int:
         """Send, wait up to ``execute_timeout``, cancel and wait ``preempt_timeout`` if needed; the state."""
@@ -1341,7 +1381,9 @@ class SimpleActionClient:
         self.gh = None
 
     def _handle_transition(self, gh: ClientGoalHandle) -> None:
-        if gh != self.gh:
+        with self._tracking:  # a goal being sent is tracked once send_goal has stored its handle
+            tracked = gh == self.gh
+        if not tracked:
             return  # a goal we stopped tracking (send_goal replaced it): not an error for us
         comm_state = gh.get_comm_state()
         if comm_state in (CommState.ACTIVE, CommState.PREEMPTING):
@@ -1357,5 +1399,7 @@ class SimpleActionClient:
                 self.done_cb(gh.get_goal_status(), gh.get_result())
 
     def _handle_feedback(self, gh: ClientGoalHandle, feedback: Any) -> None:
-        if self.gh and gh == self.gh and self.feedback_cb:
+        with self._tracking:
+            tracked = self.gh is not None and gh == self.gh
+        if tracked and self.feedback_cb:
             self.feedback_cb(feedback)
