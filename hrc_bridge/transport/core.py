@@ -35,8 +35,10 @@ import zenoh
 from hrc_bridge import msg as _msg
 from hrc_bridge.transport import keys
 from hrc_bridge.transport.exceptions import ROSException, TransportException
+from hrc_bridge.transport.node import Node
 from hrc_bridge.transport.params import DISCOVERY_WINDOW, ParamClient, ParamServer, ParamTree
 from hrc_bridge.transport.session import get_session, joined_at, peer_config, zenoh_error, zenoh_port
+from hrc_bridge.transport.topics import Publisher, RawSubscriber
 
 
 class CoreError(ROSException):
@@ -126,9 +128,6 @@ class Core:
             return self
         self._server = ParamServer(self._session, self.params)
         if self._rosout:
-            from hrc_bridge.transport.node import Node
-            from hrc_bridge.transport.topics import Publisher, RawSubscriber
-
             self._node = Node("rosout", disable_rosout=True, disable_rostime=True, session=self._session)
             log_class = _msg.get_message_class("rosgraph_msgs/Log")
             self._agg_pub = Publisher("/rosout_agg", log_class, queue_size=100, node=self._node)

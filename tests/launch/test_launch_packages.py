@@ -218,6 +218,8 @@ def test_user_node_by_pkg_type_with_screen_remaps_and_private_params(tmp_path, p
     src = tmp_path / "src"
     pkg = _user_package(src, package_xml)
     assert find_node(pkg, "talker.py") == [pkg / "scripts" / "talker.py"]
+    config = load_launch(pkg / "launch" / "talk.launch", rospack=RosPack([src]))
+    assert config.params["/where"] == str(pkg)  # $(find pkg) of any package on the path
     proc = subprocess.run(
         [*HRC, "launch", "--screen", "my_pkg", "talk.launch"],
         env=_env(src),
