@@ -11,9 +11,10 @@ import sys
 
 import pytest
 
-from hrc_bridge.bag.regress import load_session, regress
 from hrc_bridge.launch import free_port
 from hrc_bridge.resources import bags_dir, launch_dir
+from hrc_bridge.session.recording import load_session
+from hrc_bridge.session.regress import regress
 from hrc_bridge.testing.plugin import session_regress  # noqa: F401  (the fixture users enable)
 
 BAGS = bags_dir()

@@ -198,9 +198,8 @@ def test_every_subcommand_fails_in_one_line(cli, ros_graph):
         assert lines[0].startswith("hrc-bridge "), r
         assert needle in lines[0], r
     # and end to end, as a fresh process that has to discover the graph first
-    echo, = cli.run_many(["topic", "echo", "/nonexistent"])
-    assert echo.rc == 1 and echo.err == ("hrc-bridge topic: topic [/nonexistent] is not published "
-                                         "(use --wait to wait for a publisher)\n"), echo
+    type_, = cli.run_many(["topic", "type", "/nonexistent"])
+    assert type_.rc == 1 and type_.err == "hrc-bridge topic: topic [/nonexistent] is not published\n", type_
 
 
 def test_param_tools_without_parameter_server(cli_nocore, ros_graph_nocore):
@@ -213,6 +212,8 @@ def test_param_tools_without_parameter_server(cli_nocore, ros_graph_nocore):
         assert r.rc == 1 and r.out == "", r
         lines = r.err.strip().splitlines()
         assert len(lines) == 1 and "no parameter server" in lines[0], r
+    assert results[2].err.endswith(": cannot list parameters\n"), results[2]  # not "cannot names"
+    assert results[0].err.endswith(": cannot get parameter [/x]\n"), results[0]
 
 
 PARAM_SETS = [["/t/a", "1"], ["/t/b/c", "hello"], ["/t/b/d", "[1, 2.5, x]"], ["/t/e", "{f: 1, g: {h: true}}"],
@@ -269,7 +270,7 @@ def test_echo_field_filters_and_plot_match_rostopic():
     from hrc_bridge.msgs.std_msgs.msg import Header
 
     from hrc_bridge.msg import Time
-    from hrc_bridge.transport import tools
+    from hrc_bridge.tools import message_text as tools
 
     proc = oracle.run_py(ROS1_ECHO)
     assert proc.returncode == 0, proc.stderr
@@ -277,7 +278,7 @@ def test_echo_field_filters_and_plot_match_rostopic():
     m = JointState(Header(5, Time(3, 4), "j"), ["a", "b"], [1.0, 2.5], [], [0.5])
     for key, (text, plot_header, plot_row) in real.items():
         nostr, noarr = (flag == "True" for flag in key.split())
-        filt = tools._field_filter(nostr, noarr)
+        filt = tools.make_field_filter(nostr, noarr)
         assert tools.strify(m, "", None, filt) == text, key
         assert tools.plot_header(m, filt) == plot_header, key  # echo -p
         assert tools.plot_row(m, Time(99, 0), None, filt) == plot_row, key
