@@ -4,7 +4,9 @@ The package path is ``$HRC_BRIDGE_PACKAGE_PATH`` followed by ``$ROS_PACKAGE_PATH
 ``os.pathsep``-separated list of folders). Every folder is searched recursively; a folder with a
 ``package.xml`` is a package (named by its ``<name>`` element, else by the folder) and is not
 descended into, and a folder holding a ``CATKIN_IGNORE`` file is skipped, as rospack does. The first
-package of a name found wins.
+package of a name found wins. As rospack does, a crawl is cached (one file per package path, in the
+temporary folder) for ``$ROS_CACHE_TIMEOUT`` seconds (default 60), and a name missing from the
+cache is looked for by crawling again.
 
 :class:`RosPack` adds what hrc_bridge itself provides: ``hrc_bridge`` (the folder holding
 ``launch_scripts/``: the checkout in an editable install, the installed package otherwise) and the
@@ -16,8 +18,12 @@ and roslaunch do.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
 import re
+import tempfile
+import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -112,23 +118,72 @@ def own_root() -> Path:
     return launch_dir().parent
 
 
+def _cache_file(roots: list[Path]) -> Path:
+    key = hashlib.sha1(os.pathsep.join(str(r.resolve()) for r in roots).encode()).hexdigest()[:16]
+    return Path(tempfile.gettempdir()) / f"hrc-bridge-rospack-{os.getuid()}" / f"{key}.json"
+
+
+def _cache_timeout(env: Mapping[str, str]) -> float:
+    try:
+        return float(env.get("ROS_CACHE_TIMEOUT", "60"))
+    except ValueError:
+        return 60.0
+
+
 class RosPack:
-    """The packages of one package path plus hrc_bridge's own, crawled once (like ``rospkg.RosPack``).
+    """The packages of one package path plus hrc_bridge's own (like ``rospkg.RosPack``).
+
+    The package path is crawled at most once per instance, and not at all while the crawl cache
+    of that path is fresh (see the module docstring).
 
     Args:
         roots: the folders to search (default: :func:`package_path` of ``env``).
-        env: the environment whose package path is used (default: ``os.environ``).
+        env: the environment whose package path and ``ROS_CACHE_TIMEOUT`` are used (default:
+            ``os.environ``).
     """
 
     def __init__(self, roots: list[Path] | None = None, env: Mapping[str, str] | None = None) -> None:
+        env = os.environ if env is None else env
         self.roots = package_path(env) if roots is None else list(roots)
+        self.timeout = _cache_timeout(env)
         self._found: dict[str, Path] | None = None
+        self._crawled = False
 
     def on_path(self) -> dict[str, Path]:
         """The packages on the package path, name -> folder."""
         if self._found is None:
-            self._found = find_packages(self.roots)
-        return self._found
+            self._found = self._cached()
+        if self._found is None:
+            self._crawl()
+        return self._found  # type: ignore[return-value]
+
+    def _crawl(self) -> None:
+        self._found = find_packages(self.roots)
+        self._crawled = True
+        if not self.roots or self.timeout <= 0:
+            return
+        path = _cache_file(self.roots)
+        try:
+            path.parent.mkdir(mode=0o700, exist_ok=True)
+            tmp = path.with_name(f".{path.name}.{os.getpid()}")
+            tmp.write_text(json.dumps({k: str(v) for k, v in self._found.items()}))
+            os.replace(tmp, path)  # atomic: a concurrent reader sees the old cache or the new one
+        except OSError:
+            pass  # a cache that cannot be written only costs the next crawl
+
+    def _cached(self) -> dict[str, Path] | None:
+        if not self.roots or self.timeout <= 0:
+            return None
+        path = _cache_file(self.roots)
+        try:
+            if time.time() - path.stat().st_mtime > self.timeout:
+                return None
+            found = {k: Path(v) for k, v in json.loads(path.read_text()).items()}
+        except (OSError, ValueError, AttributeError):
+            return None
+        if not all((folder / "package.xml").is_file() for folder in found.values()):
+            return None  # a package moved or vanished: crawl again
+        return found
 
     def find(self, name: str) -> Package:
         """Resolve ``name``: ``hrc_bridge`` itself, the package path, then hrc_bridge's stand-ins.
@@ -138,6 +193,8 @@ class RosPack:
         """
         if name == "hrc_bridge":
             return Package(name, own_root(), OWN)
+        if name not in self.on_path() and not self._crawled:
+            self._crawl()  # as rospack: a name the cache lacks may be a package added since
         if name in self.on_path():
             return Package(name, self.on_path()[name], ON_PATH)
         if (STAND_INS / name / "package.xml").is_file():

@@ -9,6 +9,8 @@ and the whole package path (``$HRC_BRIDGE_PACKAGE_PATH`` and ``$ROS_PACKAGE_PATH
 rospack finds packages), so ``from my_pkg.msg import FooAction`` works too; types hrc_bridge
 already knows keep their bundled definitions. The packages' Python modules import as in a catkin
 workspace (``<pkg>/src`` or ``<pkg>/<pkg>`` on ``sys.path``, see :func:`hrc_bridge.rospack.python_paths`).
+This module is the parent side (it stays light: it only chooses the command and replaces itself);
+:mod:`hrc_bridge.transport.bootstrap` is what the child runs first.
 
 Accepted forms (everything after ``--``):
 
@@ -29,33 +31,29 @@ import argparse
 import hashlib
 import os
 import re
-import runpy
 import shutil
 import sys
 import tempfile
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
 from hrc_bridge.errors import HrcBridgeError
-from hrc_bridge.msg import compat
-from hrc_bridge.msg.spec import parse_msg, parse_srv
-from hrc_bridge.msg.types import Registry, register_definition, registry
-from hrc_bridge.rospack import RosPack, package_path, python_paths
-from hrc_bridge.transport.actionlib import PACKAGE_PATH_ENV, ActionException, load_action_file
 
 PROG = "hrc-bridge exec"
+#: extra package folders (``--package-path``); the child registers them before the package path
+PACKAGE_PATH_ENV = "HRC_BRIDGE_PACKAGE_PATH"
 
 #: what the child interpreter runs first: the hook, the package path, then the program as ``__main__``
 BOOTSTRAP = """\
 import sys
-from hrc_bridge.transport.execute import bootstrap
+from hrc_bridge.transport.bootstrap import bootstrap
 bootstrap(sys.argv[1:])
 """
 
 SITECUSTOMIZE = """\
 # written by hrc-bridge exec: rospy-world imports resolve to hrc_bridge in every Python started here
 try:
-    from hrc_bridge.transport.execute import install_hook
+    from hrc_bridge.transport.bootstrap import install_hook
     install_hook()
 except Exception as exc:  # a broken hook must not break unrelated Python programs
     import sys
@@ -73,103 +71,6 @@ class ExecError(HrcBridgeError):
     def __init__(self, message: str, code: int = 127) -> None:
         super().__init__(message)
         self.code = code
-
-
-def message_packages(extra: Sequence[str | os.PathLike[str]] = (),
-                     env: Mapping[str, str] | None = None) -> dict[str, Path]:
-    """The packages whose types :func:`register_packages` registers, name -> folder.
-
-    First each ``extra`` folder and each ``$HRC_BRIDGE_PACKAGE_PATH`` entry that holds ``msg/``,
-    ``srv/`` or ``action/`` itself, or whose subfolders do (named by their folder, package.xml or
-    not); then every package rospack finds on the package path. The first of a name wins.
-    """
-    env = os.environ if env is None else env
-    found: dict[str, Path] = {}
-    entries = [Path(p) for p in extra] + [
-        Path(p) for p in env.get(PACKAGE_PATH_ENV, "").split(os.pathsep) if p
-    ]
-    for root in entries:
-        candidates = [root] if _has_types(root) else sorted(root.iterdir()) if root.is_dir() else []
-        for folder in candidates:
-            if _has_types(folder):
-                found.setdefault(folder.name, folder)
-    for name, folder in RosPack(package_path(env)).on_path().items():
-        if _has_types(folder):
-            found.setdefault(name, folder)
-    return found
-
-
-def _has_types(folder: Path) -> bool:
-    return any((folder / kind).is_dir() for kind in ("msg", "srv", "action"))
-
-
-def register_packages(extra: Sequence[str | os.PathLike[str]] = (),
-                      env: Mapping[str, str] | None = None) -> list[str]:
-    """Register the ``msg/``, ``srv/`` and ``action/`` files of :func:`message_packages`.
-
-    Returns the names registered; a type already known (bundled, Noetic, or registered before) is
-    left as it is.
-
-    Raises:
-        ExecError: a definition file is unreadable or malformed (code 2).
-    """
-    reg = registry()
-    registered: list[str] = []
-    for pkg, folder in message_packages(extra, env).items():
-        try:
-            texts = {f"{pkg}/{p.stem}": p.read_text() for p in sorted((folder / "msg").glob("*.msg"))}
-            overlay = Registry(parent=reg)
-            for name, text in texts.items():
-                overlay.add_msg(parse_msg(text, name))
-            for name in texts:
-                if reg.find_msg(name) is None:
-                    register_definition(name, overlay.full_text(name))
-                    registered.append(name)
-            for path in sorted((folder / "srv").glob("*.srv")):
-                name = f"{pkg}/{path.stem}"
-                if name not in reg.srvs:
-                    reg.add_srv(parse_srv(path.read_text(), name))
-                    registered.append(name)
-            for path in sorted((folder / "action").glob("*.action")):
-                load_action_file(path, pkg)
-                registered.append(f"{pkg}/{path.stem}")
-        except (OSError, ValueError, ActionException) as exc:
-            raise ExecError(f"package {pkg} ({folder}): {exc}", 2) from exc
-    return registered
-
-
-def install_hook(package_path: Sequence[str] | str | None = None) -> list[str]:
-    """Install the compat import hook, register the packages' types and put their Python modules on
-    ``sys.path`` (in this process); ``package_path`` adds folders to search first."""
-    if isinstance(package_path, str):
-        package_path = [p for p in package_path.split(os.pathsep) if p]
-    registered = register_packages(package_path or ())
-    for folder in python_paths(RosPack().on_path()):
-        if str(folder) not in sys.path:
-            sys.path.append(str(folder))
-    compat.install()
-    return registered
-
-
-def bootstrap(argv: Sequence[str]) -> None:
-    """Child side: ``argv`` is ``script ARGS`` or ``-m module ARGS`` or ``-c code ARGS``."""
-    try:
-        install_hook()
-    except ExecError as exc:
-        print(f"{PROG}: {exc}", file=sys.stderr)
-        raise SystemExit(2) from exc
-    argv = list(argv)
-    if argv[0] == "-m":
-        sys.argv = [argv[1], *argv[2:]]
-        runpy.run_module(argv[1], run_name="__main__", alter_sys=True)
-    elif argv[0] == "-c":
-        sys.argv = ["-c", *argv[2:]]
-        exec(compile(argv[1], "<string>", "exec"), {"__name__": "__main__", "__builtins__": __builtins__})
-    else:
-        script = argv[0]
-        sys.argv = argv
-        sys.path[0] = os.path.dirname(os.path.abspath(script))
-        runpy.run_path(script, run_name="__main__")
 
 
 def _is_python_script(path: str) -> bool:
@@ -258,8 +159,8 @@ def main(argv: list[str]) -> int:
         action="append",
         default=[],
         metavar="DIR",
-        help="ROS package (or folder of packages) whose msg/ and action/ files to register "
-        f"(repeatable; also ${PACKAGE_PATH_ENV})",
+        help="ROS package (or folder of packages) whose msg/, srv/ and action/ files to register, "
+        f"before those of every package on ${PACKAGE_PATH_ENV} and $ROS_PACKAGE_PATH (repeatable)",
     )
     parser.add_argument("command", nargs=argparse.REMAINDER, help="the program and its arguments, after --")
     args = parser.parse_args(argv)
