@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pytest
 
+from hrc_bridge.testing.graph import free_port
+
 HRC = [sys.executable, "-m", "hrc_bridge"]
 
 PROBE = """\
@@ -103,3 +105,18 @@ def test_no_core_without_a_server_is_one_line(ros_graph_nocore, flag):
                           timeout=60)
     assert proc.returncode == 1 and "no parameter server on the graph" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_router_joining_a_graph_with_a_server_only_routes(ros_graph_nocore):
+    g = ros_graph_nocore
+    path = _launch_file(g.tmp_path, "lp.launch", "lp", "3")
+    launch = g.spawn([*HRC, "launch", str(path)], name="launch")
+    launch.wait_output("[probe_lp] param 3 p_lp", timeout=60)
+    router_port = free_port()
+    router = g.spawn(
+        [*HRC, "core", "--router", "--listen", f"tcp/127.0.0.1:{router_port}", "--connect",
+         f"tcp/127.0.0.1:{g.port}", "--param", "/from_router=5"],
+        name="router",
+    )
+    router.wait_output("routing; the graph's parameter server is used", timeout=60)
+    assert _param_get(g, "/from_router") == "5" and _param_get(g, "/lp") == "3"

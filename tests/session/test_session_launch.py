@@ -1,4 +1,4 @@
-"""launch.py: the roslaunch XML subset, its errors, and process supervision (real processes)."""
+"""hrc_bridge.launch: the roslaunch XML subset, its errors, and process supervision (real processes)."""
 
 from __future__ import annotations
 
