@@ -169,8 +169,7 @@ def test_every_subcommand_fails_in_one_line(cli, ros_graph):
     bad_yaml = ros_graph.tmp_path / "bad.yaml"
     bad_yaml.write_text("x: [1\n")
     cases = [
-        (["topic", "echo", "-n", "1", "/nonexistent"], "/nonexistent"),
-        (["topic", "hz", "/nonexistent"], "/nonexistent"),
+        # (echo, hz, bw and delay of an unpublished topic wait for it, as rostopic)
         (["topic", "info", "/nonexistent"], "/nonexistent"),
         (["topic", "type", "/nonexistent"], "/nonexistent"),
         (["topic", "pub", "-1", "/x", "std_msgs/NoSuchType", "data: 1"], "std_msgs/NoSuchType"),
