@@ -254,7 +254,7 @@ class RobotLink:
             except Exception as exc:
                 raise ControllerError(
                     f"{name} did not appear within {self.options.service_timeout:g} s ({type(exc).__name__})"
-                ) from None
+                ) from exc
 
     def start(self, call: RobotCall, busy_timeout: float | None = None) -> Any:
         """Start ``call`` once the arm's previous request has finished (per-arm serialisation),
@@ -268,12 +268,12 @@ class RobotLink:
             service_wait = self.options.service_timeout if busy_timeout is None else busy_timeout
             try:
                 self.rospy.wait_for_service(doaction_service(call.arm), timeout=service_wait)
-            except Exception:
+            except Exception as exc:
                 if busy_timeout is None:
                     raise ControllerError(
                         f"{doaction_service(call.arm)} did not come back within "
                         f"{service_wait:g} s after a failed call"
-                    ) from None
+                    ) from exc
         service = doaction_service(call.arm)
         self.log_call(service, action=call.action, objects=list(call.objects))
 

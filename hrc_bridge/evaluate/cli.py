@@ -10,7 +10,9 @@
 
 ``--faithful`` runs the original's model and POMCP semantics and settings; the default is the
 improved planner. Episodes are seeded (``--seed``, ``--episode-seed``) and spread over processes
-(``--jobs``); a progress bar is shown on stderr when it is a terminal.
+(``--jobs``); a progress bar is shown on stderr when it is a terminal. ``--task FILE.json`` runs
+an experiment on your own task (an HTM JSON file in the bundled tasks' format) instead of the
+shipped one(s).
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from typing import Any
 
 from hrc_bridge.errors import HrcBridgeError
 from hrc_bridge.planner import evaluation as ev
+from hrc_bridge.planner.htm import HTM, load_task
 
 
 @dataclass(frozen=True)
@@ -59,6 +62,9 @@ def _paper_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"world seed of episode 0 (episode i uses this + i; default {ev.EPISODE_SEED})")
     p.add_argument("--jobs", type=int, default=0, help="worker processes (default: one per CPU)")
     p.add_argument("--tasks", default=None, help="multitask: comma-separated subset of tasks")
+    p.add_argument("--task", type=Path, default=None, metavar="FILE.json",
+                   help="your own task instead of the shipped ones: an HTM JSON file in the format of "
+                   "the bundled tasks (hrc_bridge/planner/tasks/*.json)")
     p.add_argument("--policies", default=None, help="comma-separated subset of policies")
     p.add_argument("--p-values", default=None, help="preference: comma-separated p_H values")
     p.add_argument("--out", type=Path, default=Path("evaluation"), help="output folder (JSON, PNG)")
@@ -88,8 +94,12 @@ def _run_paper(args: argparse.Namespace) -> int:
     config = ev.planner_config(args.faithful, **overrides)
     args.out.mkdir(parents=True, exist_ok=True)
     mode = "faithful" if args.faithful else "default"
+    task = load_task(str(args.task)) if args.task is not None else None
+    if task is not None and args.tasks is not None:
+        raise ValueError("--task and --tasks exclude each other")
     if args.experiment == "multitask":
-        tasks = _csv(args.tasks, ev.MULTITASK_TASKS, "task") or ev.MULTITASK_TASKS
+        tasks: list[str | HTM] = ([task] if task is not None else
+                                  list(_csv(args.tasks, ev.MULTITASK_TASKS, "task") or ev.MULTITASK_TASKS))
         pols = _csv(args.policies, ev.MULTITASK_POLICIES, "policy") or ev.MULTITASK_POLICIES
         jobs = ev.multitask_jobs(args.faithful, config, tasks, pols)
     elif args.experiment == "preference":
@@ -97,10 +107,10 @@ def _run_paper(args: argparse.Namespace) -> int:
         pv = ([float(x) for x in _csv(args.p_values, None, "p_H") or []] or ev.P_PREFERENCE)
         if any(not 0 <= p <= 1 for p in pv):
             raise ValueError("--p-values must be probabilities in [0, 1]")
-        jobs = ev.preference_jobs(args.faithful, config, pv, pols)
+        jobs = ev.preference_jobs(args.faithful, config, pv, pols, task=task)
     else:
         jobs = ev.live_jobs(args.faithful, ev.PlannerConfig.live(
-            faithful=args.faithful, **{k: v for k, v in overrides.items() if v is not None}))
+            faithful=args.faithful, **{k: v for k, v in overrides.items() if v is not None}), task=task)
     episodes = args.episodes or (1 if args.experiment == "live" else 100)
     cells = []
     bar = ev.progress_bar(episodes * len(jobs), f"{args.experiment} ({mode})")

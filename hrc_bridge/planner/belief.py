@@ -25,10 +25,11 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from hrc_bridge.errors import HrcBridgeError
 from hrc_bridge.planner.supportive import SupportivePOMDP
 
 
-class MaxSamplesReached(RuntimeError):
+class MaxSamplesReached(HrcBridgeError, RuntimeError):
     """No particle is consistent with the observation (the original's ``MaxSamplesReached``)."""
 
 

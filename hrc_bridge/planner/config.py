@@ -26,9 +26,9 @@ class _Choice(str, Enum):
         """The member named by ``value``; ``ValueError`` naming the field and the choices."""
         try:
             return cls(value)
-        except ValueError:
+        except ValueError as exc:
             choices = " or ".join(repr(m.value) for m in cls)
-            raise ValueError(f"{field_name} must be {choices}, not {value!r}") from None
+            raise ValueError(f"{field_name} must be {choices}, not {value!r}") from exc
 
 
 class SearchMode(_Choice):

@@ -30,7 +30,7 @@ import numpy as np
 
 from hrc_bridge.planner.belief import MaxSamplesReached
 from hrc_bridge.planner.config import PlannerConfig
-from hrc_bridge.planner.htm import load_task
+from hrc_bridge.planner.htm import HTM, load_task
 from hrc_bridge.planner.policies import BASELINES, UnexpectedObservation
 from hrc_bridge.planner.protocol import PlannerPolicy
 from hrc_bridge.planner.runner import clone, make_search
@@ -245,21 +245,25 @@ def planner_config(faithful: bool, **overrides: Any) -> PlannerConfig:
     return PlannerConfig(**clean)
 
 
-def multitask_jobs(faithful: bool, config: PlannerConfig, tasks: Sequence[str] = MULTITASK_TASKS,
+def multitask_jobs(faithful: bool, config: PlannerConfig, tasks: Sequence[str | HTM] = MULTITASK_TASKS,
                    policies: Sequence[str] = MULTITASK_POLICIES, max_steps: int = 200) -> list[Job]:
+    """The multitask cells: each task (a shipped name or the user's :class:`HTM`) x each policy."""
     out = []
     for task in tasks:
-        model = SupportivePOMDP(load_task(task), multitask_params(task), faithful=faithful)
+        htm = task if isinstance(task, HTM) else load_task(task)
+        model = SupportivePOMDP(htm, multitask_params(htm.name), faithful=faithful)
         for pol in policies:
-            out.append(Job(task, pol, model, max_steps, config if pol == "pomcp" else None, faithful,
-                           label=f"{task}/{pol}"))
+            out.append(Job(htm.name, pol, model, max_steps, config if pol == "pomcp" else None, faithful,
+                           label=f"{htm.name}/{pol}"))
     return out
 
 
 def preference_jobs(faithful: bool, config: PlannerConfig, p_values: Sequence[float] = P_PREFERENCE,
-                    policies: Sequence[str] = PREFERENCE_POLICIES, max_steps: int = 15) -> list[Job]:
+                    policies: Sequence[str] = PREFERENCE_POLICIES, max_steps: int = 15,
+                    task: HTM | None = None) -> list[Job]:
+    """The preference cells: each p_H x each policy, on the single-subtask task (or ``task``)."""
     out = []
-    task = load_task("preference")
+    task = task or load_task("preference")
     for p in p_values:
         model = SupportivePOMDP(task, preference_params(p), faithful=faithful)
         for pol in policies:
@@ -269,19 +273,20 @@ def preference_jobs(faithful: bool, config: PlannerConfig, p_values: Sequence[fl
 
 
 def live_jobs(faithful: bool, config: PlannerConfig, params: SupportiveParams | None = None,
-              max_steps: int = 150) -> list[Job]:
+              max_steps: int = 150, task: HTM | None = None) -> list[Job]:
     """The live task in the paper's two conditions: A (the human wants holds) and B (does not).
 
     The model is the one the supportive controller plans with: the paper's experiment
     (:func:`experiment_params`) in default mode, the original script's (:func:`live_params`) in
     faithful mode. The world keeps the human's preference fixed (the model lets it drift).
+    ``task`` replaces the live task by the user's own HTM, with the same model parameters.
     """
     params = params or (live_params() if faithful else experiment_params())
-    task = load_task("live")
+    task = task or load_task("live")
     model = SupportivePOMDP(task, params, faithful=faithful)
     world = SupportivePOMDP(task, params.with_(p_change_preference=0.0), faithful=faithful)
-    return [Job("live", "pomcp", model, max_steps, config, faithful, world, 1, "A (hold)"),
-            Job("live", "pomcp", model, max_steps, config, faithful, world, 0, "B (no-hold)")]
+    return [Job(task.name, "pomcp", model, max_steps, config, faithful, world, 1, "A (hold)"),
+            Job(task.name, "pomcp", model, max_steps, config, faithful, world, 0, "B (no-hold)")]
 
 
 # ---------------------------------------------------------------------------------- presenting

@@ -37,6 +37,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Union
 
+from hrc_bridge.errors import HrcBridgeError
+
 CONSUMES = 0
 USES = 1
 CONSUMES_SOME = 2
@@ -48,7 +50,7 @@ HOLDS = {"h": "hold H", "v": "hold V"}
 MAX_PARALLEL_CHILDREN = 6
 
 
-class HTMError(ValueError):
+class HTMError(HrcBridgeError, ValueError):
     """A task model that cannot be built or loaded; the message is one line naming the node."""
 
 
@@ -266,12 +268,12 @@ class HTM:
         try:
             text = p.read_text()
         except OSError as exc:
-            raise HTMError(f"{p}: cannot read: {exc.strerror}") from None
+            raise HTMError(f"{p}: cannot read: {exc.strerror}") from exc
         try:
             doc = json.loads(text)
         except json.JSONDecodeError as exc:
             raise HTMError(f"{p}: malformed JSON at line {exc.lineno} column {exc.colno}: "
-                           f"{exc.msg}") from None
+                           f"{exc.msg}") from exc
         return cls.from_dictionary(doc, str(p))
 
 
@@ -332,7 +334,7 @@ def _node_from_dict(d: Any, source: str, where: str) -> Node:
             return Alternative(name, kids, d.get("probabilities"))
         return COMBINATIONS[comb](name, kids)
     except HTMError as exc:
-        raise HTMError(f"{source}: {exc}") from None
+        raise HTMError(f"{source}: {exc}") from exc
 
 
 # ------------------------------------------------------------------------------ the paper's leaves

@@ -26,10 +26,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from hrc_bridge.errors import HrcBridgeError
 from hrc_bridge.planner.supportive import O_FAIL, O_NONE, O_NOT_FOUND, OBSERVATIONS, SupportivePOMDP
 
 
-class UnexpectedObservation(RuntimeError):
+class UnexpectedObservation(HrcBridgeError, RuntimeError):
     """A scripted policy got an observation its script has no answer to."""
 
 

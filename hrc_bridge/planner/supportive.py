@@ -258,15 +258,15 @@ class SupportivePOMDP:
     def action_index(self, name: str) -> int:
         try:
             return self.actions.index(name)
-        except ValueError:
-            raise ValueError(f"unknown action '{name}' (actions: {', '.join(self.actions)})") from None
+        except ValueError as exc:
+            raise ValueError(f"unknown action '{name}' (actions: {', '.join(self.actions)})") from exc
 
     def observation_index(self, name: str) -> int:
         try:
             return OBSERVATIONS.index(name)
-        except ValueError:
+        except ValueError as exc:
             raise ValueError(f"unknown observation '{name}' "
-                             f"(observations: {', '.join(OBSERVATIONS)})") from None
+                             f"(observations: {', '.join(OBSERVATIONS)})") from exc
 
     # ----------------------------------------------------------------------------- the dynamics
     def effects(self, a: int, st: int) -> list[tuple[float, int, int, float]]:

@@ -70,6 +70,39 @@ def test_regress_bad_input(tmp_path):
     assert proc.returncode == 2 and "no_such_parameter" in proc.stderr
 
 
+def test_regress_set_values_are_checked_with_one_line_errors():
+    for text, reason in [
+        ("cost_hold=abc", "expected a number"),
+        ("seed=1.5", "expected a whole number"),
+        ("p_preferences=0.3", "expected a list of numbers"),
+        ("faithful=yes", "expected true or false"),
+        ("cost_hold", "expected NAME=VALUE"),
+    ]:
+        proc = hrc("regress", str(SESSIONS["B"]), "--set", text)
+        assert proc.returncode == 2, proc.stderr
+        assert proc.stderr.startswith(f"hrc-bridge regress: --set {text}: {reason}")
+        assert proc.stderr.count("\n") == 1
+    proc = hrc("regress", str(SESSIONS["B"]), "--set", "iterations=0")
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1
+    assert "iterations must be at least 1" in proc.stderr
+
+
+def test_regress_finds_the_shipped_bags_by_bare_name(tmp_path):
+    """After a plain pip install there is no bags/ folder: a bare name is a shipped bag."""
+
+    def regress_in(cwd, *args):
+        return subprocess.run([sys.executable, "-m", "hrc_bridge", "regress", *args], capture_output=True,
+                              text=True, timeout=120, cwd=cwd)
+
+    proc = regress_in(tmp_path, "session_A.bag")
+    n = len(load_session(SESSIONS["A"]).decisions)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == f"session_A.bag: identical ({n} decisions)"
+    assert "bare name" in " ".join(regress_in(tmp_path, "--help").stdout.split())
+    proc = regress_in(tmp_path, "session_Z.bag")
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "session_Z.bag" in proc.stderr
+
+
 def test_session_regress_fixture(session_regress):  # noqa: F811
     result = session_regress.assert_identical(SESSIONS["A"])
     assert result.compared == len(result.session.decisions)
