@@ -19,9 +19,7 @@ against the evaluation's world to see its return on the same episodes. Ages are 
 ``age_cap`` (a belief older than that is treated as that old); the optimal policy never lets a
 needed object's belief get old, and the value is stable in the cap (checked in the tests).
 
-This answers ``planner.md`` 5.6's question of how close POMCP's 328.5 (2 episodes) and *repeat*'s
-323.9 are to what is possible on ``sequence``: the noise-free 344 (5.7) is not reachable, because a
-tool that the human moves away in the step of the hold itself cannot be noticed in time.
+How close POMCP and the scripted policies come to it: ``docs/decisions.md`` (section Planner).
 """
 
 from __future__ import annotations

@@ -107,10 +107,8 @@ def experiment_params(p_preference: float = 0.3) -> SupportiveParams:
     """The paper's live experiment: the live script's rewards, the paper's action list (wait,
     hold, bring, clear: no ``ask hold``) and a preference that drifts 0.2 %/step, not 1 %.
 
-    Why the drift: in the paper's Condition B table p_H rises from .03 to .04 in the nine steps
-    after the builder's ``fail``; 1 %/step would give about .12 and, past 3/20 = .15 (where a
-    hold's expected preference reward pays its cost), a second unwanted hold. Simulated, the
-    original's 1 % re-holds after the fail in 11 of 20 Condition B episodes, 0.2 % in none.
+    The drift reproduces the paper's Condition B history (no second hold after the builder's
+    ``fail``); the figures are in ``docs/decisions.md`` (section Planner).
     """
     return live_params(p_preference).with_(ask_hold=False, p_change_preference=0.002)
 
