@@ -96,15 +96,11 @@ class Planner:
             RecordError: not a planner record, or a bad override.
             ValueError: an override out of its range.
         """
-        doc = record.apply_overrides(doc, overrides or {})
-        doc["history"] = []
-        return cls(pomcp.PolicyRunner.from_dict(doc))
+        return cls(pomcp.PolicyRunner.from_dict(record.apply_overrides(doc, overrides or {})))
 
     def record(self) -> dict[str, Any]:
         """The planner record (task, model parameters, search parameters, seed), no history."""
-        doc = self.runner.to_dict()
-        doc["history"] = []
-        return doc
+        return record.encode(self.runner.model, self.runner.config)
 
     @property
     def faithful(self) -> bool:

@@ -33,6 +33,8 @@ __all__ = [
     "check_override",
     "decode",
     "encode",
+    "faithful_of",
+    "history_of",
     "parse_override",
     "parse_overrides",
     "seed_of",
@@ -87,6 +89,16 @@ def decode(doc: Any) -> tuple[SupportivePOMDP, PlannerConfig]:
 def seed_of(doc: Mapping[str, Any]) -> int:
     """The search seed of a record."""
     return int(doc["planner"]["seed"])
+
+
+def faithful_of(doc: Mapping[str, Any]) -> bool:
+    """Whether a record's search is the faithful one."""
+    return bool(doc["planner"]["faithful"])
+
+
+def history_of(doc: Mapping[str, Any]) -> list[list[str]]:
+    """A record's ``[action, observation]`` pairs."""
+    return [list(h) for h in doc.get("history", [])]
 
 
 def parse_override(text: str) -> tuple[str, Any]:

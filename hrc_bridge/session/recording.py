@@ -109,7 +109,7 @@ def session_config(
         "planner": dict(planner_record),
         "planner_code": code_digest,
         "seed": record.seed_of(planner_record),
-        "faithful": bool(planner_record["planner"]["faithful"]),
+        "faithful": record.faithful_of(planner_record),
         "objects_left": dict(objects_left),
         "objects_right": dict(objects_right),
         "finished_threshold": finished_threshold,

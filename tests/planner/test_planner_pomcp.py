@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from hrc_bridge.planner import driver, htm, pomcp
+from hrc_bridge.planner import driver, htm, pomcp, record
 from hrc_bridge.planner import evaluation as ev
 from hrc_bridge.planner import supportive as sp
 from hrc_bridge.planner.belief import MaxSamplesReached
@@ -63,8 +63,9 @@ def test_serialise_and_replay(tmp_path):
     doc = json.loads(path.read_text())
     again = pomcp.PolicyRunner.from_dict(doc)
     assert again.config == r.config and again.model.params == r.model.params
-    outcome = driver.replay(driver.Planner(again), driver.history_steps(doc["history"]))
-    assert outcome.difference is None and outcome.compared == len(doc["history"]) > 0
+    history = record.history_of(doc)
+    outcome = driver.replay(driver.Planner(again), driver.history_steps(history))
+    assert outcome.difference is None and outcome.compared == len(history) > 0
     with pytest.raises(ValueError):
         pomcp.PolicyRunner.from_dict({"format": "other"})
 
