@@ -1,0 +1,80 @@
+"""The live view in headless Chromium: of a recorded session (``hrc-bridge view --bag``, play
+controls) and of a live one (``hrc-bridge launch supportive.launch``): the history table fills as
+decisions arrive and the page's lower-cuff (error) button kills a hold. The live test saves the
+screenshot docs/images/view.png."""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+
+import pytest
+
+from hrc_bridge.bag import Bag
+from hrc_bridge.testing.graph import free_port
+
+import cdp
+from rb_helpers import hrc_bridge_exe, start_server
+
+ROOT = Path(__file__).resolve().parents[2]
+BAG = ROOT / "bags" / "session_B.bag"
+SCREENSHOT = ROOT / "docs" / "images" / "view.png"
+
+pytestmark = pytest.mark.skipif(not cdp.available(), reason="needs chromium (make web-deps)")
+
+
+def test_view_of_a_recorded_session(ros_graph, tmp_path):
+    with Bag(str(BAG)) as bag:
+        decisions = [m for _, m, _ in bag.read_messages(topics=["/supportive_controller/decision"])]
+    port = free_port()
+    view = ros_graph.spawn([hrc_bridge_exe(), "view", "--port", str(port), "--bag", str(BAG), "--rate", "50",
+                            "--paused"], name="view")
+    view.wait_output("Live view at", timeout=60)
+    browser = cdp.Chromium(f"http://127.0.0.1:{port}/", tmp_path)
+    try:
+        browser.wait("window.hrcView && hrcView.connected && hrcView.player", what="page connected, player seen")
+        assert browser.evaluate("hrcView.player.state") == "paused"
+        browser.evaluate("document.getElementById('play').click()")
+        browser.wait(f"hrcView.decisions.length >= {len(decisions)}", timeout=120, what="every decision shown")
+        rows = browser.evaluate("Array.from(document.querySelectorAll('#history tbody tr'))"
+                                ".map(r => Array.from(r.cells).map(c => c.textContent))")
+        assert rows == [[str(d.step), d.action, d.observation, f"{d.p_h:.2f}"] for d in decisions]
+        browser.wait("hrcView.arms.right && hrcView.builder", what="ArmState and builder state shown")
+        browser.evaluate("document.getElementById('restart').click()")
+        browser.wait("hrcView.player.position < 5 || hrcView.player.state === 'playing'", what="restarted")
+    finally:
+        browser.close()
+        view.terminate()
+
+
+def test_view_of_a_live_session(ros_graph, tmp_path):
+    server = start_server(ros_graph)
+    env = {"HRC_BRIDGE_SESSIONS": str(tmp_path / "sessions")}
+    launch = ros_graph.spawn([hrc_bridge_exe(), "launch", "supportive.launch", "condition:=A", "seed:=0",
+                              "record:=false"], name="launch", env=env)
+    browser = cdp.Chromium(f"http://127.0.0.1:{server.port}/", tmp_path)
+    try:
+        browser.wait("window.hrcView && hrcView.connected", what="page connected")
+        browser.wait("hrcView.decisions.length >= 1", timeout=300, what="the first decision in the table")
+        # the robot holds (Condition A): press the lower cuff (the error signal) on the page
+        browser.wait("hrcView.arms.right && hrcView.arms.right.state === 'WORKING' && "
+                     "hrcView.arms.right.action.startsWith('hold')", timeout=400, what="the robot holding")
+        browser.evaluate("document.getElementById('btn-right-lower').click()")
+        failed = browser.wait("hrcView.decisions.find(d => d.action.startsWith('hold') && d.observation === 'fail')",
+                              timeout=120, what="the hold killed by the error button")
+        assert failed["response"] == "button" or failed["observation"] == "fail"
+        rows = browser.evaluate("document.querySelectorAll('#history tbody tr').length")
+        assert rows == browser.evaluate("hrcView.decisions.length") >= 2
+        browser.wait("hrcView.images.left > 0 && hrcView.images.right > 0", timeout=120,
+                     what="both hand-camera images drawn")
+        browser.wait("hrcView.builder && hrcView.arms.left", what="builder and left arm shown")
+        SCREENSHOT.parent.mkdir(parents=True, exist_ok=True)
+        browser.screenshot(SCREENSHOT)
+        assert SCREENSHOT.stat().st_size > 10_000
+    finally:
+        browser.close()
+        launch.signal(2)
+        launch.terminate(10)
+        server.process.terminate()
+    assert os.path.exists(SCREENSHOT) and time.time() - SCREENSHOT.stat().st_mtime < 600
