@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import concurrent.futures
+import os
 import signal
 import sys
 from collections.abc import Sequence
@@ -39,6 +40,7 @@ from .rosapi import RosApi
 from .view import static_file
 
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
+SWITCH_INTERVAL = float(os.environ.get("HRC_BRIDGE_ROSBRIDGE_SWITCH_INTERVAL", "0.0005"))
 
 
 class ServerError(HrcBridgeError):
@@ -120,6 +122,9 @@ class Server:
     async def run(self, ready: Any = None) -> None:
         """Serve until :meth:`stop` (or SIGINT/SIGTERM when on the main thread)."""
         loop = asyncio.get_running_loop()
+        # transport threads hand every message to the event loop's thread: with CPython's default
+        # 5 ms GIL switch interval each hand-over can wait that long
+        sys.setswitchinterval(SWITCH_INTERVAL)
         loop.set_default_executor(concurrent.futures.ThreadPoolExecutor(64, "rosbridge-call"))
         self._stop = asyncio.Event()
         self.bridge = Bridge(self.node, self.settings, loop)

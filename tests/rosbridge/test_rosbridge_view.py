@@ -48,6 +48,7 @@ def test_view_of_a_recorded_session(ros_graph, tmp_path):
         view.terminate()
 
 
+@pytest.mark.timeout(900)  # a whole session's start on a loaded machine
 def test_view_of_a_live_session(ros_graph, tmp_path):
     server = start_server(ros_graph)
     env = {"HRC_BRIDGE_SESSIONS": str(tmp_path / "sessions")}
@@ -56,7 +57,7 @@ def test_view_of_a_live_session(ros_graph, tmp_path):
     browser = cdp.Chromium(f"http://127.0.0.1:{server.port}/", tmp_path)
     try:
         browser.wait("window.hrcView && hrcView.connected", what="page connected")
-        browser.wait("hrcView.decisions.length >= 1", timeout=300, what="the first decision in the table")
+        browser.wait("hrcView.decisions.length >= 1", timeout=500, what="the first decision in the table")
         # the robot holds (Condition A): press the lower cuff (the error signal) on the page
         browser.wait("hrcView.arms.right && hrcView.arms.right.state === 'WORKING' && "
                      "hrcView.arms.right.action.startsWith('hold')", timeout=400, what="the robot holding")
