@@ -120,11 +120,11 @@ def main() -> int:
     os.environ.update(HRC_BRIDGE_ZENOH_PORT=env["HRC_BRIDGE_ZENOH_PORT"])
     os.environ.pop("HRC_BRIDGE_ZENOH_CONFIG", None)
     import roslibpy
-
-    from hrc_bridge import rospy
     from hrc_bridge.msgs.human_robot_collaboration_msgs.srv import DoAction, DoActionResponse
     from hrc_bridge.msgs.sensor_msgs.msg import Image
     from hrc_bridge.msgs.std_msgs.msg import String
+
+    from hrc_bridge import rospy
 
     port = free_port()
     exe = Path(sys.executable).parent / "hrc-bridge"
@@ -209,7 +209,8 @@ def main() -> int:
 
         for label, kind, n, topic, cls, type_, size in (
                 ("100-byte msgs", "small", args.small, "/bench_small", String, "std_msgs/String", 100),
-                ("640x400 rgb8 images", "image", args.images, "/bench_image", Image, "sensor_msgs/Image", 768000)):
+                ("640x400 rgb8 images", "image", args.images, "/bench_image", Image, "sensor_msgs/Image",
+                 768000)):
             r_dir, mb_dir, got_dir = throughput(env, kind, n, direct_sub(topic, cls))
             unit = "msgs/s" if kind == "small" else "MB/s"
             v_dir = r_dir if kind == "small" else mb_dir

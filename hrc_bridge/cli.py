@@ -35,7 +35,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "regress": ("hrc_bridge.bag.regress:main", "re-run the planner on a recorded session bag"),
     "replay-peer": ("hrc_bridge.bag.replay_peer:main", "serve a recorded robot and human to a live planner"),
     "ros1-bridge": ("hrc_bridge.ros1_bridge:main", "bridge a live ROS 1 graph to hrc_bridge"),
-    "rosbridge": ("hrc_bridge.rosbridge.server:main", "rosbridge v2 websocket server with rosapi and the live view"),
+    "rosbridge": ("hrc_bridge.rosbridge.server:main", "rosbridge v2 websocket server (rosapi, live view)"),
     "view": ("hrc_bridge.rosbridge.view.command:main", "live view of a session in the browser (or of a bag)"),
 }
 

@@ -179,8 +179,9 @@ def main(argv: list[str]) -> int:
         default="csv",
         help="output format (default csv; png for image topics; mcap: the bag as MCAP, ROS 1 encoding)",
     )
-    parser.add_argument("-o", "--output",
-                        help="output file (csv, jsonl; default stdout; mcap: default BAG.mcap) or folder (png)")
+    parser.add_argument(
+        "-o", "--output", help="output file (csv, jsonl: default stdout; mcap: BAG.mcap) or folder (png)"
+    )
     args = parser.parse_args(argv)
     if args.format == "mcap":
         out = args.output or str(Path(args.bag).with_suffix(".mcap"))

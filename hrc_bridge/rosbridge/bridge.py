@@ -97,7 +97,8 @@ class Publishers:
             if not type_:
                 type_ = self._bridge.topic_type(topic)
                 if not type_:
-                    raise BridgeError(f"Cannot infer topic type for topic {topic} as it is not yet advertised")
+                    raise BridgeError(f"Cannot infer topic type for topic {topic} as it is not yet "
+                                      "advertised")
             known = self._bridge.topic_type(topic)
             if known and known != type_:
                 raise BridgeError(f"Tried to register topic {topic} with type {type_} but it is already "

@@ -71,7 +71,7 @@ def _from_field(value: Any, type_: str) -> Any:
     base, array = split_array(type_)
     if array is not None:
         if base in _BINARY:
-            return base64.b64encode(bytes(value) if not isinstance(value, list) else bytes(value)).decode("ascii")
+            return base64.b64encode(bytes(value)).decode("ascii")
         if hasattr(value, "tolist"):
             value = value.tolist()
         if base in _FLOATS:
@@ -194,7 +194,8 @@ def _to_time(value: Any, type_: str, root: str, stack: list[str], now: Callable[
             setattr(inst, field, part)
     extra = set(value) - {"secs", "nsecs"}
     if extra:
-        raise ConversionError(f"Message type {type_} does not have a field {'.'.join([*stack, sorted(extra)[0]])}")
+        field = ".".join([*stack, sorted(extra)[0]])
+        raise ConversionError(f"Message type {type_} does not have a field {field}")
     return inst
 
 

@@ -35,7 +35,7 @@ from hrc_bridge.transport.exceptions import ROSException, ServiceException
 from hrc_bridge.transport.services import Service, default_timeout
 
 from . import encoding
-from .bridge import Bridge, BridgeError, Outgoing, message_class, service_class
+from .bridge import Bridge, BridgeError, Outgoing, service_class
 from .conversion import ConversionError, extract_values, populate_args, populate_instance
 
 LEVELS = {"info": 0, "warning": 1, "warn": 1, "error": 2, "none": 3}
@@ -183,7 +183,8 @@ class AdvertisedService:
         try:
             return populate_instance(waiter.values or {}, self.cls._response_class())
         except ConversionError as exc:
-            raise ServiceException(f"bad response from the rosbridge client serving {self.name}: {exc}") from None
+            raise ServiceException(f"bad response from the rosbridge client serving {self.name}: "
+                                   f"{exc}") from None
 
     def respond(self, rid: Any, result: bool, values: Any) -> bool:
         with self._lock:
@@ -326,7 +327,8 @@ class Client:
         op = msg.get("op")
         if op is None:
             if "receiver" in msg:
-                self.status("error", "Received a rosbridge v1.0 message. Please refer to ROSBRIDGE_PROTOCOL.md "
+                self.status("error",
+                            "Received a rosbridge v1.0 message. Please refer to ROSBRIDGE_PROTOCOL.md "
                                      "for the correct format of rosbridge v2.0 messages.", mid)
             else:
                 self.status("error", "Received a message without an op. All messages require 'op' field with "
@@ -441,7 +443,8 @@ class Client:
 
     # services
     def op_call_service(self, msg: dict[str, Any]) -> None:
-        check_fields(msg, [(True, "service", str), (False, "args", (dict, list)), (False, "fragment_size", int),
+        check_fields(msg, [(True, "service", str), (False, "args", (dict, list)), (False, "fragment_size",
+                                                                                   int),
                            (False, "compression", str), (False, "timeout", _NUM)])
         service = msg["service"]
         mid = msg.get("id")
@@ -481,7 +484,8 @@ class Client:
         proxy = self.bridge.proxy(service, type_)
         request = populate_args({} if args is None else args, proxy.request_class(), self._now)
         if timeout is not None:
-            call_proxy = type(proxy)(service, proxy.service_class, timeout=float(timeout), node=self.bridge.node)
+            call_proxy = type(proxy)(service, proxy.service_class, timeout=float(timeout),
+                                     node=self.bridge.node)
             try:
                 response = call_proxy.call(request)
             finally:

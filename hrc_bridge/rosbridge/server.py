@@ -133,11 +133,13 @@ class Server:
             server = await serve(
                 self._handler, s.address, s.port, process_request=self._http,
                 max_size=s.websocket_max_size, compression="deflate" if s.use_compression else None,
-                ping_interval=s.websocket_ping_interval or None, ping_timeout=s.websocket_ping_timeout or None,
+                ping_interval=s.websocket_ping_interval or None,
+                ping_timeout=s.websocket_ping_timeout or None,
                 write_limit=1 << 20)
         except OSError as exc:
             self.bridge.close()
-            raise ServerError(f"rosbridge_websocket: cannot listen on {s.address}:{s.port}: {exc.strerror}") from None
+            raise ServerError(f"rosbridge_websocket: cannot listen on {s.address}:{s.port}: "
+                              f"{exc.strerror}") from None
         self.port = server.sockets[0].getsockname()[1]
         if s.rosapi:
             self.rosapi = RosApi(Node("rosapi", session=self.node.session), s.params_glob)
@@ -188,7 +190,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--max_message_size", "--max-message-size", type=int,
                    help="outgoing messages longer than this are sent as fragments (default: none)")
     p.add_argument("--websocket_max_size", "--websocket-max-size", type=int,
-                   help="largest incoming websocket frame in bytes (default 128 MiB; larger closes with 1009)")
+                   help="largest incoming frame in bytes (default 128 MiB; larger closes with 1009)")
     p.add_argument("--no-rosapi", action="store_true", help="do not serve the rosapi services")
     p.add_argument("--no-view", action="store_true", help="do not serve the live view over HTTP")
     return p

@@ -36,7 +36,7 @@ class Chromium:
     def __init__(self, url: str, tmp: Path, size: tuple[int, int] = (1400, 1000)) -> None:
         profile = Path(tmp) / "chromium-profile"
         profile.mkdir(parents=True, exist_ok=True)
-        self.log = open(Path(tmp) / "chromium.err", "wb")  # noqa: SIM115 (closed in close())
+        self.log = open(Path(tmp) / "chromium.err", "wb")
         self.proc = subprocess.Popen(
             [CHROMIUM, *FLAGS, f"--user-data-dir={profile}", f"--window-size={size[0]},{size[1]}", url],
             stdout=subprocess.DEVNULL, stderr=self.log, stdin=subprocess.DEVNULL, start_new_session=True)
@@ -83,7 +83,8 @@ class Chromium:
                 return reply.get("result", {})
 
     def evaluate(self, expression: str) -> Any:
-        result = self.command("Runtime.evaluate", expression=expression, returnByValue=True, awaitPromise=True)
+        result = self.command("Runtime.evaluate", expression=expression, returnByValue=True,
+                              awaitPromise=True)
         if "exceptionDetails" in result:
             raise RuntimeError(f"{expression}: {result['exceptionDetails']}")
         return result["result"].get("value")

@@ -9,12 +9,11 @@ import time
 
 import cbor2
 import pytest
+from hrc_bridge.msgs.human_robot_collaboration_msgs.msg import ArmState
+from rb_helpers import Ws
 
 from hrc_bridge import rospy
 from hrc_bridge.msg import get_message_class
-from hrc_bridge.msgs.human_robot_collaboration_msgs.msg import ArmState
-
-from rb_helpers import Ws
 
 dynamic = pytest.importorskip("mcap_ros1._vendor.genpy.dynamic")
 
@@ -47,7 +46,8 @@ def test_foxglove_rosbridge_connection(rosbridge):
     cls = classes[type_]
     ws.send({"op": "subscribe", "topic": "/supportive_controller/decision", "compression": "cbor-raw"})
     sent = decision_cls(step=3, action="hold H", observation="fail", arm="right", robot_action="hold_leg",
-                        objects=[1, -2], p_h=0.25, p_h_before=0.9, htm_nodes=["a", "b"], htm_belief=[0.5, 0.5])
+                        objects=[1, -2], p_h=0.25, p_h_before=0.9, htm_nodes=["a", "b"], htm_belief=[0.5,
+                                                                                                     0.5])
     deadline = time.monotonic() + 20
     frame = None
     while frame is None and time.monotonic() < deadline:
@@ -58,10 +58,12 @@ def test_foxglove_rosbridge_connection(rosbridge):
             continue
         if isinstance(data, bytes):
             frame = cbor2.loads(data)
-    assert frame is not None and frame["op"] == "publish" and frame["topic"] == "/supportive_controller/decision"
+    assert frame is not None and frame["op"] == "publish"
+    assert frame["topic"] == "/supportive_controller/decision"
     msg = cls()
     msg.deserialize(frame["msg"]["bytes"])
-    assert (msg.step, msg.action, msg.observation, list(msg.objects), msg.p_h) == (3, "hold H", "fail", [1, -2], 0.25)
+    assert (msg.step, msg.action, msg.observation, list(msg.objects), msg.p_h) == (3, "hold H", "fail",
+                                                                                   [1, -2], 0.25)
     assert list(msg.htm_nodes) == ["a", "b"] and list(msg.htm_belief) == [0.5, 0.5]
     assert abs(frame["msg"]["secs"] - time.time()) < 60
 

@@ -42,7 +42,8 @@ def test_export_mcap_round_trip(tmp_path):
     with open(out, "rb") as f:
         reader = mcap_reader.make_reader(f)
         header = reader.get_header()
-        got = [(ch.topic, sch.name, m.log_time, m.data) for sch, ch, m in reader.iter_messages(log_time_order=True)]
+        got = [(ch.topic, sch.name, m.log_time, m.data) for sch, ch,
+               m in reader.iter_messages(log_time_order=True)]
         summary = reader.get_summary()
     assert header.profile == "ros1"
     assert all(ch.message_encoding == "ros1" for ch in summary.channels.values())
@@ -55,7 +56,7 @@ def test_export_mcap_round_trip(tmp_path):
     decoder = Decoder()
     with Reader(BAG) as bag:
         ours = {}
-        for c, stamp, data in bag.messages(topics=["/supportive_controller/decision", "/builder/state"]):
+        for c, _, data in bag.messages(topics=["/supportive_controller/decision", "/builder/state"]):
             ours.setdefault(c.topic, []).append(decoder.decode(c, data))
     with open(out, "rb") as f:
         reader = mcap_reader.make_reader(f, decoder_factories=[ros1_decoder.DecoderFactory()])
@@ -70,6 +71,7 @@ def test_export_mcap_round_trip(tmp_path):
 
 
 def test_export_mcap_unknown_topic_is_one_line(tmp_path):
-    res = subprocess.run([sys.executable, "-m", "hrc_bridge", "bag", "export", str(BAG), "/nope", "-f", "mcap",
+    res = subprocess.run([sys.executable, "-m", "hrc_bridge", "bag", "export", str(BAG), "/nope", "-f",
+                          "mcap",
                           "-o", str(tmp_path / "x.mcap")], capture_output=True, text=True, timeout=120)
     assert res.returncode != 0 and "no topic /nope" in res.stderr and "Traceback" not in res.stderr

@@ -100,7 +100,8 @@ def test_publish_subscribe_and_conversion(rosbridge):
     deadline = time.monotonic() + 10
     while not images and time.monotonic() < deadline:
         ws.send({"op": "publish", "topic": "/img",
-                 "msg": {"header": {"frame_id": "cam"}, "width": 2, "data": base64.b64encode(b"\x01\x02").decode()}})
+                 "msg": {"header": {"frame_id": "cam"}, "width": 2,
+                         "data": base64.b64encode(b"\x01\x02").decode()}})
         time.sleep(0.05)
     img = images[0]
     assert img.width == 2 and img.height == 0 and img.encoding == "" and bytes(img.data) == b"\x01\x02"
@@ -215,7 +216,8 @@ def test_services_both_ways_and_a_client_leaving_mid_call(rosbridge):
 
     # a client serves a service; rospy calls it; a second client calls it through the server
     server = Ws(rosbridge.url)
-    server.send({"op": "advertise_service", "service": "/web/do", "type": "human_robot_collaboration_msgs/DoAction"})
+    server.send({"op": "advertise_service", "service": "/web/do",
+                 "type": "human_robot_collaboration_msgs/DoAction"})
     rospy.wait_for_service("/web/do", timeout=10)
     proxy = rospy.ServiceProxy("/web/do", DoAction)
     result: list = []
@@ -246,7 +248,8 @@ def test_services_both_ways_and_a_client_leaving_mid_call(rosbridge):
 
     # unadvertise_service
     s2 = Ws(rosbridge.url)
-    s2.send({"op": "advertise_service", "service": "/web/two", "type": "human_robot_collaboration_msgs/DoAction"})
+    s2.send({"op": "advertise_service", "service": "/web/two",
+             "type": "human_robot_collaboration_msgs/DoAction"})
     rospy.wait_for_service("/web/two", timeout=10)
     s2.send({"op": "unadvertise_service", "service": "/web/two"})
     s2.send({"op": "unadvertise_service", "service": "/web/two"})
@@ -266,7 +269,8 @@ def test_twenty_clients_at_once(rosbridge):
             ws = Ws(rosbridge.url)
             ws.send({"op": "subscribe", "topic": "/arm", "type": "human_robot_collaboration_msgs/ArmState"})
             frame = ws.recv_op("publish", topic="/arm", timeout=60)
-            ws.send({"op": "call_service", "service": "/rosapi/topic_type", "args": {"topic": "/arm"}, "id": i})
+            ws.send({"op": "call_service", "service": "/rosapi/topic_type", "args": {"topic": "/arm"},
+                     "id": i})
             reply = ws.recv_op("service_response", id=i, timeout=60)
             results[i] = (frame["msg"]["state"], reply["values"]["type"])
             ws.close()
@@ -292,11 +296,13 @@ def test_node_params_from_the_parameter_server(ros_graph):
     assert f"ws://127.0.0.1:{port}" in out
     ws = Ws(f"ws://127.0.0.1:{port}")
     ws.send({"op": "advertise", "topic": "/short_lived", "type": "std_msgs/String"})
-    ws.send({"op": "call_service", "service": "/rosapi/publishers", "args": {"topic": "/short_lived"}, "id": 1})
+    ws.send({"op": "call_service", "service": "/rosapi/publishers", "args": {"topic": "/short_lived"},
+             "id": 1})
     assert ws.recv_op("service_response", id=1)["values"]["publishers"] == ["/rosbridge_websocket"]
     ws.send({"op": "unadvertise", "topic": "/short_lived"})
     time.sleep(1.0)  # past the 0.2 s unregister_timeout
-    ws.send({"op": "call_service", "service": "/rosapi/publishers", "args": {"topic": "/short_lived"}, "id": 2})
+    ws.send({"op": "call_service", "service": "/rosapi/publishers", "args": {"topic": "/short_lived"},
+             "id": 2})
     assert ws.recv_op("service_response", id=2)["values"]["publishers"] == []
     ws.close()
     other = start_server(ros_graph, name="override")  # --port on the command line wins

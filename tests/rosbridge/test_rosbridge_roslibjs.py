@@ -12,13 +12,12 @@ import shutil
 import time
 from pathlib import Path
 
+import cdp
 import pytest
-
-from hrc_bridge import rospy
 from hrc_bridge.msgs.sensor_msgs.msg import Image
 from hrc_bridge.msgs.std_msgs.msg import String
 
-import cdp
+from hrc_bridge import rospy
 
 ROOT = Path(__file__).resolve().parents[2]
 ROSLIB = ROOT / ".cache" / "web" / "node_modules" / "roslib" / "build" / "roslib.min.js"

@@ -9,13 +9,12 @@ import os
 import time
 from pathlib import Path
 
+import cdp
 import pytest
+from rb_helpers import hrc_bridge_exe, start_server
 
 from hrc_bridge.bag import Bag
 from hrc_bridge.testing.graph import free_port
-
-import cdp
-from rb_helpers import hrc_bridge_exe, start_server
 
 ROOT = Path(__file__).resolve().parents[2]
 BAG = ROOT / "bags" / "session_B.bag"
@@ -33,10 +32,12 @@ def test_view_of_a_recorded_session(ros_graph, tmp_path):
     view.wait_output("Live view at", timeout=60)
     browser = cdp.Chromium(f"http://127.0.0.1:{port}/", tmp_path)
     try:
-        browser.wait("window.hrcView && hrcView.connected && hrcView.player", what="page connected, player seen")
+        browser.wait("window.hrcView && hrcView.connected && hrcView.player",
+                     what="page connected, player seen")
         assert browser.evaluate("hrcView.player.state") == "paused"
         browser.evaluate("document.getElementById('play').click()")
-        browser.wait(f"hrcView.decisions.length >= {len(decisions)}", timeout=120, what="every decision shown")
+        browser.wait(f"hrcView.decisions.length >= {len(decisions)}", timeout=120,
+                     what="every decision shown")
         rows = browser.evaluate("Array.from(document.querySelectorAll('#history tbody tr'))"
                                 ".map(r => Array.from(r.cells).map(c => c.textContent))")
         assert rows == [[str(d.step), d.action, d.observation, f"{d.p_h:.2f}"] for d in decisions]
@@ -62,7 +63,8 @@ def test_view_of_a_live_session(ros_graph, tmp_path):
         browser.wait("hrcView.arms.right && hrcView.arms.right.state === 'WORKING' && "
                      "hrcView.arms.right.action.startsWith('hold')", timeout=400, what="the robot holding")
         browser.evaluate("document.getElementById('btn-right-lower').click()")
-        failed = browser.wait("hrcView.decisions.find(d => d.action.startsWith('hold') && d.observation === 'fail')",
+        failed = browser.wait("hrcView.decisions.find(d => d.action.startsWith('hold') "
+                              "&& d.observation === 'fail')",
                               timeout=120, what="the hold killed by the error button")
         assert failed["response"] == "button" or failed["observation"] == "fail"
         rows = browser.evaluate("document.querySelectorAll('#history tbody tr').length")

@@ -22,9 +22,11 @@ from .player import BagPlayer
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="hrc-bridge view",
-        description="Live view of a session at http://ADDRESS:PORT/ (hand cameras with detections, ArmStates, "
-                    "the builder, the planner's history and p_H, cuff buttons); --bag plays a recorded session.")
-    p.add_argument("--port", type=int, default=9090, help="HTTP/websocket port (default 9090; 0: a free port)")
+        description="Live view of a session at http://ADDRESS:PORT/ (hand cameras with detections, "
+                    "ArmStates, the builder, the planner's history and p_H, cuff buttons); --bag plays a "
+                    "recorded session.")
+    p.add_argument("--port", type=int, default=9090,
+                   help="HTTP/websocket port (default 9090; 0: a free port)")
     p.add_argument("--address", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
     p.add_argument("--bag", help="play this session bag into the graph (with play controls)")
     p.add_argument("--rate", type=float, default=1.0, help="bag play rate (default 1)")
