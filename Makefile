@@ -36,8 +36,9 @@ web-deps:
 	  npm install --prefix .cache/web --no-audit --no-fund --silent roslib@1 >/dev/null; } \
 	  || echo "npm roslib not installed: the roslibjs test will be skipped"
 
+# The tests start `hrc-bridge` and the other console scripts from the project's environment only.
 test: setup ros1-oracle web-deps
-	$(BIN)/python -m pytest -n 2 $(ARGS) tests
+	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/python -m pytest -n 2 $(ARGS) tests
 
 lint: setup
 	$(BIN)/ruff check hrc_bridge tests bench

@@ -8,54 +8,45 @@ broken room cannot break the others. Nothing imports this module.
 
 from __future__ import annotations
 
-import importlib
 import os
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 
-# subcommand -> ("module:function", one-line help)
+from hrc_bridge import subcommands
+
+# subcommand -> ("module:function", one-line help), see hrc_bridge.subcommands
 COMMANDS: dict[str, tuple[str, str]] = {
     "demo": ("hrc_bridge.demo:main", "run a complete simulated supportive session (conditions A and B)"),
     "core": ("hrc_bridge.transport.core:main", "parameter server and /rosout aggregation (roscore)"),
     "exec": ("hrc_bridge.transport.execute:main", "run an unmodified rospy program on hrc_bridge"),
-    "topic": ("hrc_bridge.transport.tools:topic_main", "rostopic: list, echo, pub, hz, info, type, find"),
-    "service": ("hrc_bridge.transport.tools:service_main", "rosservice: list, call, type, info, args"),
-    "param": ("hrc_bridge.transport.tools:param_main", "rosparam: get, set, list, load, dump, delete"),
-    "node": ("hrc_bridge.transport.tools:node_main", "rosnode: list, info"),
-    "msg": ("hrc_bridge.msg.cli:msg_main", "rosmsg: show, info, md5, list, package, packages"),
-    "srv": ("hrc_bridge.msg.cli:srv_main", "rossrv: show, info, md5, list, package, packages"),
+    "topic": ("hrc_bridge.tools.rostopic:main", "rostopic: list, echo, pub, hz, bw, delay, info, type, find"),
+    "service": ("hrc_bridge.tools.rosservice:main", "rosservice: list, call, type, info, args, find"),
+    "param": ("hrc_bridge.tools.rosparam:main", "rosparam: get, set, list, load, dump, delete"),
+    "node": ("hrc_bridge.tools.rosnode:main", "rosnode: list, info, ping, kill"),
+    "msg": ("hrc_bridge.tools.rosmsg:msg_main", "rosmsg: show, info, md5, list, package, packages"),
+    "srv": ("hrc_bridge.tools.rosmsg:srv_main", "rossrv: show, info, md5, list, package, packages"),
     "bag": ("hrc_bridge.bag.cli:main", "rosbag: info, play, record, filter, check, reindex, ..."),
-    "evaluate": ("hrc_bridge.planner.cli:main", "offline evaluation of the supportive planner"),
-    "supportive-controller": ("hrc_bridge.planner.controller:main", "the planner process"),
+    "evaluate": ("hrc_bridge.evaluate.cli:main", "offline evaluation of the supportive planner"),
+    "supportive-controller": ("hrc_bridge.controller.cli:main", "the planner process"),
     "action-provider": ("hrc_bridge.baxter.action_provider:main", "the robot process (pybullet Baxter)"),
     "builder": ("hrc_bridge.baxter.builder:main", "the simulated human builder"),
     "aruco-detector": ("hrc_bridge.vision.nodes:aruco_main", "ArUco marker detector node"),
     "hsv-detector": ("hrc_bridge.vision.nodes:hsv_main", "HSV colour object detector node"),
-    "launch": ("hrc_bridge.launch:main", "roslaunch: start the processes of a launch file"),
-    "regress": ("hrc_bridge.bag.regress:main", "re-run the planner on a recorded session bag"),
-    "replay-peer": ("hrc_bridge.bag.replay_peer:main", "serve a recorded robot and human to a live planner"),
+    "launch": ("hrc_bridge.launch.cli:main", "roslaunch: start the processes of a launch file"),
+    "rosrun": ("hrc_bridge.launch.cli:rosrun_main", "rosrun: run an executable of a ROS package"),
+    "regress": ("hrc_bridge.session.cli:regress_main", "re-run the planner on a recorded session bag"),
+    "replay-peer": ("hrc_bridge.session.cli:peer_main", "serve a recorded robot and human to a live planner"),
     "ros1-bridge": ("hrc_bridge.ros1_bridge:main", "bridge a live ROS 1 graph to hrc_bridge"),
     "rosbridge": ("hrc_bridge.rosbridge.server:main", "rosbridge v2 websocket server (rosapi, live view)"),
     "view": ("hrc_bridge.rosbridge.view.command:main", "live view of a session in the browser (or of a bag)"),
 }
 
 
-def _usage() -> str:
-    width = max(map(len, COMMANDS))
-    rows = "\n".join(f"  {name:<{width}}  {help_}" for name, (_, help_) in COMMANDS.items())
-    return f"usage: hrc-bridge <command> [args ...]\n\ncommands:\n{rows}\n"
-
-
-def _load(target: str) -> Callable[[list[str]], int | None]:
-    module_name, func_name = target.split(":")
-    return getattr(importlib.import_module(module_name), func_name)
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``hrc-bridge`` as a process: returns the exit code, or exits (see ``_finish``)."""
     args = list(sys.argv[1:] if argv is None else argv)
     if not args or args[0] in {"-h", "--help", "help"}:
-        sys.stdout.write(_usage())
+        sys.stdout.write(subcommands.usage("hrc-bridge <command> [args ...]", COMMANDS))
         return 0
     if args[0] == "--version":
         from hrc_bridge import __version__
@@ -67,7 +58,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"hrc-bridge: unknown command '{name}' (see 'hrc-bridge --help')", file=sys.stderr)
         return 2
     try:
-        func = _load(COMMANDS[name][0])
+        func = subcommands.load(COMMANDS, name)
     except (ImportError, AttributeError) as exc:
         print(f"hrc-bridge {name}: not available: {exc}", file=sys.stderr)
         return 2
