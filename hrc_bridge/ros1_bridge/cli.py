@@ -28,7 +28,8 @@ def build_parser() -> argparse.ArgumentParser:
         "services as raw bytes in the zenoh-bridge-ros1 key format, with types, md5s, message "
         "definitions and latching carried across. The bridge is a ROS 1 node by protocol (XML-RPC and "
         "TCPROS on $ROS_IP / $ROS_HOSTNAME, default 127.0.0.1): no ROS install is needed. "
-        "The hrc_bridge side is configured by HRC_BRIDGE_ZENOH_PORT / HRC_BRIDGE_ZENOH_CONFIG like every hrc_bridge process.")
+        "The hrc_bridge side is configured by HRC_BRIDGE_ZENOH_PORT / HRC_BRIDGE_ZENOH_CONFIG like "
+        "every hrc_bridge process.")
     p.add_argument("--master", metavar="URI", help="ROS master URI (default: $ROS_MASTER_URI)")
     p.add_argument("--name", default="hrc_ros1_bridge",
                    help="node name of the bridge on both sides (default: %(default)s)")

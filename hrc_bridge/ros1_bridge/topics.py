@@ -25,8 +25,12 @@ import threading
 from collections import Counter
 from typing import Any
 
+import zenoh
+import zenoh.ext as zx
+
 from hrc_bridge import msg as _msg
-from hrc_bridge.transport.topics import ConnectionInfo, Publisher, RawSubscriber
+from hrc_bridge.transport import keys
+from hrc_bridge.transport.topics import Publisher, callerid_of
 
 
 def known_definition(type_name: str, md5sum: str) -> str:
@@ -99,7 +103,13 @@ class RosToZenoh:
 
 
 class ZenohToRos:
-    """hrc_bridge publishers of ``name`` -> ROS subscribers (a raw publication of the bridge's node)."""
+    """hrc_bridge publishers of ``name`` -> ROS subscribers (a raw publication of the bridge's node).
+
+    The zenoh side is a subscription of its own on the publication's exact key (type and md5),
+    with history for late joining (a latched publisher's cache answers at once) and a thread that
+    moves each sample's bytes to the TCPROS connections: no per-message connection info is built.
+    Samples the bridge itself published (its ``callerid`` in the encoding) are skipped.
+    """
 
     def __init__(self, ctx: Any, name: str, type_name: str, md5sum: str, definition: str,
                  latched: bool) -> None:
@@ -110,24 +120,37 @@ class ZenohToRos:
         self.latched = latched
         self.definition = definition or known_definition(type_name, md5sum)
         self._closed = False
-        self._other_md5s: set[str] = set()
         self._pub = ctx.ros.advertise(name, type_name, md5sum, self.definition, latched,
                                       queue_size=ctx.queue_size)
-        self._publish = self._pub.publish
-        self._sub = RawSubscriber(name, self._on_data, node=ctx.node)
+        node = ctx.node
+        self._sub = zx.declare_advanced_subscriber(
+            node.session, keys.data_key(type_name, md5sum, name, "*"), zenoh.handlers.FifoChannel(1 << 16),
+            history=zx.HistoryConfig(detect_late_publishers=True))
+        self._uid = node.register("sub", name, type_name, md5sum, "")
+        threading.Thread(target=self._run, name=f"ros1-bridge-z2r{name}", daemon=True).start()
         ctx.log(f"zenoh -> ROS: {name} [{type_name}]{' latched' if latched else ''}")
 
-    def _on_data(self, data: bytes, info: ConnectionInfo) -> None:
-        if info.md5sum != self.md5sum or info.callerid == self.ctx.ros_name:
-            if info.md5sum not in self._other_md5s and info.callerid != self.ctx.ros_name:
-                self._other_md5s.add(info.md5sum)  # what ROS does: refuse it, say so once
-                print(f"[ros1-bridge] {self.name}: not bridging [{info.type}/{info.md5sum}] from "
-                      f"[{info.callerid or 'zenoh'}]: the ROS side carries [{self.type}/{self.md5sum}]",
-                      file=sys.stderr)
-            return
-        self._publish(data)
+    def _run(self) -> None:
+        publish = self._pub.publish
+        own = self.ctx.ros_name
+        last_enc: Any = None
+        skip = False
+        try:
+            for sample in self._sub:
+                enc = sample.encoding
+                if enc != last_enc:  # a publisher's samples share one encoding (its callerid)
+                    last_enc, skip = enc, callerid_of(enc) == own
+                if not skip:
+                    publish(sample.payload.to_bytes())
+        except Exception as exc:  # the session closing under the loop
+            if not self._closed:
+                print(f"[ros1-bridge] {self.name}: zenoh -> ROS ended: {exc}", file=sys.stderr)
 
     def close(self) -> None:
         self._closed = True
-        self._sub.unregister()
+        self.ctx.node.unregister(self._uid)
+        try:
+            self._sub.undeclare()
+        except Exception:  # session already closed
+            pass
         self.ctx.ros.unadvertise(self._pub)
