@@ -1,4 +1,4 @@
-"""ROS 1 bridge benchmark: bridged latency, throughput and the robot's load against direct ROS in the same run.
+"""ROS 1 bridge benchmark: latency, throughput and the robot's load, bridged and direct in the same run.
 
     python bench/ros1_bridge.py                      # everything (about 2 minutes on a quiet machine)
     python bench/ros1_bridge.py --only small --only image --count 20000

@@ -23,7 +23,11 @@ does); a ROS node dying (the master still lists it, but its connection closes an
 of that publisher is withdrawn; a replacement is mirrored anew); an hrc_bridge node dying (its
 liveliness tokens vanish and its mirrors are closed); a ROS service dying or hanging mid-call
 (the hrc_bridge client gets an error at once, or after ``--service-timeout``).
-Not bridged: parameters (each side keeps its own server) and sim time settings.
+Parameters: the bridge serves the ROS master's parameter server to the hrc_bridge side
+(``params``), so the joined graph has one parameter server, unless one already answers there
+(``hrc-bridge core``): then the bridge says so and leaves parameters alone (``--no-params`` too).
+The ROS nodes the master knows appear in hrc_bridge's node list (a liveliness token each).
+Not bridged: parameter subscriptions (``subscribeParam``) and sim time settings.
 """
 
 from __future__ import annotations
@@ -41,6 +45,7 @@ import zenoh
 
 from hrc_bridge.ros1_bridge.master import Master, MasterError, SystemState
 from hrc_bridge.ros1_bridge.node import RosNode
+from hrc_bridge.ros1_bridge.params import MasterParams
 from hrc_bridge.ros1_bridge.services import RosToZenohService, ZenohToRosService
 from hrc_bridge.ros1_bridge.tcpros import ServiceCallError, TcprosClient
 from hrc_bridge.ros1_bridge.topics import RosToZenoh, ZenohToRos
@@ -70,6 +75,7 @@ class BridgeConfig:
     service_timeout: float = 300.0
     master_timeout: float | None = None  # None: wait for the master as long as it takes
     queue_size: int | None = None  # ROS-side publisher queue; None publishes synchronously
+    params: bool = True  # serve the master's parameters to the hrc_bridge side
     quiet: bool = False
 
 
@@ -119,6 +125,8 @@ class Bridge:
         self._probe_retry: dict[tuple[str, str], float] = {}
         self.restarts = 0
         self.shutdown_requested = threading.Event()
+        self.params: MasterParams | None = None
+        self._ros_nodes: dict[str, Any] = {}  # ROS node name -> its hrc_bridge liveliness token
 
     # --- life cycle ----------------------------------------------------------------------------
     def log(self, text: str) -> None:
@@ -173,6 +181,8 @@ class Bridge:
                          disable_rostime=True)
         if self.node.name != self.ros_name:  # both sides must know the bridge by one name
             raise ValueError(f"node names differ: ROS {self.ros_name}, hrc_bridge {self.node.name}")
+        if self.config.params:
+            self._serve_params()
         if self.config.to_ros:
             self._watchers = [graph.watch(self._on_hrc, "pub", session=self.node.session),
                               graph.watch(self._on_hrc, "srv", session=self.node.session),
@@ -180,6 +190,29 @@ class Bridge:
                                   keys.DISCOVERY_ALL, self._on_beacon, allowed_origin=zenoh.Locality.REMOTE)]
         self.log(f"bridging ROS master {self.master_uri} <-> hrc_bridge as {self.ros_name} "
                  f"(bridge namespace {self.node.bridge_ns})")
+
+    def _serve_params(self) -> None:
+        """Serve the master's parameters unless the hrc_bridge side has a parameter server already."""
+        from hrc_bridge.transport.params import ParamClient
+
+        if ParamClient(self.node.session, timeout=2.0).available():
+            self.log("a parameter server already answers on the hrc_bridge side (hrc-bridge core?): "
+                     "the ROS master's parameters are not served; stop it for one parameter server")
+            return
+        self.params = MasterParams(self.node.session, self.master, self.ros_name)
+        self.log(f"serving the ROS master's parameters to hrc_bridge ({self.master_uri})")
+
+    def _reconcile_ros_nodes(self, state: SystemState) -> None:
+        """One hrc_bridge node token per ROS node the master lists (``hrc-bridge node list``)."""
+        seen = {n for table in (state.publishers, state.subscribers, state.services)
+                for nodes in table.values() for n in nodes if n != self.ros_name}
+        for name in sorted(set(self._ros_nodes) - seen):
+            try:
+                self._ros_nodes.pop(name).undeclare()
+            except Exception:  # session closing
+                pass
+        for name in sorted(seen - set(self._ros_nodes)):
+            self._ros_nodes[name] = self.node.session.liveliness().declare_token(keys.node_token(name, 0))
 
     def _on_shutdown(self, reason: str) -> None:
         """The master (or ``rosnode kill``) asked the bridge's ROS node to stop."""
@@ -209,6 +242,14 @@ class Bridge:
             for mirror in table.values():
                 mirror.close()
             table.clear()
+        if self.params is not None:
+            self.params.close()
+        for token in self._ros_nodes.values():
+            try:
+                token.undeclare()
+            except Exception:  # session already closed
+                pass
+        self._ros_nodes.clear()
         if self.ros is not None:
             self.ros.close()
         if self.node is not None:
@@ -300,6 +341,7 @@ class Bridge:
                 return None
         self._master_down = False
         self._master_pid = state.pid
+        self._reconcile_ros_nodes(state)
         if self.config.to_zenoh:
             self._reconcile_ros_topics(state)
             self._reconcile_ros_services(state)

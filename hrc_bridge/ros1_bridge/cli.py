@@ -58,6 +58,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--queue-size", type=int, default=None, metavar="N",
                    help="queue of the ROS-side publishers, written by a thread each, oldest dropped "
                    "when full (default: none, publish synchronously)")
+    p.add_argument("--no-params", action="store_true",
+                   help="do not serve the ROS master's parameters to the hrc_bridge side (by default the "
+                   "bridge does, unless a parameter server already answers there)")
     p.add_argument("-q", "--quiet", action="store_true", help="do not print what is being bridged")
     return p
 
@@ -70,7 +73,8 @@ def main(argv: list[str] | None = None) -> int:
         allow=args.allow, deny=args.deny, allow_services=args.allow_services,
         deny_services=args.deny_services, to_zenoh=not args.zenoh_to_ros_only,
         to_ros=not args.ros_to_zenoh_only, service_timeout=args.service_timeout,
-        master_timeout=args.master_timeout, queue_size=args.queue_size, quiet=args.quiet)
+        master_timeout=args.master_timeout, queue_size=args.queue_size, params=not args.no_params,
+        quiet=args.quiet)
     try:
         bridge = Bridge(config)
     except ValueError as exc:

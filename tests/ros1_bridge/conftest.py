@@ -20,7 +20,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 from r1b_helpers import Ros1, RosMaster
 
-from hrc_bridge.testing.graph import RosGraph, ros_graph  # noqa: F401
+from hrc_bridge.testing.graph import RosGraph, ros_graph, ros_graph_nocore  # noqa: F401
 
 
 @pytest.fixture
@@ -45,3 +45,14 @@ def ros1(ros_graph: RosGraph, master: RosMaster) -> Iterator[Ros1]:  # noqa: F81
             r.bridge.popen.wait(5)
 
 
+
+
+@pytest.fixture
+def ros1_nocore(ros_graph_nocore: RosGraph, master: RosMaster) -> Iterator[Ros1]:  # noqa: F811
+    """The two graphs with no parameter server on the hrc_bridge side: the bridge serves the master's."""
+    r = Ros1(ros_graph_nocore, master)
+    yield r
+    if r.bridge is not None:
+        r.bridge.signal(signal.SIGINT)
+        with contextlib.suppress(Exception):
+            r.bridge.popen.wait(5)

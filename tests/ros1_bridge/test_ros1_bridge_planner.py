@@ -4,11 +4,14 @@
 The ROS side is a small rospy stand-in for the C++ action provider and the TTS node: DoAction
 services of both arms (``/action_provider/service_left|right``) and ``/svox_tts/speech``, each call
 logged. The planner homes both arms, then maps its decisions onto DoAction calls and speech, all of
-which cross the bridge as raw TCPROS <-> zenoh service calls.
+which cross the bridge as raw TCPROS <-> zenoh service calls. The robot's parameters (its objects)
+are set by the stand-in on the ROS master only, as the robot's launch file does: the planner
+reads them through the bridge, the joined graph's one parameter server.
 """
 
 from __future__ import annotations
 
+import json
 import sys
 
 import oracle
@@ -16,10 +19,12 @@ import oracle
 pytestmark = oracle.requires_ros1
 
 ROS_ROBOT = r"""
-import sys, rospy
+import json, sys, rospy
 from human_robot_collaboration_msgs.srv import DoAction, DoActionResponse
 from svox_tts.srv import Speech, SpeechResponse
 rospy.init_node("action_provider")
+rospy.set_param("/action_provider/objects_left", json.loads(sys.argv[1]))
+rospy.set_param("/action_provider/objects_right", json.loads(sys.argv[2]))
 def arm_server(arm):
     def handle(req):
         # one write per line: the two arms' services run on different threads
@@ -43,13 +48,12 @@ OBJECTS_LEFT = {"table_top": 200, "leg_1": 150, "leg_2": 151, "leg_3": 152, "leg
 OBJECTS_RIGHT = {"screwdriver": 1, "screws_box": 2, "brackets_box": 3}
 
 
-def test_planner_drives_ros1_action_provider(ros1):
-    ros1.start_bridge("--ros-to-zenoh-only")  # the planner only calls: nothing to mirror into ROS
-    robot = ros1.ros_python(ROS_ROBOT, "ros_robot")
+def test_planner_drives_ros1_action_provider(ros1_nocore):
+    ros1 = ros1_nocore
+    robot = ros1.ros_python(ROS_ROBOT, "ros_robot", json.dumps(OBJECTS_LEFT), json.dumps(OBJECTS_RIGHT))
     robot.wait_output("ready", timeout=40)
-    params = ros1.graph.core.params
-    params.set("/action_provider/objects_left", OBJECTS_LEFT)
-    params.set("/action_provider/objects_right", OBJECTS_RIGHT)
+    ros1.start_bridge("--ros-to-zenoh-only")  # the planner only calls: nothing to mirror into ROS
+    ros1.wait_bridge("serving the ROS master's parameters")
     argv = [sys.executable, "-m", "hrc_bridge", "supportive-controller", "--max-steps", "3",
             "--service-timeout", "20", "--call-timeout", "20"]
     planner = ros1.graph.spawn(argv, name="planner")
