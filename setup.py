@@ -12,7 +12,17 @@ setup(
         "Pure-Python ROS 1-compatible port of 'How to be Helpful? Supportive Behaviors for HRC': "
         "rospy over Zenoh, rosbag tooling, POMCP supportive planner, pybullet Baxter, vision."
     ),
-    python_requires=">=3.10",
+    # pybullet, the robot's simulator, has wheels for CPython 3.10 and 3.11 only: on 3.12+ pip would
+    # compile it from source, which is untested here.
+    python_requires=">=3.10,<3.12",
+    license="BSD-3-Clause",
+    license_files=["LICENSE"],
+    classifiers=[
+        "License :: OSI Approved :: BSD License",
+        "Programming Language :: Python :: 3.10",
+        "Programming Language :: Python :: 3.11",
+        "Operating System :: POSIX :: Linux",
+    ],
     packages=[
         *find_packages(include=["hrc_bridge", "hrc_bridge.*"]),
         "hrc_bridge.launch_scripts",
@@ -26,6 +36,8 @@ setup(
             "msg/definitions/*/msg/*.msg",
             "msg/definitions/*/srv/*.srv",
             "planner/tasks/*.json",
+            "launch/packages/*/package.xml",
+            "launch/packages/*/launch/*.launch",
         ],
         "hrc_bridge.launch_scripts": ["*.launch"],
         "hrc_bridge.bags": ["*.bag", "*.md"],
@@ -41,9 +53,14 @@ setup(
         "PyYAML>=6",
         "tqdm>=4.60",
         "matplotlib>=3.7",
+        "websockets>=13",
+        "cbor2>=5.4",
+        "Pillow>=9",
+        "mcap>=1.1",
+        "mcap-ros1-support>=0.7",
     ],
     extras_require={
-        "test": ["pytest>=8", "pytest-timeout>=2", "pytest-xdist>=3", "ruff>=0.5"],
+        "test": ["pytest>=8", "pytest-timeout>=2", "pytest-xdist>=3", "ruff>=0.5", "roslibpy>=1.5"],
     },
     entry_points={
         "console_scripts": ["hrc-bridge = hrc_bridge.cli:main"],
