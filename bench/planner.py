@@ -1,8 +1,14 @@
 """Planner speed: faithful and default POMCP against the original's figures (planner.md 5.3-5.5).
 
-Run: ``python bench/planner.py [--quick]``. Everything is process CPU time (``time.process_time``),
-the metric of the spec, measured in this one run on this machine; ratios are printed against the
-spec's figures for the original code and against the faithful mode measured here.
+Run: ``python bench/planner.py [--quick] [--original PATH [--original-python PY]]``. Everything is
+process CPU time (``time.process_time``), the metric of the spec. With ``--original PATH`` (a
+checkout of ScazLab/task-models) the original planner runs in this same command, in a child
+process under ``PY`` (default: this interpreter; it needs numpy), on the live-experiment model of
+planner.md 5.3 (raw ``sample_transition`` loop; 20 it/decision, 200 particles, ``NHTMHorizon(3)``,
+c 50, a warm-up, episodes seeded 1000 + k), and ratios are printed against it. Without it, the
+original's figures are the spec's, printed as "spec figures, not measured here" with no ratio.
+The original at the paper's settings (seconds per decision) is never run here: its figures are
+always the spec's. Ratios against the faithful mode are measured in this run.
 
 1. Raw simulator (one ``sample_transition``): spec 73 150 calls per CPU-second.
 2. Faithful mode on the live model (20 iterations, 200 particles, HTM horizon 3, c = 50, 2000
@@ -30,8 +36,12 @@ spec's figures for the original code and against the faithful mode measured here
 from __future__ import annotations
 
 import argparse
+import json
+import os
+import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -39,8 +49,82 @@ from hrc_bridge.planner import evaluation as ev
 from hrc_bridge.planner import exact, htm, policies, pomcp
 from hrc_bridge.planner import supportive as sp
 
+# the original's figures from planner.md 5.3-5.5 (another day and machine): never a measured ratio
 SPEC = {"raw_calls_per_cpu_s": 73150.0, "live_sims_per_cpu_s": 107.0, "live_ms_per_decision": 186.8,
         "live_warmup_cpu_s": 25.1, "paper_s_per_decision": (5.8, 7.3)}
+
+
+ORIGINAL = r"""
+import json, sys, time
+import numpy as np
+from task_models.task import SequentialCombination, LeafCombination
+from task_models.supportive import SupportivePOMDP, AssembleLeg, AssembleLegToTop, NHTMHorizon
+from task_models.lib.pomcp import POMCPPolicyRunner
+raw_n, warmup, episodes, cap = map(int, sys.argv[1:5])
+
+def model():  # human_robot_collaboration/scripts/supportive.py's live model (planner.md 5.3)
+    leg = "leg-{}".format
+    htm = SequentialCombination([SequentialCombination([
+        LeafCombination(AssembleLeg(leg(i))), LeafCombination(AssembleLegToTop(leg(i), bring_top=(i == 0)))])
+        for i in range(4)])
+    p = SupportivePOMDP(htm)
+    p.r_subtask, p.r_preference, p.cost_hold, p.cost_get = 0., 20., 3., 20.
+    return p
+
+np.random.seed(0)
+p = model()
+acts = [int(a) for a in np.random.randint(p.n_actions, size=4096)]
+s = p.sample_start()
+t0 = time.process_time()
+for i in range(raw_n):
+    s, _, _ = p.sample_transition(acts[i & 4095], s)
+    if p.is_final(s):
+        s = p.sample_start()
+raw = raw_n / (time.process_time() - t0)
+decisions, warm = [], []
+for k in range(episodes):
+    np.random.seed(1000 + k)
+    p = model()
+    pol = POMCPPolicyRunner(p, iterations=20, horizon=NHTMHorizon.generator(p, n=3), exploration=50,
+                            relative_exploration=False, belief_values=False, belief="particle",
+                            belief_params={"n_particles": 200}, logger=lambda *a: None)
+    t0 = time.process_time()
+    for _ in range(warmup):
+        pol.get_action()
+    warm.append(time.process_time() - t0)
+    s = p.sample_start()
+    for _ in range(cap):
+        t0 = time.process_time()
+        a = pol.get_action()
+        decisions.append(time.process_time() - t0)
+        s, o, _ = p.sample_transition(p.actions.index(a) if not isinstance(a, int) else a, s)
+        if p.is_final(s):
+            break
+        pol.step(p.observations[o])
+mean = sum(decisions) / len(decisions)
+print(json.dumps({"raw_calls_per_cpu_s": raw, "live_ms_per_decision": 1e3 * mean,
+                  "live_sims_per_cpu_s": 20 / mean, "live_warmup_cpu_s": sum(warm) / len(warm),
+                  "warmup_decisions": warmup, "decisions": len(decisions), "episodes": episodes}))
+"""
+
+
+def run_original(path: str, python: str, quick: bool) -> dict:
+    """The original planner's figures, measured now in a child process (``SystemExit`` naming why not)."""
+    if not (Path(path) / "task_models" / "supportive.py").is_file():
+        raise SystemExit(f"bench/planner.py: --original {path}: not a task-models checkout "
+                         "(no task_models/supportive.py)")
+    args = (["100000", "10", "1", "15"] if quick else ["400000", "100", "4", "150"])
+    env = dict(os.environ, PYTHONPATH=str(Path(path).resolve()))
+    try:
+        res = subprocess.run([python, "-c", ORIGINAL, *args], env=env, capture_output=True, text=True,
+                             timeout=3600)
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        raise SystemExit(f"bench/planner.py: the original planner did not run: {exc}") from None
+    lines = [ln for ln in res.stdout.splitlines() if ln.startswith("{")]
+    if res.returncode or not lines:
+        last = (res.stderr.strip().splitlines() or ["no output"])[-1]
+        raise SystemExit(f"bench/planner.py: the original planner failed under {python}: {last}")
+    return json.loads(lines[-1])
 
 
 def raw_simulator(n: int) -> float:
@@ -216,47 +300,66 @@ def live_rehold(drift: float, episodes: int) -> dict[str, float]:
 def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer episodes and decisions")
+    ap.add_argument("--original", metavar="PATH",
+                    help="a checkout of ScazLab/task-models: run the original planner as the baseline")
+    ap.add_argument("--original-python", metavar="PY", default=sys.executable,
+                    help="the Python that runs the original (needs numpy; default: this one)")
     args = ap.parse_args(argv)
     q = args.quick
     print("planner benchmark (process CPU time; the machine may be shared)\n")
+    orig = None
+    if args.original:
+        orig = run_original(args.original, args.original_python, q)
+        print(f"original planner measured here ({args.original}, {args.original_python}): "
+              f"{orig['decisions']} decisions over {orig['episodes']} episodes, "
+              f"warm-up {orig['warmup_decisions']} decisions each\n")
+    else:
+        print("no --original checkout: the original's figures are the spec's (planner.md 5.3-5.5, "
+              "another day and machine): spec figures, not measured here, so no ratio\n")
+
+    def versus(key: str, mine: float, higher_better: bool, fmt: str) -> str:
+        if orig is None:
+            return f"spec figure, not measured here: {format(SPEC[key], fmt)}"
+        ratio = mine / orig[key] if higher_better else orig[key] / mine
+        return f"original measured here {format(orig[key], fmt)}: x{ratio:.1f}"
 
     raw = raw_simulator(100_000 if q else 400_000)
-    print(f"raw simulator: {raw:,.0f} calls/CPU-s   (original {SPEC['raw_calls_per_cpu_s']:,.0f}: "
-          f"x{raw / SPEC['raw_calls_per_cpu_s']:.1f})\n")
+    print(f"raw simulator: {raw:,.0f} calls/CPU-s   ({versus('raw_calls_per_cpu_s', raw, True, ',.0f')})\n")
 
     print("faithful POMCP, live model (20 it/decision, 200 particles, HTM horizon 3, c 50, warm-up 2000):")
     lf = live_faithful("exact-law", 1 if q else 4)
     lr = live_faithful("rejection", 1)
     for name, r in (("exact-law beliefs (faithful default)", lf), ("literal rejection sampler", lr)):
-        sims_x = r["sims_per_cpu_s"] / SPEC["live_sims_per_cpu_s"]
-        ms_x = SPEC["live_ms_per_decision"] / r["ms_per_decision"]
-        print(f"  {name:<38} {r['sims_per_cpu_s']:8.0f} sims/CPU-s (x{sims_x:.0f}"
-              f" vs original {SPEC['live_sims_per_cpu_s']:.0f})   {r['ms_per_decision']:6.2f} ms/decision "
-              f"(original {SPEC['live_ms_per_decision']:.0f}: x{ms_x:.0f})"
-              f"   warm-up {r['warmup_cpu_s']:.2f} s (original {SPEC['live_warmup_cpu_s']:.1f})"
+        warm_ref = (f"original measured here {orig['live_warmup_cpu_s']:.1f} s for "
+                    f"{orig['warmup_decisions'] * 20} simulations" if orig is not None else
+                    f"spec figure, not measured here: {SPEC['live_warmup_cpu_s']:.1f}")
+        print(f"  {name:<38} {r['sims_per_cpu_s']:8.0f} sims/CPU-s "
+              f"({versus('live_sims_per_cpu_s', r['sims_per_cpu_s'], True, '.0f')})   "
+              f"{r['ms_per_decision']:6.2f} ms/decision "
+              f"({versus('live_ms_per_decision', r['ms_per_decision'], False, '.0f')})"
+              f"   warm-up {r['warmup_cpu_s']:.2f} s ({warm_ref})"
               f"   [{r['decisions']} decisions]")
     print(f"  exact-law vs literal rejection, same run: x{lf['sims_per_cpu_s'] / lr['sims_per_cpu_s']:.2f}\n")
 
     pf = paper_faithful(3 if q else 8)
     lo, hi = SPEC["paper_s_per_decision"]
     print("faithful POMCP, paper settings (sequence, 1000 it, 150 particles, 20 transitions):")
-    print(f"  {pf['s_per_decision'] * 1000:8.1f} ms/decision (original {lo}-{hi} s: "
-          f"x{lo / pf['s_per_decision']:.0f}-{hi / pf['s_per_decision']:.0f})   "
-          f"{pf['sims_per_cpu_s']:.0f} sims/CPU-s   warm-up {pf['warmup_cpu_s']:.2f} s "
-          f"(original 17-22 s)\n")
+    print(f"  {pf['s_per_decision'] * 1000:8.1f} ms/decision (original: spec figures, not measured here: "
+          f"{lo}-{hi} s)   {pf['sims_per_cpu_s']:.0f} sims/CPU-s   warm-up {pf['warmup_cpu_s']:.2f} s "
+          f"(original: spec figures, not measured here: 17-22 s)\n")
 
     dl = default_live(1)
     print("default planner, live task (500 it/decision, exact belief), conditions A and B:")
     print(f"  {dl['ms_per_decision']:8.1f} ms/decision (p90 {dl['ms_p90']:.1f})   goal < 50 ms: "
           f"{'met' if dl['ms_per_decision'] < 50 else 'NOT met'}   vs faithful live here "
-          f"x{lf['ms_per_decision'] / dl['ms_per_decision']:.2f}, vs original "
-          f"x{SPEC['live_ms_per_decision'] / dl['ms_per_decision']:.0f}\n")
+          f"x{lf['ms_per_decision'] / dl['ms_per_decision']:.2f}"
+          + (f", vs original measured here x{orig['live_ms_per_decision'] / dl['ms_per_decision']:.0f}"
+             if orig is not None else "") + "\n")
 
     print("default planner at paper quality (1000 it/decision), multitask tasks:")
     for r in default_paper(2 if q else 4):
         print(f"  {r['task']:<12} {r['ms_per_decision']:8.1f} ms/decision (p90 {r['ms_p90']:.1f})  "
-              f"goal < 100 ms: {'met' if r['ms_per_decision'] < 100 else 'NOT met'}   vs original "
-              f"x{lo * 1000 / r['ms_per_decision']:.0f}-{hi * 1000 / r['ms_per_decision']:.0f}   "
+              f"goal < 100 ms: {'met' if r['ms_per_decision'] < 100 else 'NOT met'}   "
               f"vs faithful paper settings here x{pf['s_per_decision'] * 1000 / r['ms_per_decision']:.0f}"
               f"   mean return {r['mean_return']:.1f} over {r['episodes']} episodes")
 
