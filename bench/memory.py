@@ -246,16 +246,24 @@ def record(seconds: float, tmp: Path) -> tuple[int, float, Series, float]:
         assert load.stdout is not None
         load.stdout.readline()
         out = tmp / "record.bag"
-        rec = subprocess.Popen(hrc("bag", "record", "-q", "-O", str(out), "/load/fast", "/load/camera0",
+        rec = subprocess.Popen(hrc("bag", "record", "-O", str(out), "/load/fast", "/load/camera0",
                                    "/load/camera1"), env=env, stdout=subprocess.DEVNULL,
                                stderr=subprocess.PIPE, text=True)
         series = Series("bag record", rec.pid)
+        assert rec.stderr is not None
+        lines = []
+        for line in rec.stderr:  # timed from its first write ("Recording to ...")
+            lines.append(line)
+            if line.startswith("Recording to"):
+                break
         t0 = time.monotonic()
         while time.monotonic() - t0 < seconds and rec.poll() is None:
             time.sleep(5.0)
             rss, _ = rss_mb(rec.pid)
             series.samples.append((time.monotonic() - t0, rss))
         rec.send_signal(signal.SIGINT)
+        tail = threading.Thread(target=rec.stderr.read, daemon=True)  # its summary must not block it
+        tail.start()
         _, status, usage = os.wait4(rec.pid, 0)
         rec.returncode = os.waitstatus_to_exitcode(status)
         series.peak = usage.ru_maxrss / 1024
