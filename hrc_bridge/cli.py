@@ -28,6 +28,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "bag": ("hrc_bridge.bag.cli:main", "rosbag: info, play, record, filter, check, reindex, ..."),
     "evaluate": ("hrc_bridge.evaluate.cli:main", "offline evaluation of the supportive planner"),
     "supportive-controller": ("hrc_bridge.planner.controller:main", "the planner process"),
+    "policy-controller": ("hrc_bridge.evaluate.policies:main", "a baseline robot"),
     "action-provider": ("hrc_bridge.baxter.action_provider:main", "the robot process (pybullet Baxter)"),
     "builder": ("hrc_bridge.baxter.builder:main", "the simulated human builder"),
     "aruco-detector": ("hrc_bridge.vision.nodes:aruco_main", "ArUco marker detector node"),

@@ -37,6 +37,8 @@ SIMULATED = (
 )
 STEP_LINE = re.compile(r"^\[supportive_controller\] (step \d+: .*)$")
 TOOLS = ("screws", "screwdriver", "joints")
+#: what she needs over the task: the parts and the tools
+NEEDED = ("table_top", "leg_1", "leg_2", "leg_3", "leg_4", "screwdriver", "screws_box", "brackets_box")
 
 
 @dataclass
@@ -54,8 +56,11 @@ class ConditionResult:
     robot_actions: int = 0
     final_p_h: float = 0.0
     checks: dict[str, bool] = field(default_factory=dict)
+    helpfulness: dict[str, bool] = field(default_factory=dict)  # what the robot did for her
     builder: dict[str, Any] = field(default_factory=dict)  # the builder's last /builder/state
+    human: dict[str, Any] = field(default_factory=dict)  # who did what, her times (human_figures)
     problems: list[str] = field(default_factory=list)
+    policy: str = "pomcp"
 
     @property
     def ok(self) -> bool:
@@ -123,6 +128,8 @@ def run_condition(
     show: bool = True,
     out: IO[str] | None = None,
     extra_args: dict[str, str] | None = None,
+    policy: str = "pomcp",
+    name: str | None = None,
 ) -> ConditionResult:
     """One session of supportive.launch, launched on a graph of its own; its bag read back.
 
@@ -133,7 +140,8 @@ def run_condition(
 
     out = out or sys.stdout
     out_dir.mkdir(parents=True, exist_ok=True)
-    bag = out_dir / f"session_{condition}.bag"
+    name = name or f"session_{condition}"
+    bag = out_dir / f"{name}.bag"
     for stale in (bag, bag.with_name(bag.name + ".active")):
         if stale.exists():
             stale.unlink()
@@ -144,6 +152,7 @@ def run_condition(
         "bag": str(bag),
         "log_path": str(out_dir),
         "user": f"demo_{condition}",
+        "policy": policy,
         **(extra_args or {}),
     }
     launch_file = LAUNCH_SCRIPTS / "supportive.launch"
@@ -160,7 +169,7 @@ def run_condition(
         *(f"{k}:={v}" for k, v in args.items()),
     ]
     reason = ""
-    with open(out_dir / f"session_{condition}.log", "w") as log:
+    with open(out_dir / f"{name}.log", "w") as log:
         progress = _Progress(condition, log, show, out)
         start = time.monotonic()
         proc = subprocess.Popen(
@@ -191,7 +200,8 @@ def run_condition(
         condition, seed, str(bag), code, reason or progress.exit_reason or f"exit {code}", wall
     )
     result.step_walls = progress.step_walls
-    _read_back(result, out_dir / f"timer-demo_{condition}.json")
+    result.policy = policy
+    _read_back(result, Path(args["log_path"]) / f"timer-{args['user']}.json")
     return result
 
 
@@ -229,10 +239,13 @@ def _read_back(result: ConditionResult, timer_path: Path) -> None:
     result.checks["all 8 subtasks done by the builder"] = (
         bool(builder.get("done")) and builder.get("subtask") == 8
     )
-    # every part and tool reached the workspace: passed by the robot, or fetched by the builder herself
-    arrived = set(builder.get("taken", [])) | set(builder.get("fetched", []))
-    needed = {"table_top", "leg_1", "leg_2", "leg_3", "leg_4", "screwdriver", "screws_box", "brackets_box"}
-    result.checks["every part and tool brought"] = needed <= arrived
+    result.human = human_figures(builder)
+    brought = set(result.human["brought"])
+    result.helpfulness["the robot brought every part and tool"] = set(NEEDED) <= brought
+    result.helpfulness["she fetched nothing herself"] = not result.human["fetched"]
+    result.helpfulness["the robot cleared every tool"] = all(t in cleared for t in TOOLS)
+    if result.policy != "pomcp":
+        return  # the paper's outcome checks are the supportive planner's
     result.checks["workspace cleared"] = all(t in cleared for t in TOOLS)
     if result.condition == "A":
         result.checks["the robot holds"] = any(d.observation == "none" for d in holds)
@@ -252,6 +265,27 @@ def _read_back(result: ConditionResult, timer_path: Path) -> None:
             result.checks["no hold after the failed hold"] = not any(
                 d.action.startswith("hold") for d in decisions[first_fail + 1 :]
             )
+
+
+def human_figures(builder: dict[str, Any]) -> dict[str, Any]:
+    """Who did what, from the builder's last ``/builder/state``: parts and tools the robot brought
+    (she took them from its hand) and those she fetched herself; her completion time (first
+    subtask started to last finished) and how it splits: work, fetching, time lost to unwanted
+    holds, clutter, and idle (the rest: waiting for the robot)."""
+    completion = float(builder.get("finished_at", 0.0)) - float(builder.get("started_at", 0.0))
+    if not builder.get("done"):
+        completion = 0.0
+    parts = {k: float(builder.get(k, 0.0)) for k in ("work_time", "fetch_time", "hold_lost", "clutter_time")}
+    return {
+        "brought": sorted(set(builder.get("taken", [])) & set(NEEDED)),
+        "fetched": sorted(set(builder.get("fetched", []))),
+        "completion_time": completion,
+        **parts,
+        "hold_saved": float(builder.get("hold_saved", 0.0)),
+        "idle_time": max(0.0, completion - sum(parts.values())) if completion else 0.0,
+        "holds_accepted": int(builder.get("holds_accepted", 0)),
+        "holds_refused": int(builder.get("holds_refused", 0)),
+    }
 
 
 def _builder_state(bag: str) -> dict[str, Any]:
@@ -300,6 +334,22 @@ def results_table(results: list[ConditionResult]) -> str:
         f"{'robot actions':<30}"
         + "".join(f"{r.robot_actions:>13d} (paper {PAPER[r.condition]['actions']:d})" for r in results)
     )
+    def row(label: str, fmt: str, key: str) -> None:
+        lines.append(f"{label:<30}" + "".join(f"{format(r.human.get(key, 0), fmt):>22}" for r in results))
+
+    row("her completion time [s]", ".0f", "completion_time")
+    lines.append(
+        f"{'brought by the robot':<30}"
+        + "".join(f"{len(r.human.get('brought', [])):>20d}/8" for r in results)
+    )
+    lines.append(
+        f"{'fetched by her':<30}" + "".join(f"{len(r.human.get('fetched', [])):>20d}/8" for r in results)
+    )
+    row("her fetch time [s]", ".0f", "fetch_time")
+    row("her idle time [s]", ".0f", "idle_time")
+    row("lost to unwanted holds [s]", ".0f", "hold_lost")
+    row("saved by wanted holds [s]", ".0f", "hold_saved")
+    row("lost to clutter [s]", ".0f", "clutter_time")
     lines.append(f"{'decisions':<30}" + "".join(f"{len(r.decisions):>22d}" for r in results))
     lines.append(f"{'final p_H':<30}" + "".join(f"{r.final_p_h:>22.2f}" for r in results))
     lines.append(f"{'wall time [s]':<30}" + "".join(f"{r.wall_time:>22.1f}" for r in results))
@@ -437,6 +487,14 @@ def main(argv: list[str] | None = None) -> int:
         for r in results:
             for check, passed in r.checks.items():
                 say(f"  [{'ok' if passed else 'FAILED'}] Condition {r.condition}: {check}")
+            for check, passed in r.helpfulness.items():
+                say(f"  [{'ok' if passed else 'no'}] Condition {r.condition} helpfulness: {check}")
+            h = r.human
+            say(
+                f"  Condition {r.condition}: the robot brought "
+                f"{', '.join(h.get('brought', [])) or 'nothing'}; "
+                f"she fetched {', '.join(h.get('fetched', [])) or 'nothing'}"
+            )
             for problem in r.problems:
                 say(f"  [FAILED] Condition {r.condition}: {problem}")
         say(f"\nbags: {', '.join(r.bag for r in results)}; plot: {plot}")

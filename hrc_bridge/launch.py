@@ -116,6 +116,7 @@ HRC_BRIDGE_NODES = frozenset(
         "aruco-detector",
         "hsv-detector",
         "supportive-controller",
+        "policy-controller",
         "replay-peer",
         "ros1-bridge",
         "bag",

@@ -18,6 +18,8 @@
     <arg name="planner_args" default=""/>         <!-- planner parameter overrides, e.g. set iterations=200 -->
     <arg name="provider_respawn" default="true"/>
     <arg name="camera_rate" default="1"/>         <!-- sim Hz of the published hand-camera images -->
+    <arg name="policy"      default="pomcp"/>     <!-- pomcp, or a baseline: scripted, always-hold, no-help -->
+    <arg name="builder_args" default=""/>         <!-- flags of the human model (hrc-bridge builder help) -->
 
     <!-- what the recorder leaves out: camera and debug images (hundreds of MB per session) -->
     <arg name="record_exclude" default="/cameras/.*/image|/hsv_detector/image_result.*|/baxter_aruco_left/(result|debug)|/robot/xdisplay"/>
@@ -38,10 +40,13 @@
 
     <!-- The participant: follows the task, takes what the robot passes, answers questions -->
     <node pkg="hrc_bridge" type="builder" name="builder" output="screen"
-          args="--condition $(arg condition) --seed $(arg seed)"/>
+          args="--condition $(arg condition) --seed $(arg seed) $(arg builder_args)"/>
 
-    <!-- The planner -->
+    <!-- The planner (policy pomcp), or a baseline robot in its place (hrc-bridge policy-controller) -->
     <node pkg="human_robot_collaboration" type="supportive.py" name="supportive_controller" output="screen"
-          required="true"
+          required="true" if="$(eval policy == 'pomcp')"
           args="$(arg log_path) $(arg user) --seed $(arg seed) --max-steps $(arg max_steps) $(eval '--faithful' if faithful else '') $(arg planner_args)"/>
+    <node pkg="hrc_bridge" type="policy-controller" name="supportive_controller" output="screen"
+          required="true" unless="$(eval policy == 'pomcp')"
+          args="$(arg log_path) $(arg user) --policy $(arg policy) --max-steps $(arg max_steps)"/>
 </launch>

@@ -131,7 +131,7 @@ class Settings:
     leg_time: float = 45.0
     top_time: float = 30.0
     fetch_time: float = 20.0
-    hold_saving: float = 0.4
+    hold_saving: float = 0.3
     refuse_time: float = 5.0
     clutter_time: float = 8.0
     reaction: float = 1.0

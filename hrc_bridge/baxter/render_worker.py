@@ -158,6 +158,10 @@ def _serve(names: list[str]) -> int:
 
 if __name__ == "__main__":
     try:
-        sys.exit(_serve(sys.argv[1:]))
+        code = _serve(sys.argv[1:])
     except KeyboardInterrupt:
-        sys.exit(0)
+        code = 0
+    # nothing to tear down (the renderer's pybullet client goes with the process): exit at once, so
+    # that close() sees the exit within its timeout even on a loaded machine
+    sys.stderr.flush()
+    os._exit(code)

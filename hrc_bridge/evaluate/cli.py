@@ -7,6 +7,9 @@
   never-hold: ``preference.json`` and ``preference.png`` (mean and spread against p_H).
 * ``live`` - one episode of the live task in condition A (the human wants holds) and B (does not):
   the paper's history table (action, observation, p_H estimate) for each, and ``live.json``.
+* ``session`` - the live experiment in simulation (robot process, detectors, builder, planner or a
+  baseline robot): seeds x policies x conditions, a Table I with 95 % CIs, ``session.json`` and
+  ``session.png`` (:mod:`hrc_bridge.evaluate.session`).
 
 ``--faithful`` runs the original's model and POMCP semantics and settings; the default is the
 improved planner. Episodes are seeded (``--seed``, ``--episode-seed``) and spread over processes
@@ -23,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from hrc_bridge.errors import HrcBridgeError
+from hrc_bridge.evaluate import session
 from hrc_bridge.planner import evaluation as ev
 
 
@@ -133,6 +137,8 @@ VERBS: dict[str, Verb] = {
                        _paper_arguments, _run_paper),
     "live": Verb("one episode of the live task in conditions A and B (history tables)",
                  _paper_arguments, _run_paper),
+    "session": Verb("live sessions in simulation: seeds x policies x conditions (Table I with CIs)",
+                    session.add_arguments, session.main_args),
 }
 
 

@@ -169,7 +169,7 @@ def test_builder_joins_late_while_an_arm_waits_at_a_hand_over(tmp_path, request)
     they use exists before it subscribes, so it takes the object and the get_pass succeeds."""
     from hrc_bridge.msg import get_message_class
 
-    s = Session(tmp_path, "A", builder=False, rtf=2)  # the pass waits 60 s sim: 30 s for her to start
+    s = Session(tmp_path, "A", builder=False, rtf=1)  # the pass waits 60 s sim: 60 s for her to start
     request.addfinalizer(s.close)
     waits: list[dict] = []
     s.rospy.Subscriber(
