@@ -5,12 +5,16 @@ condition, exactly as ``hrc-bridge demo`` does, and prints the completion time i
 time, and their ratio; the baseline is real time (ratio 1). ``--realtime`` is the robot process's
 real-time factor (0: as fast as the machine allows).
 
-    python bench/session.py [--condition A|B] [--seed N] [--realtime F]
+    python bench/session.py [--condition A|B] [--seed N] [--realtime F] [--policy NAME]
+
+``--policy`` runs a baseline robot (scripted, always-hold, no-help) in place of the planner. The
+machine's load average is printed beside the figures (the session's processes share its cores).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import tempfile
 from pathlib import Path
@@ -24,11 +28,17 @@ def main() -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--realtime", type=float, default=0.0)
     parser.add_argument("--timeout", type=float, default=1800.0)
+    parser.add_argument("--policy", default="pomcp", help="pomcp, scripted, always-hold or no-help")
     opts = parser.parse_args()
+    load_before = os.getloadavg()
     with tempfile.TemporaryDirectory(prefix="hrc_bench_session_") as tmp:
-        r = run_condition(opts.condition, opts.seed, Path(tmp), opts.realtime, opts.timeout, show=False)
-    print(f"session {opts.condition} (seed {opts.seed}, real-time factor setting {opts.realtime:g}): "
-          f"{r.exit_reason}")
+        r = run_condition(opts.condition, opts.seed, Path(tmp), opts.realtime, opts.timeout, show=False,
+                          policy=opts.policy)
+    load_after = os.getloadavg()
+    print(f"session {opts.condition} {opts.policy} (seed {opts.seed}, real-time factor setting "
+          f"{opts.realtime:g}): {r.exit_reason}")
+    print(f"  load average (1 min) {load_before[0]:.1f} before, {load_after[0]:.1f} after, "
+          f"on {os.cpu_count()} cores")
     print(f"  decisions {len(r.decisions)}, robot actions {r.robot_actions}")
     print(f"  sim time  {r.completion_time:8.1f} s")
     print(f"  wall time {r.wall_time:8.1f} s (including start-up and shutdown of every process)")

@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from hrc_bridge.errors import HrcBridgeError
-from hrc_bridge.evaluate import session
+from hrc_bridge.evaluate import cluster, session
 from hrc_bridge.planner import evaluation as ev
 
 
@@ -62,6 +62,8 @@ def _paper_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--episode-seed", type=int, default=ev.EPISODE_SEED,
                    help=f"world seed of episode 0 (episode i uses this + i; default {ev.EPISODE_SEED})")
     p.add_argument("--jobs", type=int, default=0, help="worker processes (default: one per CPU)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run the episodes on this Dask scheduler (tcp://host:port) instead")
     p.add_argument("--tasks", default=None, help="multitask: comma-separated subset of tasks")
     p.add_argument("--policies", default=None, help="comma-separated subset of policies")
     p.add_argument("--p-values", default=None, help="preference: comma-separated p_H values")
@@ -108,10 +110,16 @@ def _run_paper(args: argparse.Namespace) -> int:
     episodes = args.episodes or (1 if args.experiment == "live" else 100)
     cells = []
     bar = ev.progress_bar(episodes * len(jobs), f"{args.experiment} ({mode})")
+    client = cluster.connect(args.scheduler) if args.scheduler else None
     with bar:
         for job in jobs:
             bar.set_postfix_str(job.label)
-            cells.append(ev.run_job(job, episodes, args.jobs, args.episode_seed, bar.update))
+            if client is not None:
+                cells.append(cluster.run_job(client, job, episodes, args.episode_seed, bar.update))
+            else:
+                cells.append(ev.run_job(job, episodes, args.jobs, args.episode_seed, bar.update))
+    if client is not None:
+        client.close()
     doc = {"experiment": args.experiment, "mode": mode, "episodes": episodes,
            "planner": config.to_dict(), "cells": cells}
     path = args.out / f"{args.experiment}{'-faithful' if args.faithful else ''}.json"

@@ -31,6 +31,7 @@ from typing import Any
 
 from hrc_bridge.demo import PAPER, ConditionResult, run_condition
 from hrc_bridge.errors import HrcBridgeError
+from hrc_bridge.evaluate.cluster import connect
 from hrc_bridge.evaluate.policies import POLICIES
 
 __all__ = ["METRICS", "SessionJob", "add_arguments", "cells", "run", "run_session", "summary_table"]
@@ -48,6 +49,11 @@ METRICS = (
     ("holds", "robot holds"),
     ("session_time", "session (planner) time [s]"),
 )
+
+
+#: the recorder keeps only what the figures are read from (decisions, configuration, her state):
+#: the robot's joint states, TF and the rest would cost the session's cores
+RECORD_ONLY = "^(?!/supportive_controller/|/builder/state)"
 
 
 class SessionEvaluationError(HrcBridgeError):
@@ -73,7 +79,9 @@ class SessionJob:
 def run_session(job: SessionJob) -> dict[str, Any]:
     """Run one session (a launch subprocess on its own graph) and return its figures (JSON-able)."""
     out = Path(job.out_dir) / f"{job.policy}_{job.condition}_{job.seed}"
-    extra = {"builder_args": job.builder_args} if job.builder_args else {}
+    extra = {"record_exclude": RECORD_ONLY}
+    if job.builder_args:
+        extra["builder_args"] = job.builder_args
     start = time.monotonic()
     r: ConditionResult = run_condition(
         job.condition, job.seed, out, timeout=job.timeout, show=False, extra_args=extra, policy=job.policy
@@ -219,9 +227,9 @@ def run(
 
     Results come back in the order of ``jobs`` either way."""
     if scheduler:
-        from dask.distributed import Client, as_completed
+        from dask.distributed import as_completed
 
-        with Client(scheduler) as client:
+        with connect(scheduler) as client:
             futures = client.map(run_session, list(jobs), pure=False)
             index = {f.key: i for i, f in enumerate(futures)}
             results: list[dict[str, Any] | None] = [None] * len(futures)

@@ -40,3 +40,24 @@ def test_demo_bad_arguments():
         timeout=60,
     )
     assert proc.returncode == 2 and proc.stderr.strip() == "hrc-bridge demo: --realtime must be >= 0"
+
+
+def test_a_robot_that_only_waits(tmp_path):
+    """A whole session with the no-help robot (it only asks "Tell me when you are done." and
+    listens): the helpfulness checks fail, she fetches every part and tool herself, and her
+    completion time is her unaided work plus the cost of all those fetches (plus her short waits
+    for a robot that never brings anything)."""
+    r = demo.run_condition("A", 3, tmp_path, show=False, policy="no-help", timeout=900)
+    assert r.exit_code == 0, (r.exit_reason, r.problems)
+    assert r.decisions and all(d["action"] == "wait" for d in r.decisions) and r.robot_actions == 0
+    assert r.helpfulness and not any(r.helpfulness.values()), r.helpfulness
+    h = r.human
+    assert h["brought"] == [] and h["fetched"] == sorted(demo.NEEDED)
+    assert h["hold_saved"] == 0 and h["hold_lost"] == 0 and h["holds_accepted"] == 0
+    unaided = 4 * 45.0 + 4 * 30.0  # the builder's default leg and top times
+    assert 0.85 * unaided <= h["work_time"] <= 1.15 * unaided
+    assert h["fetch_time"] >= 8 * 20.0 * 0.85  # eight walks to the pools (fetch time 20 s, jitter 15 %)
+    assert h["completion_time"] >= h["work_time"] + h["fetch_time"]
+    assert h["idle_time"] <= 8 * (10.0 + 6.0)  # per subtask: the grace for the robot, then she goes
+    summary = demo.results_table([r])
+    assert "fetched by her" in summary and "0/8" in summary and "8/8" in summary
