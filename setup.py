@@ -53,7 +53,8 @@ setup(
         "matplotlib>=3.7",
     ],
     extras_require={
-        "test": ["pytest>=8", "pytest-timeout>=2", "pytest-xdist>=3", "ruff>=0.5"],
+        "test": ["pytest>=8", "pytest-timeout>=2", "pytest-xdist>=3", "ruff>=0.5", "distributed>=2024.1"],
+        "cluster": ["distributed>=2024.1"],
     },
     entry_points={
         "console_scripts": ["hrc-bridge = hrc_bridge.cli:main"],
