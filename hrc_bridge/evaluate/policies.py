@@ -2,7 +2,7 @@
 
 The supportive POMCP is ``hrc-bridge supportive-controller``. The baselines of ``hrc-bridge evaluate
 session`` drive the same robot through the same controller loop
-(:class:`hrc_bridge.planner.controller.SupportiveController`: the same DoAction mapping,
+(:class:`hrc_bridge.controller.node.SupportiveController`: the same DoAction mapping,
 observations, decision messages, timer log and session bag), with a script in place of the planner:
 
 * ``scripted`` - brings everything in order and never holds (the paper's *repeat* idea, live):
@@ -30,16 +30,11 @@ from collections import deque
 from pathlib import Path
 from typing import Any
 
+from hrc_bridge.controller.mapping import ControllerError, ObjectDB
+from hrc_bridge.controller.node import ControllerOptions, RobotLink, SupportiveController
+from hrc_bridge.controller.timer import Timer
 from hrc_bridge.errors import HrcBridgeError
-from hrc_bridge.planner.controller import (
-    NODE_NAME,
-    ControllerError,
-    ControllerOptions,
-    ObjectDB,
-    RobotLink,
-    SupportiveController,
-    Timer,
-)
+from hrc_bridge.session.recording import NODE_NAME
 
 __all__ = ["POLICIES", "PolicyError", "ScriptedPlanner", "main", "script"]
 
