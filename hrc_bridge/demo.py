@@ -27,7 +27,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
-__all__ = ["ConditionResult", "main", "run_condition"]
+__all__ = ["ConditionResult", "main", "read_back", "run_condition"]
 
 PAPER = {"A": {"time": 649.0, "actions": 21}, "B": {"time": 747.0, "actions": 14}}
 SIMULATED = (
@@ -202,7 +202,7 @@ def run_condition(
     )
     result.step_walls = progress.step_walls
     result.policy = policy
-    _read_back(result, Path(args["log_path"]) / f"timer-{args['user']}.json")
+    read_back(result, Path(args["log_path"]) / f"timer-{args['user']}.json")
     return result
 
 
@@ -212,7 +212,7 @@ def _pump(stream: IO[bytes], sink: _Progress) -> None:
     stream.close()
 
 
-def _read_back(result: ConditionResult, timer_path: Path) -> None:
+def read_back(result: ConditionResult, timer_path: Path) -> None:
     from hrc_bridge.session.recording import SessionError, load_session
 
     try:

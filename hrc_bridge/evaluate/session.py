@@ -29,7 +29,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from hrc_bridge.demo import PAPER, ConditionResult, run_condition
+from hrc_bridge.demo import PAPER, ConditionResult, read_back, run_condition
 from hrc_bridge.errors import HrcBridgeError
 from hrc_bridge.evaluate.cluster import connect
 from hrc_bridge.evaluate.policies import POLICIES
@@ -86,7 +86,22 @@ def run_session(job: SessionJob) -> dict[str, Any]:
     r: ConditionResult = run_condition(
         job.condition, job.seed, out, timeout=job.timeout, show=False, extra_args=extra, policy=job.policy
     )
-    wall = time.monotonic() - start
+    return figures(job, r, time.monotonic() - start)
+
+
+def read_session(folder: Path) -> dict[str, Any]:
+    """The figures of a finished session from its folder (``--keep-bags``: ``POLICY_COND_SEED/``
+    holding ``session_COND.bag`` and its timer log), read back as a live run reads them."""
+    policy, condition, seed = folder.name.rsplit("_", 2)
+    r = ConditionResult(condition, int(seed), str(folder / f"session_{condition}.bag"), 0, "read back", 0.0)
+    r.policy = policy
+    read_back(r, folder / f"timer-demo_{condition}.json")
+    r.exit_code = 0 if r.decisions else 1
+    return figures(SessionJob(policy, condition, int(seed), str(folder.parent)), r, 0.0)
+
+
+def figures(job: SessionJob, r: ConditionResult, wall: float) -> dict[str, Any]:
+    """One session's figures (JSON-able): hers from /builder/state, the robot's from its decisions."""
     h = r.human
     holds = [d for d in r.decisions if d["action"].startswith("hold")]
     return {
@@ -263,6 +278,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, default=Path("evaluation"), help="output folder (JSON, PNG)")
     p.add_argument("--keep-bags", action="store_true", help="keep each session's bag and logs in --out")
     p.add_argument("--no-plot", action="store_true", help="skip the PNG plot")
+    p.add_argument("--from-sessions", type=Path, default=None, metavar="DIR",
+                   help="run nothing: tabulate the finished sessions kept in DIR (--keep-bags's "
+                   "OUT/sessions), e.g. of a run that was stopped")
 
 
 def _csv(text: str, allowed: Sequence[str], what: str) -> list[str]:
@@ -283,6 +301,12 @@ def main_args(args: argparse.Namespace) -> int:
     policies = _csv(args.policies, ALL_POLICIES, "policy")
     conditions = _csv(args.conditions, CONDITIONS, "condition")
     args.out.mkdir(parents=True, exist_ok=True)
+    if args.from_sessions is not None:
+        if not args.from_sessions.is_dir():
+            raise SessionEvaluationError(f"{args.from_sessions}: no such folder")
+        folders = sorted(f for f in args.from_sessions.iterdir()
+                         if f.is_dir() and (f / f"session_{f.name.rsplit('_', 2)[-2]}.bag").is_file())
+        return _report(args, [read_session(f) for f in folders], policies, conditions, 0.0)
     work = Path(args.out) / "sessions" if args.keep_bags else Path(tempfile.mkdtemp(prefix="hrc-eval-"))
     jobs = [SessionJob(p, c, s, str(work), args.builder_args, args.timeout)
             for s in range(args.seeds) for p in policies for c in conditions]
@@ -297,7 +321,12 @@ def main_args(args: argparse.Namespace) -> int:
     print(f"evaluate session: {len(jobs)} sessions ({args.seeds} seeds x {len(policies)} policies x "
           f"{len(conditions)} conditions), {where}", flush=True)
     sessions = run(jobs, args.jobs, args.scheduler, progress)
-    wall = time.monotonic() - start
+    return _report(args, sessions, policies, conditions, time.monotonic() - start)
+
+
+def _report(args: argparse.Namespace, sessions: list[dict[str, Any]], policies: list[str],
+            conditions: list[str], wall: float) -> int:
+    """Write session.json and the plot, print the table; 0 if every session finished."""
     cell_list = cells(sessions)
     doc = {"seeds": args.seeds, "policies": policies, "conditions": conditions,
            "builder_args": args.builder_args, "wall_time": wall, "paper": PAPER,
@@ -305,7 +334,7 @@ def main_args(args: argparse.Namespace) -> int:
     path = args.out / "session.json"
     path.write_text(json.dumps(doc, indent=1))
     print(summary_table(cell_list))
-    print(f"wall time {wall:.0f} s for {len(jobs)} sessions")
+    print(f"wall time {wall:.0f} s for {len(sessions)} sessions")
     if not args.no_plot:
         plot(cell_list, args.out / "session.png")
         print(f"plot: {args.out / 'session.png'}")
