@@ -60,7 +60,10 @@ setup(
         "mcap-ros1-support>=0.7",
     ],
     extras_require={
-        "test": ["pytest>=8", "pytest-timeout>=2", "pytest-xdist>=3", "ruff>=0.5", "roslibpy>=1.5"],
+        "test": [
+            "pytest>=8", "pytest-timeout>=2", "pytest-xdist>=3", "ruff>=0.5", "roslibpy>=1.5", "distributed>=2024.1"
+        ],
+        "cluster": ["distributed>=2024.1"],
     },
     entry_points={
         "console_scripts": ["hrc-bridge = hrc_bridge.cli:main"],
