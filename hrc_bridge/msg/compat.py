@@ -20,9 +20,9 @@ A single meta path finder (:data:`FINDER`) resolves
     type, so ``from pkg.srv import *`` binds them;
   - ``genpy`` to a shim with ``Message``, ``Time``, ``Duration`` and the exception types.
 
-``rosbag`` is deliberately not mapped (use ``hrc-bridge bag`` or rosbags). :func:`install` also
-registers the ``srv/*.srv`` files of the packages on the package path (``HRC_BRIDGE_PACKAGE_PATH``,
-``ROS_PACKAGE_PATH``), beside the ``msg``/``action`` files ``hrc-bridge exec`` registers.
+``rosbag`` is deliberately not mapped (use ``hrc-bridge bag`` or rosbags). The types of the packages
+on the package path are registered by ``hrc-bridge exec`` before it installs the mapping
+(:mod:`hrc_bridge.transport.bootstrap`), so ``__all__`` lists them too.
 """
 
 from __future__ import annotations
@@ -31,12 +31,10 @@ import importlib
 import importlib.abc
 import importlib.machinery
 import importlib.util
-import os
 import sys
 import threading
 import types
 from collections.abc import Callable, Sequence
-from pathlib import Path
 
 #: top-level names (with all their submodules) mapped to hrc_bridge modules, imported on first use
 MODULE_ALIASES = {
@@ -193,52 +191,8 @@ def register() -> None:
         sys.meta_path.append(FINDER)
 
 
-def _package_srv_dirs() -> list[tuple[str, Path]]:
-    """``(package, srv folder)`` of every package on the package path with a ``srv/`` folder."""
-    from hrc_bridge import rospack
-
-    found: dict[str, Path] = {}
-    for entry in os.environ.get("HRC_BRIDGE_PACKAGE_PATH", "").split(os.pathsep):
-        root = Path(entry)
-        if not entry or not root.is_dir():
-            continue
-        candidates = [root] if (root / "srv").is_dir() else sorted(p for p in root.iterdir() if p.is_dir())
-        for pkg_dir in candidates:
-            if (pkg_dir / "srv").is_dir():
-                found.setdefault(pkg_dir.name, pkg_dir / "srv")
-    for name, pkg_dir in rospack.find_packages().items():
-        if (pkg_dir / "srv").is_dir():
-            found.setdefault(name, pkg_dir / "srv")
-    return sorted(found.items())
-
-
-def register_package_services() -> list[str]:
-    """Register the ``.srv`` files of the packages on the package path; returns their type names.
-
-    Raises:
-        hrc_bridge.msg.InvalidDefinitionError: a ``.srv`` file that does not parse (naming it).
-    """
-    from hrc_bridge.msg import InvalidDefinitionError, registry
-    from hrc_bridge.msg.spec import parse_srv
-
-    reg = registry()
-    added = []
-    for package, srv_dir in _package_srv_dirs():
-        for path in sorted(srv_dir.glob("*.srv")):
-            name = f"{package}/{path.stem}"
-            if name in reg.srvs:
-                continue
-            try:
-                reg.add_srv(parse_srv(path.read_text(), name))
-            except InvalidDefinitionError as exc:
-                raise InvalidDefinitionError(f"{path}: {exc}") from None
-            added.append(name)
-    return added
-
-
 def install() -> None:
     """Map the rospy world's imports to hrc_bridge in this process (idempotent)."""
-    register_package_services()
     _known_packages()  # build the registry before the finder can see the imports that does
     FINDER.mapping = True
     if sys.meta_path[:1] != [FINDER]:

@@ -139,3 +139,23 @@ def test_rospy_program(name, ros_graph, debian_master, request):
         assert line in out.splitlines(), f"{line!r} not in the output of {program.script}:\n{out}"
     if program.oracle and debian_master is not None:
         assert _comparable(out) == _comparable(_run_debian(debian_master, program))
+
+
+#: launch files of ``programs/launch`` (the programs as nodes by pkg/type): the lines their output must hold
+LAUNCHES = {
+    "talker_listener.launch": ("[listener] I heard 3 messages starting with 'hello'",),
+    "add_two_ints.launch": ("[add_two_ints_client] 3 + 4 = 7", "[add_two_ints_server] Ready to add two ints."),
+    "cameras.launch": ("[camera_sync] synced True",),
+    "tf.launch": ("[tf_user] island ConnectivityException", "[tf_user] timeout False"),
+}
+
+
+@pytest.mark.parametrize("launch_file", sorted(LAUNCHES))
+def test_rospy_programs_from_a_launch_file(launch_file, ros_graph_nocore):
+    env = {"HRC_BRIDGE_PACKAGE_PATH": f"{PROGRAMS_DIR}:{PACKAGES}"}
+    proc = ros_graph_nocore.spawn([sys.executable, "-m", "hrc_bridge", "launch",
+                                   str(PROGRAMS_DIR / "launch" / launch_file)], name="launch", env=env)
+    assert proc.wait(150) == 0, proc.stdout() + proc.stderr()
+    out = proc.stdout() + proc.stderr()
+    for line in LAUNCHES[launch_file]:
+        assert line in out.splitlines(), f"{line!r} not in the launch output:\n{out}"
