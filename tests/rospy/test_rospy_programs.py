@@ -141,7 +141,7 @@ def test_rospy_program(name, ros_graph, debian_master, request):
         assert _comparable(out) == _comparable(_run_debian(debian_master, program))
 
 
-#: launch files of ``programs/launch`` (the programs as nodes by pkg/type): the lines their output must hold
+#: launch files of ``programs/launch`` (the programs as nodes by pkg/type): lines their output must hold
 LAUNCHES = {
     "talker_listener.launch": ("[listener] I heard 3 messages starting with 'hello'",),
     "add_two_ints.launch": ("[add_two_ints_client] 3 + 4 = 7", "[add_two_ints_server] Ready to add two ints."),
