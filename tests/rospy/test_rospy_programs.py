@@ -144,7 +144,8 @@ def test_rospy_program(name, ros_graph, debian_master, request):
 #: launch files of ``programs/launch`` (the programs as nodes by pkg/type): lines their output must hold
 LAUNCHES = {
     "talker_listener.launch": ("[listener] I heard 3 messages starting with 'hello'",),
-    "add_two_ints.launch": ("[add_two_ints_client] 3 + 4 = 7", "[add_two_ints_server] Ready to add two ints."),
+    "add_two_ints.launch": ("[add_two_ints_client] 3 + 4 = 7",
+                            "[add_two_ints_server] Ready to add two ints."),
     "cameras.launch": ("[camera_sync] synced True",),
     "tf.launch": ("[tf_user] island ConnectivityException", "[tf_user] timeout False"),
 }
