@@ -6,13 +6,16 @@ Same names, arguments and behaviour as ROS 1's rospy for what real scripts use: 
 ``__ns:=``, ``_param:=value``), names, ``Publisher``/``Subscriber``/``wait_for_message``,
 ``Service``/``ServiceProxy``/``wait_for_service``, parameters, ``Time``/``Duration``/``Rate``/
 ``sleep``/``Timer`` with sim time, logging to ``/rosout``, shutdown handling and
-``get_published_topics``; ``rospy.numpy_msg`` (a submodule: this is a package, so
-``from rospy.numpy_msg import numpy_msg`` works under ``hrc-bridge exec``). Endpoints created
+``get_published_topics``, ``get_master`` (the master API answered from the Zenoh graph); rospy's
+submodules (``rospy.client``, ``core``, ``exceptions``, ``msg``, ``msproxy``, ``names``,
+``numpy_msg``, ``rosconsole``, ``rostime``, ``service``, ``timer``, ``topics``, ``impl.*``), which
+under ``hrc-bridge exec`` are the very same modules (see docs/rospy.md). Endpoints created
 before ``init_node`` belong to the node it creates, as in rospy (``Node.adopt``).
 Differences, all deliberate: no ROS master (peers meet over Zenoh, see
 ``hrc_bridge.transport.session``); service calls always have a timeout
 (``hrc_bridge.transport.services``); ``get_param(name, default)`` returns the default when no
-parameter server runs (without a default it raises ``ROSException``).
+parameter server runs (without a default it raises ``ROSException``); ``get_name()`` raises
+``ROSInitException`` before ``init_node`` (rospy answers ``/unnamed``).
 """
 
 from __future__ import annotations
