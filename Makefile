@@ -5,7 +5,8 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 ROS1_DEBS := ros-core python3-rospy python3-rosbag python3-genmsg python3-genpy python3-roslz4 \
   python3-numpy python3-std-msgs python3-geometry-msgs python3-sensor-msgs python3-tf2-msgs \
-  python3-rosgraph-msgs python3-actionlib-msgs python3-actionlib ros-std-msgs ros-geometry-msgs \
+  python3-rosgraph-msgs python3-actionlib-msgs python3-actionlib python3-message-filters python3-tf2-ros \
+  python3-tf2-geometry-msgs python3-cv-bridge ros-std-msgs ros-geometry-msgs \
   ros-sensor-msgs ros-tf2-msgs ros-rosgraph-msgs ros-actionlib-msgs
 
 .PHONY: setup demo test ros1-oracle web-deps lint bench clean
@@ -22,7 +23,7 @@ demo: setup
 
 # Debian's ROS 1 is the compatibility oracle of the test suite (never a dependency of hrc_bridge).
 ros1-oracle:
-	@/usr/bin/python3 -c 'import rospy, rosbag, genmsg, genpy, roslz4, actionlib' 2>/dev/null \
+	@/usr/bin/python3 -c 'import rospy, rosbag, genmsg, genpy, roslz4, actionlib, message_filters, tf2_ros, cv_bridge' 2>/dev/null \
 	  || { [ "$$(id -u)" = 0 ] && apt-get update -qq && DEBIAN_FRONTEND=noninteractive \
 	       apt-get install -y -qq --no-install-recommends $(ROS1_DEBS) >/dev/null; } \
 	  || echo "ROS 1 oracle not installed (needs root): its interop tests will be skipped"
