@@ -155,12 +155,12 @@ def node_command(
     """
     kind = node_type(pkg, type_)
     found: list[Path] = []
-    if package is not None and package.on_path:
+    if package is not None and package.on_path and (executables_first or kind is None):
         found = find_node(package.path, type_)
         if len(found) > 1:
             listed = ", ".join(str(p) for p in found)
             raise LaunchError(f"multiple executables named [{type_}] in package [{pkg}]: {listed}")
-    if found and (executables_first or kind is None):
+    if found:
         return NodeCommand((python, "-m", "hrc_bridge", "exec", "--", str(found[0])), True)
     if kind is not None:
         if kind.skipped:
