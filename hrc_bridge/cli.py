@@ -28,6 +28,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "bag": ("hrc_bridge.bag.cli:main", "rosbag: info, play, record, filter, check, reindex, ..."),
     "evaluate": ("hrc_bridge.evaluate.cli:main", "offline evaluation of the supportive planner"),
     "supportive-controller": ("hrc_bridge.controller.cli:main", "the planner process"),
+    "policy-controller": ("hrc_bridge.evaluate.policies:main", "a baseline robot"),
     "action-provider": ("hrc_bridge.baxter.action_provider:main", "the robot process (pybullet Baxter)"),
     "builder": ("hrc_bridge.baxter.builder:main", "the simulated human builder"),
     "aruco-detector": ("hrc_bridge.vision.nodes:aruco_main", "ArUco marker detector node"),
@@ -37,7 +38,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "regress": ("hrc_bridge.session.cli:regress_main", "re-run the planner on a recorded session bag"),
     "replay-peer": ("hrc_bridge.session.cli:peer_main", "serve a recorded robot and human to a live planner"),
     "ros1-bridge": ("hrc_bridge.ros1_bridge:main", "bridge a live ROS 1 graph to hrc_bridge"),
-    "rosbridge": ("hrc_bridge.rosbridge.server:main", "rosbridge v2 websocket server with rosapi and the live view"),
+    "rosbridge": ("hrc_bridge.rosbridge.server:main", "rosbridge v2 websocket server (rosapi, live view)"),
+    "view": ("hrc_bridge.rosbridge.view.command:main", "live view of a session in the browser (or of a bag)"),
 }
 
 
