@@ -38,18 +38,19 @@ def run_recipe(name: str, tmp_path: Path, env: dict[str, str] | None = None,
     """Run recipe ``name`` in ``tmp_path`` (holding ``bags/``); kill whatever it left running."""
     (tmp_path / "bags").symlink_to(bags_dir(), target_is_directory=True)
     full_env = {**os.environ, "HRC_BRIDGE_ZENOH_PORT": str(oracle.free_port()), **(env or {})}
-    proc = subprocess.Popen(["bash", "-e", "-c", recipes()[name]], cwd=tmp_path, env=full_env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+    out_path, err_path = tmp_path / f"{name}.out", tmp_path / f"{name}.err"
+    with open(out_path, "w") as out_file, open(err_path, "w") as err_file:
+        proc = subprocess.Popen(["bash", "-e", "-c", recipes()[name]], cwd=tmp_path, env=full_env,
+                                stdout=out_file, stderr=err_file, start_new_session=True)
     try:
-        out, err = proc.communicate(timeout=timeout)
+        proc.wait(timeout=timeout)
     except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)
-        out, err = proc.communicate()
-        pytest.fail(f"recipe {name} did not finish in {timeout} s:\n{out}\n{err}")
+        printed = f"{out_path.read_text()}\n{err_path.read_text()}"
+        pytest.fail(f"recipe {name} did not finish in {timeout} s:\n{printed}")
     finally:
         with contextlib.suppress(ProcessLookupError):
             os.killpg(proc.pid, signal.SIGKILL)
+    out, err = out_path.read_text(), err_path.read_text()
     return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
 
 
@@ -86,8 +87,8 @@ def test_the_planner_against_a_robot_on_a_ros1_graph(tmp_path):
     left = {"table_top": 200, "leg_1": 150, "leg_2": 151, "leg_3": 152, "leg_4": 153}
     right = {"screwdriver": 1, "screws_box": 2, "brackets_box": 3}
     with oracle.roscore(tmp_path) as ros_env:
-        robot = subprocess.Popen([oracle.SYSTEM_PYTHON, "-c", robot_code, json.dumps(left), json.dumps(right)],
-                                 env=ros_env, stdout=subprocess.PIPE, text=True, start_new_session=True)
+        argv = [oracle.SYSTEM_PYTHON, "-c", robot_code, json.dumps(left), json.dumps(right)]
+        robot = subprocess.Popen(argv, env=ros_env, stdout=subprocess.PIPE, text=True, start_new_session=True)
         try:
             assert robot.stdout.readline().strip() == "ready"
             work = tmp_path / "work"
@@ -98,7 +99,9 @@ def test_the_planner_against_a_robot_on_a_ros1_graph(tmp_path):
         finally:
             os.killpg(robot.pid, signal.SIGKILL)
             robot_calls = robot.communicate()[0]
-    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    # --max-steps 3 ends the session early: the controller says so and exits 1
+    assert "aborting: no end after 3 decisions" in done.stdout + done.stderr, done.stdout + done.stderr
+    assert "step 2:" in done.stdout + done.stderr
     assert "call left" in robot_calls or "call right" in robot_calls, robot_calls
 
 
