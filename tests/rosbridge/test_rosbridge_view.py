@@ -6,13 +6,15 @@ screenshot docs/images/view.png."""
 from __future__ import annotations
 
 import os
+import socket
 import time
 from pathlib import Path
 
 import cdp
 import pytest
-from rb_helpers import hrc_bridge_exe, start_server
+from rb_helpers import hrc_bridge_exe
 
+from hrc_bridge import rospy
 from hrc_bridge.bag import Bag
 from hrc_bridge.testing.graph import free_port
 
@@ -49,24 +51,45 @@ def test_view_of_a_recorded_session(ros_graph, tmp_path):
         view.terminate()
 
 
-@pytest.mark.timeout(900)  # a whole session's start on a loaded machine
+@pytest.mark.timeout(1200)  # a whole session's start on a loaded machine
 def test_view_of_a_live_session(ros_graph, tmp_path):
-    server = start_server(ros_graph)
+    """The launch file's own rosbridge_websocket node serves the page, on the port its private
+    parameter names (set on the graph's parameter server before the launch)."""
+    port = free_port()
+    rospy.init_node("view_test", anonymous=True, disable_signals=True)
+    rospy.set_param("/rosbridge_websocket/port", port)
     env = {"HRC_BRIDGE_SESSIONS": str(tmp_path / "sessions")}
     launch = ros_graph.spawn([hrc_bridge_exe(), "launch", "supportive.launch", "condition:=A", "seed:=0",
                               "record:=false"], name="launch", env=env)
-    browser = cdp.Chromium(f"http://127.0.0.1:{server.port}/", tmp_path)
+    deadline = time.monotonic() + 300
+    while True:
+        try:
+            socket.create_connection(("127.0.0.1", port), timeout=1).close()
+            break
+        except OSError:
+            assert time.monotonic() < deadline and launch.returncode is None, launch.stderr()[-2000:]
+            time.sleep(0.5)
+    browser = cdp.Chromium(f"http://127.0.0.1:{port}/", tmp_path)
     try:
         browser.wait("window.hrcView && hrcView.connected", what="page connected")
         browser.wait("hrcView.decisions.length >= 1", timeout=500, what="the first decision in the table")
-        # the robot holds (Condition A): press the lower cuff (the error signal) on the page
-        browser.wait("hrcView.arms.right && hrcView.arms.right.state === 'WORKING' && "
-                     "hrcView.arms.right.action.startsWith('hold')", timeout=400, what="the robot holding")
-        browser.evaluate("document.getElementById('btn-right-lower').click()")
-        failed = browser.wait("hrcView.decisions.find(d => d.action.startsWith('hold') "
-                              "&& d.observation === 'fail')",
-                              timeout=120, what="the hold killed by the error button")
-        assert failed["response"] == "button" or failed["observation"] == "fail"
+        # the robot holds (Condition A): press the lower cuff (the error signal) on the page while it
+        # holds; the builder may press the upper cuff (OK) first, then try the next hold
+        holding = ("hrcView.arms.right && hrcView.arms.right.state === 'WORKING' && "
+                   "hrcView.arms.right.action.startsWith('hold')")
+        failed = None
+        deadline = time.monotonic() + 600
+        while failed is None and time.monotonic() < deadline:
+            browser.wait(holding, timeout=max(1.0, deadline - time.monotonic()), what="the robot holding")
+            browser.evaluate("document.getElementById('btn-right-lower').click()")
+            browser.wait(f"!({holding})", timeout=120, what="the hold ended")
+            failed = browser.wait("hrcView.decisions.find(d => d.action.startsWith('hold') "
+                                  "&& d.observation === 'fail') || hrcView.arms.right.state === 'WORKING' "
+                                  "|| hrcView.decisions.length > 12", timeout=120, what="the hold's decision")
+            if not isinstance(failed, dict):
+                failed = None
+        assert failed is not None, "no hold was killed by the error button"
+        assert failed["observation"] == "fail" and failed["p_h"] < failed["p_h_before"]
         rows = browser.evaluate("document.querySelectorAll('#history tbody tr').length")
         assert rows == browser.evaluate("hrcView.decisions.length") >= 2
         browser.wait("hrcView.images.left > 0 && hrcView.images.right > 0", timeout=120,
@@ -79,5 +102,4 @@ def test_view_of_a_live_session(ros_graph, tmp_path):
         browser.close()
         launch.signal(2)
         launch.terminate(10)
-        server.process.terminate()
     assert os.path.exists(SCREENSHOT) and time.time() - SCREENSHOT.stat().st_mtime < 600

@@ -88,9 +88,10 @@ function addDecision(msg) {
   plot();
 }
 
+const buttonTopic = (arm, button) => `/sim/digital_io/${arm}_${button}_button/state`;
+
 function press(arm, button) {
-  const topic = `/sim/digital_io/${arm}_${button}_button/state`;
-  send({op: 'advertise', topic, type: 'baxter_core_msgs/DigitalIOState'});
+  const topic = buttonTopic(arm, button);
   send({op: 'publish', topic, msg: {state: 1, isInputOnly: true}});
   send({op: 'publish', topic, msg: {state: 0, isInputOnly: true}});
   view.presses.push([arm, button]);
@@ -124,6 +125,12 @@ function connect() {
         `${view.player.state} ${view.player.position.toFixed(1)} / ${view.player.duration.toFixed(1)} s`;
     });
     send({op: 'advertise', topic: '/view/player/command', type: 'std_msgs/String'});
+    // advertised now, so that a press is not lost while the robot's subscriber discovers us
+    for (const arm of ['left', 'right']) {
+      for (const button of ['upper', 'lower']) {
+        send({op: 'advertise', topic: buttonTopic(arm, button), type: 'baxter_core_msgs/DigitalIOState'});
+      }
+    }
   };
   ws.onmessage = (ev) => {
     const msg = JSON.parse(ev.data);
