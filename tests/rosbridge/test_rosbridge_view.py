@@ -6,15 +6,13 @@ screenshot docs/images/view.png."""
 from __future__ import annotations
 
 import os
-import socket
 import time
 from pathlib import Path
 
 import cdp
 import pytest
-from rb_helpers import hrc_bridge_exe
+from rb_helpers import hrc_bridge_exe, start_server
 
-from hrc_bridge import rospy
 from hrc_bridge.bag import Bag
 from hrc_bridge.testing.graph import free_port
 
@@ -53,22 +51,12 @@ def test_view_of_a_recorded_session(ros_graph, tmp_path):
 
 @pytest.mark.timeout(1200)  # a whole session's start on a loaded machine
 def test_view_of_a_live_session(ros_graph, tmp_path):
-    """The launch file's own rosbridge_websocket node serves the page, on the port its private
-    parameter names (set on the graph's parameter server before the launch)."""
-    port = free_port()
-    rospy.init_node("view_test", anonymous=True, disable_signals=True)
-    rospy.set_param("/rosbridge_websocket/port", port)
+    """The server on a free port of the session's graph serves the page."""
+    server = start_server(ros_graph)
+    port = server.port
     env = {"HRC_BRIDGE_SESSIONS": str(tmp_path / "sessions")}
     launch = ros_graph.spawn([hrc_bridge_exe(), "launch", "supportive.launch", "condition:=A", "seed:=0",
                               "record:=false"], name="launch", env=env)
-    deadline = time.monotonic() + 300
-    while True:
-        try:
-            socket.create_connection(("127.0.0.1", port), timeout=1).close()
-            break
-        except OSError:
-            assert time.monotonic() < deadline and launch.returncode is None, launch.stderr()[-2000:]
-            time.sleep(0.5)
     browser = cdp.Chromium(f"http://127.0.0.1:{port}/", tmp_path)
     try:
         browser.wait("window.hrcView && hrcView.connected", what="page connected")
@@ -102,4 +90,5 @@ def test_view_of_a_live_session(ros_graph, tmp_path):
         browser.close()
         launch.signal(2)
         launch.terminate(10)
+        server.process.terminate()
     assert os.path.exists(SCREENSHOT) and time.time() - SCREENSHOT.stat().st_mtime < 600
