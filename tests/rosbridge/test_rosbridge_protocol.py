@@ -308,3 +308,24 @@ def test_node_params_from_the_parameter_server(ros_graph):
     other = start_server(ros_graph, name="override")  # --port on the command line wins
     assert other.port != port
     get_message_class("std_msgs/String")
+
+
+def test_launch_file_node_with_its_private_params(ros_graph):
+    """rosbridge_server's launch/rosbridge_websocket.launch: the node reads the params it is given."""
+    port = free_port()
+    launch = ros_graph.spawn([hrc_bridge_exe(), "launch", "rosbridge_server", "rosbridge_websocket.launch",
+                              f"port:={port}", "unregister_timeout:=0.5"], name="launch_rosbridge")
+    deadline = time.monotonic() + 120
+    ws = None
+    while ws is None:
+        try:
+            ws = Ws(f"ws://127.0.0.1:{port}")
+        except OSError:
+            assert time.monotonic() < deadline and launch.returncode is None, launch.stdout()[-3000:]
+            time.sleep(0.5)
+    ws.send({"op": "call_service", "service": "/rosapi/get_param",
+             "args": {"name": "/rosbridge_websocket/unregister_timeout"}, "id": 1})
+    assert json.loads(ws.recv_op("service_response", id=1)["values"]["value"]) == 0.5
+    ws.close()
+    launch.signal(2)
+    launch.terminate(10)
