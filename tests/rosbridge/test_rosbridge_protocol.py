@@ -182,6 +182,27 @@ def test_subscribe_options(rosbridge):
     assert 1 <= count <= 5, count
     ws.close()
 
+    # queue_length 1 with a throttle: a burst leaves only its newest message queued
+    pub_s = rospy.Publisher("/opts_seq", String, queue_size=100)
+    ws = Ws(rosbridge.url)
+    ws.send({"op": "subscribe", "topic": "/opts_seq", "type": "std_msgs/String", "throttle_rate": 400,
+             "queue_length": 1})
+    _pump(pub_s, ws, make=lambda: String("warm"))
+    time.sleep(0.5)
+    for i in range(20):
+        pub_s.publish(String(f"m{i}"))
+    seen = []
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 1.5:
+        try:
+            frame = ws.recv(0.1)
+        except TimeoutError:
+            continue
+        if frame.get("op") == "publish":
+            seen.append(frame["msg"]["data"])
+    assert seen and seen[-1] == "m19" and len([m for m in seen if m != "warm"]) <= 3, seen
+    ws.close()
+
 
 def test_fragmented_incoming_message(rosbridge):
     rospy.init_node("frag_peer", anonymous=True, disable_signals=True)
