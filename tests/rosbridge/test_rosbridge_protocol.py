@@ -182,6 +182,27 @@ def test_subscribe_options(rosbridge):
     assert 1 <= count <= 5, count
     ws.close()
 
+    # queue_length 1 with a throttle: a burst leaves only its newest message queued
+    pub_s = rospy.Publisher("/opts_seq", String, queue_size=100)
+    ws = Ws(rosbridge.url)
+    ws.send({"op": "subscribe", "topic": "/opts_seq", "type": "std_msgs/String", "throttle_rate": 400,
+             "queue_length": 1})
+    _pump(pub_s, ws, make=lambda: String("warm"))
+    time.sleep(0.5)
+    for i in range(20):
+        pub_s.publish(String(f"m{i}"))
+    seen = []
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 1.5:
+        try:
+            frame = ws.recv(0.1)
+        except TimeoutError:
+            continue
+        if frame.get("op") == "publish":
+            seen.append(frame["msg"]["data"])
+    assert seen and seen[-1] == "m19" and len([m for m in seen if m != "warm"]) <= 3, seen
+    ws.close()
+
 
 def test_fragmented_incoming_message(rosbridge):
     rospy.init_node("frag_peer", anonymous=True, disable_signals=True)
@@ -308,3 +329,24 @@ def test_node_params_from_the_parameter_server(ros_graph):
     other = start_server(ros_graph, name="override")  # --port on the command line wins
     assert other.port != port
     get_message_class("std_msgs/String")
+
+
+def test_launch_file_node_with_its_private_params(ros_graph):
+    """rosbridge_server's launch/rosbridge_websocket.launch: the node reads the params it is given."""
+    port = free_port()
+    launch = ros_graph.spawn([hrc_bridge_exe(), "launch", "rosbridge_server", "rosbridge_websocket.launch",
+                              f"port:={port}", "unregister_timeout:=0.5"], name="launch_rosbridge")
+    deadline = time.monotonic() + 120
+    ws = None
+    while ws is None:
+        try:
+            ws = Ws(f"ws://127.0.0.1:{port}")
+        except OSError:
+            assert time.monotonic() < deadline and launch.returncode is None, launch.stdout()[-3000:]
+            time.sleep(0.5)
+    ws.send({"op": "call_service", "service": "/rosapi/get_param",
+             "args": {"name": "/rosbridge_websocket/unregister_timeout"}, "id": 1})
+    assert json.loads(ws.recv_op("service_response", id=1)["values"]["value"]) == 0.5
+    ws.close()
+    launch.signal(2)
+    launch.terminate(10)
