@@ -76,7 +76,9 @@ class ScriptedPlanner:
         self._retried = False
 
     def record(self) -> dict[str, Any]:
-        return {"policy": self.policy, "script": script(self.policy)}
+        """The session record's planner part: the script, no search (seed 0, not faithful)."""
+        planner = {"policy": self.policy, "seed": 0, "faithful": False}
+        return {"planner": planner, "script": script(self.policy)}
 
     @property
     def faithful(self) -> bool:
