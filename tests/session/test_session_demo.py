@@ -16,17 +16,27 @@ def test_read_back_tables_and_plot(tmp_path):
     results = []
     for condition in ("A", "B"):
         r = demo.ConditionResult(condition, 0, str(BAGS / f"session_{condition}.bag"), 0, "done", 60.0)
-        demo._read_back(r, tmp_path / "no-timer.json")
+        demo.read_back(r, tmp_path / "no-timer.json")
         assert r.decisions and r.robot_actions == sum(1 for d in r.decisions if d["robot_action"])
         assert r.completion_time > 100
         assert r.builder.get("done") is True
         assert r.ok, r.checks
+        # who did what: what the robot passed her and what she fetched are told apart
+        h = r.human
+        assert h["brought"] and set(h["brought"]) | set(h["fetched"]) == set(demo.NEEDED)
+        assert r.helpfulness["the robot brought every part and tool"] == (not h["fetched"])
+        assert h["completion_time"] > 100 and h["work_time"] > 0
+        if condition == "A":
+            assert h["hold_saved"] > 0 and h["hold_lost"] == 0 and h["holds_accepted"] >= 1
+        else:
+            assert h["hold_saved"] == 0 and h["hold_lost"] > 0 and h["holds_refused"] == 1
         results.append(r)
     table = demo.history_table(results)
     assert table.splitlines()[0].startswith("Condition A (hold)") and "Condition B (no-hold)" in table
     assert len(table.splitlines()) == 3 + max(len(r.decisions) for r in results)
     summary = demo.results_table(results)
     assert "(paper 649)" in summary and "(paper 14)" in summary
+    assert "fetched by her" in summary and "lost to unwanted holds [s]" in summary
     plot = tmp_path / "p.png"
     demo.plot_p_h(results, plot)
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
