@@ -61,7 +61,13 @@ setup(
     ],
     extras_require={
         "test": [
-            "pytest>=8", "pytest-timeout>=2", "pytest-xdist>=3", "ruff>=0.5", "roslibpy>=1.5", "distributed>=2024.1"
+            "pytest>=8",
+            "pytest-timeout>=2",
+            "pytest-xdist>=3",
+            "ruff>=0.5",
+            "mypy>=1.10",
+            "roslibpy>=1.5",
+            "distributed>=2024.1",
         ],
         "cluster": ["distributed>=2024.1"],
     },
