@@ -66,14 +66,28 @@ class CameraInput:
         self._cond = threading.Condition()
         self._latest: Any = None
         self._fresh = False
+        #: the latest image was dropped for want of camera_info or TF: offer it again when they come
+        #: (a latched image can arrive before the latched camera_info and /tf_static)
+        self._retry = False
         self.image_topic = rospy.resolve_name(image_topic)
         self.info_topic = rospy.resolve_name(info_topic)
         self._subs = [
             rospy.Subscriber(image_topic, Image, self._on_image, queue_size=1),
             rospy.Subscriber(info_topic, CameraInfo, self._on_info, queue_size=1),
-            rospy.Subscriber("/tf", TFMessage, self.tf.update, queue_size=50),
-            rospy.Subscriber("/tf_static", TFMessage, self.tf.update, queue_size=50),
+            rospy.Subscriber("/tf", TFMessage, self._on_tf, queue_size=50),
+            rospy.Subscriber("/tf_static", TFMessage, self._on_tf, queue_size=50),
         ]
+
+    def _on_tf(self, msg: Any) -> None:
+        self.tf.update(msg)
+        self._offer_again()
+
+    def _offer_again(self) -> None:
+        """Mark the latest image new again if it was dropped for a missing input."""
+        with self._cond:
+            if self._retry and self._latest is not None:
+                self._retry, self._fresh = False, True
+                self._cond.notify_all()
 
     def _on_info(self, msg: Any) -> None:
         try:
@@ -88,11 +102,13 @@ class CameraInput:
             )
         self.camera = cam
         self.camera_frame_from_info = msg.header.frame_id
+        self._offer_again()
 
     def _on_image(self, msg: Any) -> None:
         with self._cond:
             self._latest = msg
             self._fresh = True
+            self._retry = False
             self._cond.notify_all()
 
     def next_image(self, timeout: float) -> Any:
@@ -114,6 +130,8 @@ class CameraInput:
     def to_array(self, msg: Any, convert: Any) -> np.ndarray | None:
         """Image as an array via ``convert``, or None after a warning naming the problem."""
         if self.camera is None:
+            with self._cond:
+                self._retry = msg is self._latest
             self.rospy.logwarn_throttle(
                 WARN_PERIOD, f"no camera_info received on {self.info_topic} yet: dropping images"
             )
@@ -142,6 +160,8 @@ class CameraInput:
             stamp = msg.header.stamp.secs + msg.header.stamp.nsecs * 1e-9
         T = self.tf.lookup(reference_frame, camera_frame, stamp)
         if T is None:
+            with self._cond:
+                self._retry = msg is not None and msg is self._latest
             self.rospy.logwarn_throttle(
                 WARN_PERIOD,
                 f"no transform {reference_frame} <- {camera_frame} on /tf yet: detections not published",
