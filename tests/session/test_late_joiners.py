@@ -38,13 +38,14 @@ from hrc_bridge.msgs.tf2_msgs.msg import TFMessage
 
 from hrc_bridge import rospy
 from hrc_bridge.bag import Bag
+from hrc_bridge.baxter.actions import DEFAULT_OBJECTS
 from hrc_bridge.msg import get_service_class
 from hrc_bridge.vision import messages
 from hrc_bridge.vision.camera import baxter_hand_camera
 from hrc_bridge.vision.sim import Scene, camera_pose
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "ros1_bridge"))
-from r1b_helpers import Ros1, RosMaster  # noqa: E402
+from r1b_helpers import Ros1, RosMaster
 
 READY = 90.0  # generous readiness bound: the machine may be heavily loaded
 
@@ -124,6 +125,8 @@ def test_hsv_detector_joins_late(ros_graph):
 def test_controller_joins_late(ros_graph):
     """Both arms' ArmState latched and their DoAction services up before the planner starts."""
     rospy.init_node("robot_standin", anonymous=True, disable_signals=True)
+    for arm in ("left", "right"):  # as the robot sets them at start-up
+        rospy.set_param(f"/action_provider/objects_{arm}", dict(DEFAULT_OBJECTS[arm]))
     states = {
         arm: rospy.Publisher(f"/action_provider/{arm}/state", ArmState, queue_size=1, latch=True)
         for arm in ("left", "right")
@@ -149,10 +152,13 @@ def test_controller_joins_late(ros_graph):
     node = ros_graph.spawn(["hrc-bridge", "supportive-controller", "--set", "warmup=50", "--max-steps", "2",
                             "--service-timeout", "30", "--call-timeout", "30"], name="controller")
     rc = node.wait(READY * 2)
-    assert rc == 1 and "no end after 2 decisions (--max-steps)" in node.stdout(), node.stdout()[-3000:]
+    assert rc == 1 and "no end after 2 decisions (--max-steps)" in node.stdout(), (
+        node.stdout()[-3000:] + node.stderr()[-3000:])
     homes = {arm for arm, action, _ in calls if action == "home"}
     assert homes == {"left", "right"}, calls
-    assert any(action != "home" for _, action, _ in calls) or "wait" in node.stdout(), calls
+    planned = [c for c in calls if c[1] != "home"]  # the two decisions: robot actions on known objects
+    assert len(planned) == 2 and all(objects for _, _, objects in planned), calls
+    assert node.stdout().count(": ok]") == 2, node.stdout()
     _clean(node)
 
 
@@ -179,7 +185,8 @@ def test_robot_joins_late(ros_graph):
     rospy.set_param("/action_provider/sim/faults", {"slip": 0.0, "not_found": 0.0})
     human = rospy.Publisher("/sim/human", String, queue_size=1, latch=True)
     human.publish(String(data=json.dumps({"op": "carry", "object": "leg_1"})))
-    cuff = rospy.Publisher("/sim/digital_io/left_upper_button/state", DigitalIOState, queue_size=1, latch=True)
+    cuff = rospy.Publisher("/sim/digital_io/left_upper_button/state", DigitalIOState, queue_size=1,
+                           latch=True)
     cuff.publish(DigitalIOState(state=DigitalIOState.UNPRESSED))
     objects: list[dict] = []
     rospy.Subscriber("/sim/objects", String, lambda m: objects.append(json.loads(m.data)), queue_size=10)
