@@ -6,7 +6,8 @@ peers (latched publishers, stand-in services), then starts the node as a real pr
 (``hrc-bridge <command>``) and checks what it does with the latched messages.
 
 - detectors (``aruco-detector``, ``hsv-detector``): latched camera_info, ``/tf_static`` and ONE
-  latched image -> markers of that image, in ``/base``;
+  latched image -> markers of that image, in ``/base``; also with camera_info or ``/tf_static``
+  coming only after the node has dropped the image for want of it (the image must not be lost);
 - controller (``supportive-controller``): latched ArmState of both arms, DoAction services up ->
   it homes both arms and calls the planner's actions;
 - recorder (``bag record``): latched topics -> the bag holds them;
@@ -71,29 +72,54 @@ def _wait(predicate, timeout: float, what: str, proc) -> None:
                          f"\n--- stderr\n{proc.stderr()[-3000:]}")
 
 
-def _camera_rig(arm: str, T_base_camera: np.ndarray, image: np.ndarray, encoding: str) -> list:
-    """Latched camera_info, /tf_static base -> camera and one latched image of ``arm``'s camera."""
-    stamp = rospy.Time.now()
-    info = rospy.Publisher(f"/cameras/{arm}_hand_camera/camera_info", CameraInfo, queue_size=1, latch=True)
-    info.publish(messages.camera_info_message(baxter_hand_camera(arm)))
-    tf = rospy.Publisher("/tf_static", TFMessage, queue_size=1, latch=True)
-    tf.publish(messages.tf_message([messages.transform_stamped(T_base_camera, "base", f"{arm}_hand_camera",
-                                                               stamp)]))
-    img = rospy.Publisher(f"/cameras/{arm}_hand_camera/image", Image, queue_size=1, latch=True)
-    img.publish(messages.array_to_image(image, encoding, stamp, f"/{arm}_hand_camera"))
-    return [info, tf, img]
+#: the warning a detector logs when it drops the image for want of the input that comes last
+MISSING = {"camera_info": "no camera_info received", "tf_static": "no transform"}
 
 
-def test_aruco_detector_joins_late(ros_graph):
+class CameraRig:
+    """Latched camera_info, /tf_static base -> camera and ONE latched image of ``arm``'s camera."""
+
+    def __init__(self, arm: str, T_base_camera: np.ndarray, image: np.ndarray, encoding: str) -> None:
+        stamp = rospy.Time.now()
+        self.messages = {
+            "camera_info": messages.camera_info_message(baxter_hand_camera(arm)),
+            "tf_static": messages.tf_message(
+                [messages.transform_stamped(T_base_camera, "base", f"{arm}_hand_camera", stamp)]),
+            "image": messages.array_to_image(image, encoding, stamp, f"/{arm}_hand_camera"),
+        }
+        self.pubs = {
+            "camera_info": rospy.Publisher(f"/cameras/{arm}_hand_camera/camera_info", CameraInfo,
+                                           queue_size=1, latch=True),
+            "tf_static": rospy.Publisher("/tf_static", TFMessage, queue_size=1, latch=True),
+            "image": rospy.Publisher(f"/cameras/{arm}_hand_camera/image", Image, queue_size=1, latch=True),
+        }
+
+    def publish(self, *names: str) -> None:
+        for name in names:
+            self.pubs[name].publish(self.messages[name])
+
+    def start(self, ros_graph, argv: list[str], name: str, last: str | None):
+        """All inputs up, then the node; with ``last``, that input only once the node has dropped
+        the latched image for want of it (an input that comes after the image)."""
+        self.publish(*[n for n in self.messages if n != last])
+        node = ros_graph.spawn(argv, name=name)
+        if last is not None:
+            node.wait_output(MISSING[last], timeout=READY, stream="stderr")
+            self.publish(last)
+        return node
+
+
+@pytest.mark.parametrize("last", [None, "camera_info", "tf_static"])
+def test_aruco_detector_joins_late(ros_graph, last):
     rospy.init_node("camera_rig", anonymous=True, disable_signals=True)
     with Scene() as scene:
         truth = scene.add_marker(200, [0.7, 0.15, -0.05], yaw_deg=30)
         T = camera_pose(truth[:3, 3], 0.3, 15, 40, 10)
         image = scene.render(T)
-    rig = _camera_rig("left", T, image, "rgb8")  # noqa: F841 (kept alive: latched)
+    rig = CameraRig("left", T, image, "rgb8")
     got: list = []
     rospy.Subscriber("/baxter_aruco_left/markers", MarkerArray, got.append, queue_size=10)
-    node = ros_graph.spawn(["hrc-bridge", "aruco-detector", "--arm", "left"], name="aruco")
+    node = rig.start(ros_graph, ["hrc-bridge", "aruco-detector", "--arm", "left"], "aruco", last)
     _wait(lambda: any(m.markers for m in got), READY, "no markers for the latched image", node)
     arr = next(m for m in got if m.markers)
     assert arr.header.frame_id.strip("/") == "base"
@@ -103,17 +129,18 @@ def test_aruco_detector_joins_late(ros_graph):
     _clean(node)
 
 
-def test_hsv_detector_joins_late(ros_graph):
+@pytest.mark.parametrize("last", [None, "camera_info", "tf_static"])
+def test_hsv_detector_joins_late(ros_graph, last):
     rospy.init_node("camera_rig", anonymous=True, disable_signals=True)
     camera = baxter_hand_camera("right")
     with Scene(camera=camera) as scene:
         truth = scene.add_object("screwdriver", (0.65, -0.3), yaw_deg=20)
         T = camera_pose([0.7, -0.37, 0.0], 0.42, 5, 0, 0)
         image = scene.render(T)
-    rig = _camera_rig("right", T, np.ascontiguousarray(image[:, :, ::-1]), "bgr8")  # noqa: F841
+    rig = CameraRig("right", T, np.ascontiguousarray(image[:, :, ::-1]), "bgr8")
     got: list = []
     rospy.Subscriber("/hsv_detector/objects", MarkerArray, got.append, queue_size=10)
-    node = ros_graph.spawn(["hrc-bridge", "hsv-detector", "--arm", "right"], name="hsv")
+    node = rig.start(ros_graph, ["hrc-bridge", "hsv-detector", "--arm", "right"], "hsv", last)
     _wait(lambda: any(m.markers for m in got), READY, "no objects for the latched image", node)
     arr = next(m for m in got if m.markers)
     assert arr.header.frame_id.strip("/") == "base"
