@@ -67,7 +67,7 @@ def test_replay_a_bag_recorded_on_a_real_baxter(tmp_path):
     work.mkdir()
     done = run_recipe("replay_baxter_bag", work, {"BAG": str(bag)})
     assert done.returncode == 0, done.stderr
-    assert done.stdout.split()[-1] == "3", done.stdout
+    assert re.search(r"^3$", done.stdout, re.M), done.stdout  # grep -c: the marker in all 3 arrays
     markers = (work / "markers.txt").read_text()
     # stamped with the bag's time (2017), not the wall clock
     assert re.findall(r"secs: (\d+)", markers)[0].startswith("15000000"), markers
