@@ -62,7 +62,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--from-bag",
         metavar="BAG",
         help="use the planner configuration and seed recorded in a session bag "
-        "(with replay-peer: re-run a recorded session live)",
+        "(with replay-peer: re-run a recorded session live); a bare name that is not a file, "
+        "e.g. session_A.bag, is one of the bags shipped with hrc_bridge",
     )
     parser.add_argument("--max-steps", type=int, default=200, help="abort after this many decisions")
     parser.add_argument("--call-timeout", type=float, default=900.0, help="wall seconds per DoAction call")

@@ -13,6 +13,7 @@ from hrc_bridge.msgs.ros_speech2text.msg import transcript
 from hrc_bridge.msgs.std_msgs.msg import String
 
 from hrc_bridge import rospy
+from hrc_bridge.controller.cli import main as controller_main
 from hrc_bridge.session.recording import CALLS_TOPIC, CONFIG_TOPIC, TRANSCRIPT_TOPIC, button_topic
 
 SHELF = {
@@ -35,9 +36,10 @@ def controller(*argv: str, cwd=None) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=120, cwd=cwd)
 
 
-def test_bad_task_and_bad_set_give_one_line_errors(tmp_path):
+def test_bad_task_and_bad_set_give_one_line_errors(tmp_path, capsys, monkeypatch):
     bad = tmp_path / "bad.json"
     bad.write_text("[1, 2")
+    monkeypatch.chdir(tmp_path)
     for argv, expected in [
         (["--task", str(bad)], "bad.json: malformed JSON at line 1"),
         (["--task", str(tmp_path / "none.json")], "none.json: cannot read"),
@@ -48,10 +50,13 @@ def test_bad_task_and_bad_set_give_one_line_errors(tmp_path):
         (["--set", "cost_hold"], "--set cost_hold: expected NAME=VALUE"),
         (["--task", str(bad), "--from-bag", "session_A.bag"], "--task and --from-bag exclude each other"),
     ]:
-        proc = controller(*argv, cwd=tmp_path)
-        lines = proc.stderr.strip().splitlines()
-        assert proc.returncode == 2 and len(lines) == 1, (argv, proc.stderr)
-        assert lines[0] == f"hrc-bridge supportive-controller: {expected}" or expected in lines[0], lines
+        assert controller_main(argv) == 2, argv
+        lines = capsys.readouterr().err.strip().splitlines()
+        assert lines == [f"hrc-bridge supportive-controller: {expected}"] or (
+            len(lines) == 1 and expected in lines[0]), (argv, lines)
+    proc = controller("--set", "cost_hold=abc", cwd=tmp_path)  # as a process: one line, rc 2
+    assert proc.returncode == 2
+    assert proc.stderr == "hrc-bridge supportive-controller: --set cost_hold=abc: expected a number\n"
 
 
 def test_late_controller_on_a_custom_task_with_latched_inputs(ros_graph, tmp_path):
