@@ -7,6 +7,9 @@
   never-hold: ``preference.json`` and ``preference.png`` (mean and spread against p_H).
 * ``live`` - one episode of the live task in condition A (the human wants holds) and B (does not):
   the paper's history table (action, observation, p_H estimate) for each, and ``live.json``.
+* ``session`` - the live experiment in simulation (robot process, detectors, builder, planner or a
+  baseline robot): seeds x policies x conditions, a Table I with 95 % CIs, ``session.json`` and
+  ``session.png`` (:mod:`hrc_bridge.evaluate.session`).
 
 ``--faithful`` runs the original's model and POMCP semantics and settings; the default is the
 improved planner. Episodes are seeded (``--seed``, ``--episode-seed``) and spread over processes
@@ -25,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from hrc_bridge.errors import HrcBridgeError
+from hrc_bridge.evaluate import cluster, session
 from hrc_bridge.planner import evaluation as ev
 from hrc_bridge.planner.htm import HTM, load_task
 
@@ -61,6 +65,8 @@ def _paper_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--episode-seed", type=int, default=ev.EPISODE_SEED,
                    help=f"world seed of episode 0 (episode i uses this + i; default {ev.EPISODE_SEED})")
     p.add_argument("--jobs", type=int, default=0, help="worker processes (default: one per CPU)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run the episodes on this Dask scheduler (tcp://host:port) instead")
     p.add_argument("--tasks", default=None, help="multitask: comma-separated subset of tasks")
     p.add_argument("--task", type=Path, default=None, metavar="FILE.json",
                    help="your own task instead of the shipped ones: an HTM JSON file in the format of "
@@ -114,10 +120,16 @@ def _run_paper(args: argparse.Namespace) -> int:
     episodes = args.episodes or (1 if args.experiment == "live" else 100)
     cells = []
     bar = ev.progress_bar(episodes * len(jobs), f"{args.experiment} ({mode})")
+    client = cluster.connect(args.scheduler) if args.scheduler else None
     with bar:
         for job in jobs:
             bar.set_postfix_str(job.label)
-            cells.append(ev.run_job(job, episodes, args.jobs, args.episode_seed, bar.update))
+            if client is not None:
+                cells.append(cluster.run_job(client, job, episodes, args.episode_seed, bar.update))
+            else:
+                cells.append(ev.run_job(job, episodes, args.jobs, args.episode_seed, bar.update))
+    if client is not None:
+        client.close()
     doc = {"experiment": args.experiment, "mode": mode, "episodes": episodes,
            "planner": config.to_dict(), "cells": cells}
     path = args.out / f"{args.experiment}{'-faithful' if args.faithful else ''}.json"
@@ -143,6 +155,8 @@ VERBS: dict[str, Verb] = {
                        _paper_arguments, _run_paper),
     "live": Verb("one episode of the live task in conditions A and B (history tables)",
                  _paper_arguments, _run_paper),
+    "session": Verb("live sessions in simulation: seeds x policies x conditions (Table I with CIs)",
+                    session.add_arguments, session.main_args),
 }
 
 

@@ -100,7 +100,8 @@ def test_publish_subscribe_and_conversion(rosbridge):
     deadline = time.monotonic() + 10
     while not images and time.monotonic() < deadline:
         ws.send({"op": "publish", "topic": "/img",
-                 "msg": {"header": {"frame_id": "cam"}, "width": 2, "data": base64.b64encode(b"\x01\x02").decode()}})
+                 "msg": {"header": {"frame_id": "cam"}, "width": 2,
+                         "data": base64.b64encode(b"\x01\x02").decode()}})
         time.sleep(0.05)
     img = images[0]
     assert img.width == 2 and img.height == 0 and img.encoding == "" and bytes(img.data) == b"\x01\x02"
@@ -181,6 +182,27 @@ def test_subscribe_options(rosbridge):
     assert 1 <= count <= 5, count
     ws.close()
 
+    # queue_length 1 with a throttle: a burst leaves only its newest message queued
+    pub_s = rospy.Publisher("/opts_seq", String, queue_size=100)
+    ws = Ws(rosbridge.url)
+    ws.send({"op": "subscribe", "topic": "/opts_seq", "type": "std_msgs/String", "throttle_rate": 400,
+             "queue_length": 1})
+    _pump(pub_s, ws, make=lambda: String("warm"))
+    time.sleep(0.5)
+    for i in range(20):
+        pub_s.publish(String(f"m{i}"))
+    seen = []
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 1.5:
+        try:
+            frame = ws.recv(0.1)
+        except TimeoutError:
+            continue
+        if frame.get("op") == "publish":
+            seen.append(frame["msg"]["data"])
+    assert seen and seen[-1] == "m19" and len([m for m in seen if m != "warm"]) <= 3, seen
+    ws.close()
+
 
 def test_fragmented_incoming_message(rosbridge):
     rospy.init_node("frag_peer", anonymous=True, disable_signals=True)
@@ -215,7 +237,8 @@ def test_services_both_ways_and_a_client_leaving_mid_call(rosbridge):
 
     # a client serves a service; rospy calls it; a second client calls it through the server
     server = Ws(rosbridge.url)
-    server.send({"op": "advertise_service", "service": "/web/do", "type": "human_robot_collaboration_msgs/DoAction"})
+    server.send({"op": "advertise_service", "service": "/web/do",
+                 "type": "human_robot_collaboration_msgs/DoAction"})
     rospy.wait_for_service("/web/do", timeout=10)
     proxy = rospy.ServiceProxy("/web/do", DoAction)
     result: list = []
@@ -246,7 +269,8 @@ def test_services_both_ways_and_a_client_leaving_mid_call(rosbridge):
 
     # unadvertise_service
     s2 = Ws(rosbridge.url)
-    s2.send({"op": "advertise_service", "service": "/web/two", "type": "human_robot_collaboration_msgs/DoAction"})
+    s2.send({"op": "advertise_service", "service": "/web/two",
+             "type": "human_robot_collaboration_msgs/DoAction"})
     rospy.wait_for_service("/web/two", timeout=10)
     s2.send({"op": "unadvertise_service", "service": "/web/two"})
     s2.send({"op": "unadvertise_service", "service": "/web/two"})
@@ -266,7 +290,8 @@ def test_twenty_clients_at_once(rosbridge):
             ws = Ws(rosbridge.url)
             ws.send({"op": "subscribe", "topic": "/arm", "type": "human_robot_collaboration_msgs/ArmState"})
             frame = ws.recv_op("publish", topic="/arm", timeout=60)
-            ws.send({"op": "call_service", "service": "/rosapi/topic_type", "args": {"topic": "/arm"}, "id": i})
+            ws.send({"op": "call_service", "service": "/rosapi/topic_type", "args": {"topic": "/arm"},
+                     "id": i})
             reply = ws.recv_op("service_response", id=i, timeout=60)
             results[i] = (frame["msg"]["state"], reply["values"]["type"])
             ws.close()
@@ -292,13 +317,36 @@ def test_node_params_from_the_parameter_server(ros_graph):
     assert f"ws://127.0.0.1:{port}" in out
     ws = Ws(f"ws://127.0.0.1:{port}")
     ws.send({"op": "advertise", "topic": "/short_lived", "type": "std_msgs/String"})
-    ws.send({"op": "call_service", "service": "/rosapi/publishers", "args": {"topic": "/short_lived"}, "id": 1})
+    ws.send({"op": "call_service", "service": "/rosapi/publishers", "args": {"topic": "/short_lived"},
+             "id": 1})
     assert ws.recv_op("service_response", id=1)["values"]["publishers"] == ["/rosbridge_websocket"]
     ws.send({"op": "unadvertise", "topic": "/short_lived"})
     time.sleep(1.0)  # past the 0.2 s unregister_timeout
-    ws.send({"op": "call_service", "service": "/rosapi/publishers", "args": {"topic": "/short_lived"}, "id": 2})
+    ws.send({"op": "call_service", "service": "/rosapi/publishers", "args": {"topic": "/short_lived"},
+             "id": 2})
     assert ws.recv_op("service_response", id=2)["values"]["publishers"] == []
     ws.close()
     other = start_server(ros_graph, name="override")  # --port on the command line wins
     assert other.port != port
     get_message_class("std_msgs/String")
+
+
+def test_launch_file_node_with_its_private_params(ros_graph):
+    """rosbridge_server's launch/rosbridge_websocket.launch: the node reads the params it is given."""
+    port = free_port()
+    launch = ros_graph.spawn([hrc_bridge_exe(), "launch", "rosbridge_server", "rosbridge_websocket.launch",
+                              f"port:={port}", "unregister_timeout:=0.5"], name="launch_rosbridge")
+    deadline = time.monotonic() + 120
+    ws = None
+    while ws is None:
+        try:
+            ws = Ws(f"ws://127.0.0.1:{port}")
+        except OSError:
+            assert time.monotonic() < deadline and launch.returncode is None, launch.stdout()[-3000:]
+            time.sleep(0.5)
+    ws.send({"op": "call_service", "service": "/rosapi/get_param",
+             "args": {"name": "/rosbridge_websocket/unregister_timeout"}, "id": 1})
+    assert json.loads(ws.recv_op("service_response", id=1)["values"]["value"]) == 0.5
+    ws.close()
+    launch.signal(2)
+    launch.terminate(10)
