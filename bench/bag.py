@@ -10,21 +10,22 @@ decoded messages vs rosbags + ``deserialize_ros1`` vs Debian's decoded ``read_me
 reader touches every message alike (its length and one byte of its data; ``msg.data`` when
 decoded) and the checksums must agree. Goals: >= 0.8x rosbags, >= 2x Debian.
 
-Play, like for like: ``hrc-bridge bag play`` and Debian's ``rosbag play`` (the C++ player, with
-its own ``rosmaster`` started beforehand) each play the same bag (100,000 EndpointState messages;
-300 640x400 rgb8 images) with ``--immediate --wait-for-subscribers -d 0 -q`` to one subscriber in
+Play, like for like: ``hrc-bridge bag play`` and Debian's ``rosbag play`` (the C++ player, with its
+own ``rosmaster`` started beforehand) each play the same bag (100,000 EndpointState messages; 300
+640x400 rgb8 images) with ``--immediate --wait-for-subscribers -d 0 -q`` to one subscriber in
 another process: an hrc_bridge ``RawSubscriber`` for ours, a rospy ``AnyMsg`` subscriber (Debian's
-``/usr/bin/python3``) for the C++ player. Both are timed on CLOCK_MONOTONIC from just before the
-command starts to the last message received ("wall"), and from the first to the last message
-received ("own": the player's time without start-up and discovery); best of 3, the ratio is C++ time
-over ours (goal >= 1x on both). Then the lateness of
-each publication against the bag's schedule at rate 1 (goal p99 < 2 ms): when ``publish`` returned
-in the player, and when the message arrived at a subscriber in another process (both on the
-system-wide monotonic clock). Millisecond timing needs a quiet machine: the load average and nice
-value are printed beside it, and how long the player thread waited for a CPU (run queue) during the
-timed play; ``nice -n -5`` helps on a shared machine. Where permitted (root, CAP_SYS_NICE or an
-rtprio limit) the timed play is run a second time with the player under SCHED_FIFO priority 1,
-which isolates the player's own timing from the other processes.
+``/usr/bin/python3``) for the C++ player (with ``--queue 1000000``, so that its outgoing queue of
+100 drops nothing the slower rospy subscriber has not taken yet). Both are timed on CLOCK_MONOTONIC
+from just before the command starts to the last message received ("wall"), and from the first to the
+last message received ("own": the player's time without start-up and discovery); best of 3, the
+ratio is C++ time over ours (goal >= 1x on both). Then the lateness of each publication against the
+bag's schedule at rate 1 (goal p99 < 2 ms): when ``publish`` returned in the player, and when the
+message arrived at a subscriber in another process (both on the system-wide monotonic clock).
+Millisecond timing needs a quiet machine: the load average and nice value are printed beside it, and
+how long the player thread waited for a CPU (run queue) during the timed play; ``nice -n -5`` helps
+on a shared machine. Where permitted (root, CAP_SYS_NICE or an rtprio limit) the timed play is run a
+second time with the player under SCHED_FIFO priority 1, which isolates the player's own timing from
+the other processes.
 Record: ``bag record`` of 1 kHz small messages plus two 30 Hz 640x400 image streams for 10 s;
 nothing may be dropped.
 """
@@ -287,7 +288,7 @@ def cb(data, info):
 RawSubscriber(sys.argv[1], cb, queue_size=None)
 print("ready", flush=True)
 expect, deadline = int(sys.argv[2]), time.monotonic() + 300
-while n[0] < expect and time.monotonic() < deadline and (last[0] is None or time.monotonic() - last[0] < 5):
+while n[0] < expect and time.monotonic() < deadline and (last[0] is None or time.monotonic() - last[0] < 30):
     time.sleep(0.001)
 print(json.dumps({"n": n[0], "first": first[0], "last": last[0]}), flush=True)
 """
@@ -306,7 +307,7 @@ def cb(msg):
 rospy.Subscriber(sys.argv[1], rospy.AnyMsg, cb, queue_size=None, tcp_nodelay=True)
 print("ready", flush=True)
 expect, deadline = int(sys.argv[2]), time.monotonic() + 300
-while n[0] < expect and time.monotonic() < deadline and (last[0] is None or time.monotonic() - last[0] < 5):
+while n[0] < expect and time.monotonic() < deadline and (last[0] is None or time.monotonic() - last[0] < 30):
     time.sleep(0.001)
 print(json.dumps({"n": n[0], "first": first[0], "last": last[0]}), flush=True)
 """
@@ -370,7 +371,9 @@ def bench_play_like_for_like(folder: Path, repeat: int = 3) -> None:
                                           start_new_session=True)
                 try:
                     time.sleep(1.5)
-                    cpp_cmd = ["/usr/bin/rosbag", "play", str(bag)]
+                    # --queue: the C++ player's outgoing queue (100) would drop what rospy is slow
+                    # to take; ours never drops (back-pressure): both deliver everything
+                    cpp_cmd = ["/usr/bin/rosbag", "play", "--queue", "1000000", str(bag)]
                     sub = [DEBIAN, "-c", _LAST_ROSPY]
                     cpp = _best([_one_play(cpp_cmd, sub, topic, n, ros) for _ in range(repeat)])
                 finally:

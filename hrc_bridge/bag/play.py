@@ -44,7 +44,8 @@ from typing import Any, Protocol
 from hrc_bridge import rospy
 from hrc_bridge.msg import any_msg_class, full_text, md5sum
 from hrc_bridge.subcommands import Parser
-from hrc_bridge.transport.session import close_session
+from hrc_bridge.transport import graph, keys
+from hrc_bridge.transport.session import close_session, get_session
 
 from .reader import Connection, Reader
 from .records import BagError
@@ -117,14 +118,34 @@ class GraphSink:
             self._clock.publish_bytes(struct.pack("<II", *divmod(stamp_ns, 1_000_000_000)))
 
     def wait_for_subscribers(self) -> None:
-        """rosbag's ``--wait-for-subscribers``: each publisher has a subscriber (checked every 0.1 s)."""
+        """rosbag's ``--wait-for-subscribers``: each publisher has a subscriber (checked every 10 ms)."""
         waiting = list(self._pubs)
         while waiting:
             waiting = [pub for pub in waiting if pub.get_num_connections() == 0]
             if waiting:
-                time.sleep(0.1)
+                time.sleep(0.01)
+
+    def drain(self, timeout: float = 30.0) -> None:
+        """Return once every subscriber process has had what was published (at most ``timeout``).
+
+        Closing the session drops what still waits in Zenoh's send queue (up to about a megabyte),
+        so the end of a fast play would be lost. A query to each subscribing node goes down the
+        same ordered link behind the messages: its reply means they have arrived.
+        """
+        session = get_session()
+        cache = graph.GraphCache.of(session)
+        nodes = {tok.node for pub in self._pubs for tok in cache.find("sub", pub.name)}
+        deadline = time.monotonic() + timeout
+        for node in sorted(nodes):
+            left = deadline - time.monotonic()
+            if left <= 0:
+                break
+            for _ in session.get(keys.meta_key(node), timeout=left):
+                pass
 
     def close(self) -> None:
+        with contextlib.suppress(Exception):
+            self.drain()
         for pub in self._pubs:
             pub.unregister()
         if self._clock is not None:

@@ -190,6 +190,39 @@ def _status_lines(argv: list[str], env: dict[str, str], cwd: Path, timeout: floa
     return out.decode(errors="replace")
 
 
+COUNT = r"""
+import sys, time
+from hrc_bridge import rospy
+from hrc_bridge.transport.topics import RawSubscriber
+rospy.init_node("count", anonymous=True)
+n, last = [0], [time.monotonic()]
+def cb(data, info):
+    n[0] += 1
+    last[0] = time.monotonic()
+RawSubscriber(sys.argv[1], cb, queue_size=None)
+print("ready", flush=True)
+while n[0] < int(sys.argv[2]) and time.monotonic() - last[0] < 60:
+    time.sleep(0.01)
+print(n[0], flush=True)
+"""
+
+
+def test_bag_play_immediate_delivers_everything_before_exiting(graph, tmp_path):
+    """The player's exit does not drop what is still queued for a subscriber (the end of a fast play)."""
+    n = 20_000
+    with Writer(tmp_path / "many.bag") as w:
+        conn = w.add_connection("/many", "std_msgs/Int32", callerid="/bench")
+        for i in range(n):
+            w.write(conn, 10**12 + i * 10**6, i.to_bytes(4, "little"))
+    count = graph.graph.python(COUNT, name="count", args=["/many", str(n)])
+    count.wait_output("ready", 30)
+    many = str(tmp_path / "many.bag")
+    play = graph.bag("play", "-q", "--immediate", "--wait-for-subscribers", "-d", "0", many)
+    assert play.wait(timeout=120) == 0, play.stderr()
+    assert count.wait(timeout=90) == 0, count.stderr()
+    assert count.stdout().split() == ["ready", str(n)]
+
+
 def test_bag_play_status_line_shows_the_length(graph, tmp_path):
     src = source_bag(tmp_path / "src.bag", n=100)  # 0.495 s of bag time
     ours = _status_lines([sys.executable, "-m", "hrc_bridge", "bag", "play", "-d", "0", str(src)],
