@@ -368,7 +368,9 @@ class Player:
         if opts.delay > 0:
             time.sleep(opts.delay)  # let subscribers connect to the new publishers
         while True:
-            if opts.immediate:
+            if opts.immediate and len(readers) == 1 and not opts.clock:
+                self._play_immediate_one(readers[0], tables[0], start, stop)
+            elif opts.immediate:
                 self._play_immediate(self._stream(readers, tables, start, stop), start)
             else:
                 feed = ReadAhead(self._stream(readers, tables, start, stop))
@@ -381,6 +383,21 @@ class Player:
         if self._tty:
             sys.stdout.write("\n")
             sys.stdout.flush()
+
+    def _play_immediate_one(
+        self, reader: Reader, table: dict[int, Publish], start: int, stop: int | None
+    ) -> None:
+        """``--immediate`` of one bag without /clock: straight from the reader to the publishers."""
+        conns = [reader.connection(cid) for cid in table]
+        if not conns:
+            return
+        n = 0
+        try:
+            for conn, _, data in reader.messages(conns, start, stop):
+                table[conn.id](data if data.__class__ is bytes else bytes(data))
+                n += 1
+        finally:
+            self.published += n
 
     def _play_immediate(self, items: Iterator[Item], start: int) -> None:
         clock, rate = self.options.clock, self.options.rate
