@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 import oracle
-from bag_helpers import string_bytes
+from bag_helpers import string_bytes, write_small_bag
 from test_bag_graph import messages, source_bag, stop
 
 from hrc_bridge.bag import Reader, Writer
@@ -236,3 +236,16 @@ def test_bag_play_status_line_shows_the_length(graph, tmp_path):
             theirs = _status_lines(["/usr/bin/rosbag", "play", str(src)], env, tmp_path)
         real = STATUS.findall(theirs)
         assert real and {length for *_, length in real} == {"0.495000"}, theirs
+
+
+def test_bag_help_is_true_about_compression_and_left_out_verbs(tmp_path):
+    """``bag --help`` says bz2 is compress's default, as rosbag, and it is; it names what is left out."""
+    hrc = [sys.executable, "-m", "hrc_bridge"]
+    usage = subprocess.run([*hrc, "bag", "--help"], capture_output=True, text=True, timeout=60)
+    assert usage.returncode == 0 and "compress bags (bz2 by default, or --lz4)" in usage.stdout
+    assert "Left out on purpose: rosbag's fix" in usage.stdout and "encrypt/decrypt" in usage.stdout
+    bag = write_small_bag(tmp_path / "c.bag")
+    done = subprocess.run([*hrc, "bag", "compress", str(bag)], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    with Reader(bag) as r:
+        assert {c.compression for c in r.chunks} == {"bz2"}
