@@ -29,7 +29,7 @@ from hrc_bridge.msgs import PREFIX, known_packages
 #: top-level names mapped to hrc_bridge modules (the modules are imported on first use)
 MODULE_ALIASES = {"rospy": "hrc_bridge.rospy"}
 #: top-level names that are both a client library and a message package
-PACKAGE_PROXIES = {"actionlib": "hrc_bridge.transport.actionlib"}
+PACKAGE_PROXIES = {"actionlib": "hrc_bridge.actionlib"}
 NOT_HIJACKED = frozenset({"rosbag"})
 
 

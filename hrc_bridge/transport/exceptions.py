@@ -4,13 +4,15 @@ Scripts catch these by name (``except rospy.ServiceException``), so the classes 
 mirror rospy: ``ROSInterruptException`` is also a ``KeyboardInterrupt`` and
 ``ROSTimeMovedBackwardsException`` an interrupt. ``InvalidNameError`` is raised for illegal graph
 names: rospy raises ``ValueError`` there, we raise a ``ROSException`` that is also a ``ValueError``
-so both kinds of handler work.
+so both kinds of handler work. Every class derives from :class:`hrc_bridge.errors.HrcBridgeError`.
 """
 
 from __future__ import annotations
 
+from hrc_bridge.errors import HrcBridgeError
 
-class ROSException(Exception):
+
+class ROSException(HrcBridgeError):
     """Base exception class for ROS clients."""
 
 
@@ -34,7 +36,7 @@ class ROSTimeMovedBackwardsException(ROSInterruptException):
         super().__init__("ROS time moved backwards")
 
 
-class ROSInternalException(Exception):
+class ROSInternalException(HrcBridgeError):
     """Unexpected internal failure of the client library."""
 
 
@@ -44,6 +46,14 @@ class ServiceException(ROSException):
 
 class TransportException(ROSException):
     """The Zenoh session could not be opened or used."""
+
+
+class TransportTerminated(TransportException):
+    """A connection was closed while in use (rospy's name)."""
+
+
+class TransportInitError(TransportException):
+    """A connection could not be set up (rospy's name)."""
 
 
 class InvalidNameError(ROSException, ValueError):

@@ -2,7 +2,7 @@
 
 The program runs in a Python interpreter whose imports are redirected by
 :func:`hrc_bridge.msg.compat.install`: ``rospy`` is :mod:`hrc_bridge.rospy`, ``actionlib`` is
-:mod:`hrc_bridge.transport.actionlib` (``actionlib.msg`` the message package), ``<pkg>.msg`` and
+:mod:`hrc_bridge.actionlib` (``actionlib.msg`` the message package), ``<pkg>.msg`` and
 ``<pkg>.srv`` are the generated classes. ROS packages of your own (``<pkg>/msg/*.msg``,
 ``<pkg>/action/*.action``) are registered first from ``--package-path DIR`` and
 ``$HRC_BRIDGE_PACKAGE_PATH``, so ``from my_pkg.msg import FooAction`` works too.
@@ -65,8 +65,8 @@ class ExecError(Exception):
 
 def install_hook(package_path: Sequence[str] | str | None = None) -> list[str]:
     """Install the compat import hook and register the packages on ``package_path`` (in this process)."""
+    from hrc_bridge.actionlib import load_package_path
     from hrc_bridge.msg import compat
-    from hrc_bridge.transport.actionlib import load_package_path
 
     registered = load_package_path(package_path)
     compat.install()
@@ -77,7 +77,7 @@ def bootstrap(argv: Sequence[str]) -> None:
     """Child side: ``argv`` is ``script ARGS`` or ``-m module ARGS`` or ``-c code ARGS``."""
     import runpy
 
-    from hrc_bridge.transport.actionlib import ActionException
+    from hrc_bridge.actionlib import ActionException
 
     try:
         install_hook()
@@ -176,7 +176,7 @@ def _site_dir() -> str:
 
 def main(argv: list[str]) -> int:
     """``hrc-bridge exec [--package-path DIR]... -- CMD [ARGS...]``; does not return on success."""
-    from hrc_bridge.transport.actionlib import PACKAGE_PATH_ENV
+    from hrc_bridge.actionlib import PACKAGE_PATH_ENV
 
     parser = argparse.ArgumentParser(
         prog=PROG,

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 from hrc_bridge.msgs.actionlib_msgs.msg import GoalID, GoalStatus, GoalStatusArray
 
+from hrc_bridge.actionlib.action_client import ClientGoalHandle, CommState, CommStateMachine
 from hrc_bridge.msg import Time, get_message_class
-from hrc_bridge.transport.actionlib import ClientGoalHandle, CommState, CommStateMachine
 
 ACTION = get_message_class("actionlib/TwoIntsAction")
 

@@ -173,7 +173,7 @@ import hrc_bridge.rospy
 assert rospy is hrc_bridge.rospy
 import actionlib
 import actionlib.msg
-import hrc_bridge.transport.actionlib as real
+import hrc_bridge.actionlib as real
 assert actionlib.SimpleActionClient is real.SimpleActionClient
 assert actionlib.msg.TestAction._type == "actionlib/TestAction"
 print("OK")
@@ -190,7 +190,7 @@ def test_msg_registry_compat_import_hook():
 
 
 def test_msg_registry_compat_rospy_and_actionlib():
-    for module in ("hrc_bridge.rospy", "hrc_bridge.transport.actionlib"):
+    for module in ("hrc_bridge.rospy", "hrc_bridge.actionlib"):
         try:
             importlib.import_module(module)
         except ImportError as exc:

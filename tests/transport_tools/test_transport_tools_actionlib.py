@@ -12,10 +12,10 @@ import pytest
 from hrc_bridge.msgs.actionlib_msgs.msg import GoalID
 from hrc_bridge.msgs.std_msgs.msg import Header
 
-from hrc_bridge import rospy
+from hrc_bridge import actionlib, rospy
+from hrc_bridge.actionlib import CommState, GoalStatus
 from hrc_bridge.msg import Time, get_message_class, md5sum, serialize
-from hrc_bridge.transport import actionlib, graph
-from hrc_bridge.transport.actionlib import CommState, GoalStatus
+from hrc_bridge.transport import graph
 
 TWO_INTS_ACTION = "int64 a\nint64 b\n---\nint64 sum\n---\n"
 
