@@ -19,9 +19,7 @@ against the evaluation's world to see its return on the same episodes. Ages are 
 ``age_cap`` (a belief older than that is treated as that old); the optimal policy never lets a
 needed object's belief get old, and the value is stable in the cap (checked in the tests).
 
-This answers ``planner.md`` 5.6's question of how close POMCP's 328.5 (2 episodes) and *repeat*'s
-323.9 are to what is possible on ``sequence``: the noise-free 344 (5.7) is not reachable, because a
-tool that the human moves away in the step of the hold itself cannot be noticed in time.
+How close POMCP and the scripted policies come to it: ``docs/decisions.md`` (section Planner).
 """
 
 from __future__ import annotations
@@ -97,8 +95,8 @@ class ChainPolicy:
         self.last = int(self.tables[self.q].flat[self._index()])
         return self.last
 
-    def step(self, o: int) -> None:
-        m, a, cap = self.model, self.last, self.cap
+    def step(self, a: int, o: int) -> None:
+        m, cap = self.model, self.cap
         if a <= A_HOLD_V and o == O_NONE:  # a completed subtask, or the final wait in clean
             self.q = m.leaf_successors[self.q][0] if self.q < m.n_leaves else m.htm_final
             if self.q != m.htm_final:

@@ -4,8 +4,13 @@ The program runs in a Python interpreter whose imports are redirected by
 :func:`hrc_bridge.msg.compat.install`: ``rospy`` is :mod:`hrc_bridge.rospy`, ``actionlib`` is
 :mod:`hrc_bridge.actionlib` (``actionlib.msg`` the message package), ``<pkg>.msg`` and
 ``<pkg>.srv`` are the generated classes. ROS packages of your own (``<pkg>/msg/*.msg``,
-``<pkg>/action/*.action``) are registered first from ``--package-path DIR`` and
-``$HRC_BRIDGE_PACKAGE_PATH``, so ``from my_pkg.msg import FooAction`` works too.
+``<pkg>/srv/*.srv``, ``<pkg>/action/*.action``) are registered first, from ``--package-path DIR``
+and the whole package path (``$HRC_BRIDGE_PACKAGE_PATH`` and ``$ROS_PACKAGE_PATH``, found as
+rospack finds packages), so ``from my_pkg.msg import FooAction`` works too; types hrc_bridge
+already knows keep their bundled definitions. The packages' Python modules import as in a catkin
+workspace (``<pkg>/src`` or ``<pkg>/<pkg>`` on ``sys.path``, see :func:`hrc_bridge.rospack.python_paths`).
+This module is the parent side (it stays light: it only chooses the command and replaces itself);
+:mod:`hrc_bridge.transport.bootstrap` is what the child runs first.
 
 Accepted forms (everything after ``--``):
 
@@ -23,6 +28,7 @@ A missing program is a one-line error with exit code 127 (like a shell), a bad o
 from __future__ import annotations
 
 import argparse
+import hashlib
 import os
 import re
 import shutil
@@ -31,19 +37,23 @@ import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
+from hrc_bridge.errors import HrcBridgeError
+
 PROG = "hrc-bridge exec"
+#: extra package folders (``--package-path``); the child registers them before the package path
+PACKAGE_PATH_ENV = "HRC_BRIDGE_PACKAGE_PATH"
 
 #: what the child interpreter runs first: the hook, the package path, then the program as ``__main__``
 BOOTSTRAP = """\
 import sys
-from hrc_bridge.transport.execute import bootstrap
+from hrc_bridge.transport.bootstrap import bootstrap
 bootstrap(sys.argv[1:])
 """
 
 SITECUSTOMIZE = """\
 # written by hrc-bridge exec: rospy-world imports resolve to hrc_bridge in every Python started here
 try:
-    from hrc_bridge.transport.execute import install_hook
+    from hrc_bridge.transport.bootstrap import install_hook
     install_hook()
 except Exception as exc:  # a broken hook must not break unrelated Python programs
     import sys
@@ -55,47 +65,12 @@ _PYTHON_NAME = re.compile(r"^python(\d+(\.\d+)?)?$")
 _FLAG_OPTIONS = frozenset("bBdEhiIOqsSuvx")
 
 
-class ExecError(Exception):
+class ExecError(HrcBridgeError):
     """A command that cannot be run: one line, with the exit code to use."""
 
     def __init__(self, message: str, code: int = 127) -> None:
         super().__init__(message)
         self.code = code
-
-
-def install_hook(package_path: Sequence[str] | str | None = None) -> list[str]:
-    """Install the compat import hook and register the packages on ``package_path`` (in this process)."""
-    from hrc_bridge.actionlib import load_package_path
-    from hrc_bridge.msg import compat
-
-    registered = load_package_path(package_path)
-    compat.install()
-    return registered
-
-
-def bootstrap(argv: Sequence[str]) -> None:
-    """Child side: ``argv`` is ``script ARGS`` or ``-m module ARGS`` or ``-c code ARGS``."""
-    import runpy
-
-    from hrc_bridge.actionlib import ActionException
-
-    try:
-        install_hook()
-    except ActionException as exc:
-        print(f"{PROG}: {exc}", file=sys.stderr)
-        raise SystemExit(2) from None
-    argv = list(argv)
-    if argv[0] == "-m":
-        sys.argv = [argv[1], *argv[2:]]
-        runpy.run_module(argv[1], run_name="__main__", alter_sys=True)
-    elif argv[0] == "-c":
-        sys.argv = ["-c", *argv[2:]]
-        exec(compile(argv[1], "<string>", "exec"), {"__name__": "__main__", "__builtins__": __builtins__})
-    else:
-        script = argv[0]
-        sys.argv = argv
-        sys.path[0] = os.path.dirname(os.path.abspath(script))
-        runpy.run_path(script, run_name="__main__")
 
 
 def _is_python_script(path: str) -> bool:
@@ -161,8 +136,6 @@ def command_argv(command: Sequence[str]) -> tuple[list[str], bool]:
 
 def _site_dir() -> str:
     """A directory holding our ``sitecustomize.py``: one per user and content, reused by every exec."""
-    import hashlib
-
     digest = hashlib.sha1(SITECUSTOMIZE.encode()).hexdigest()[:12]
     path = Path(tempfile.gettempdir()) / f"hrc-bridge-exec-{os.getuid()}-{digest}"
     target = path / "sitecustomize.py"
@@ -176,8 +149,6 @@ def _site_dir() -> str:
 
 def main(argv: list[str]) -> int:
     """``hrc-bridge exec [--package-path DIR]... -- CMD [ARGS...]``; does not return on success."""
-    from hrc_bridge.actionlib import PACKAGE_PATH_ENV
-
     parser = argparse.ArgumentParser(
         prog=PROG,
         description="Run an unmodified rospy program (rospy, actionlib, <pkg>.msg/.srv) on hrc_bridge.",
@@ -188,8 +159,8 @@ def main(argv: list[str]) -> int:
         action="append",
         default=[],
         metavar="DIR",
-        help="ROS package (or folder of packages) whose msg/ and action/ files to register "
-        f"(repeatable; also ${PACKAGE_PATH_ENV})",
+        help="ROS package (or folder of packages) whose msg/, srv/ and action/ files to register, "
+        f"before those of every package on ${PACKAGE_PATH_ENV} and $ROS_PACKAGE_PATH (repeatable)",
     )
     parser.add_argument("command", nargs=argparse.REMAINDER, help="the program and its arguments, after --")
     args = parser.parse_args(argv)
