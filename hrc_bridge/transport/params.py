@@ -189,7 +189,7 @@ class ParamClient:
         try:
             payload = json.dumps({"key": key, **fields})
         except (TypeError, ValueError) as exc:
-            raise ROSException(f"parameter [{key}]: value cannot be stored: {exc}") from None
+            raise ROSException(f"parameter [{key}]: value cannot be stored: {exc}") from exc
         while True:
             replies = list(
                 self._session.get(keys.param_key(op), payload=payload.encode(), timeout=self.timeout)

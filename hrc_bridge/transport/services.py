@@ -77,8 +77,8 @@ def _service_types(service_class: Any) -> tuple[str, str, type, type]:
     try:
         return (service_class._type, service_class._md5sum, service_class._request_class,
                 service_class._response_class)
-    except AttributeError:
-        raise ServiceException(f"{service_class!r} is not a ROS service class") from None
+    except AttributeError as exc:
+        raise ServiceException(f"{service_class!r} is not a ROS service class") from exc
 
 
 class Service:
@@ -289,7 +289,7 @@ class ServiceProxy:
             request = build_message(self.request_class, args, kwds)
             data = _msg.serialize(request)
         except (TypeError, ValueError, AttributeError) as exc:
-            raise ServiceException(f"service [{self.name}]: bad request: {exc}") from None
+            raise ServiceException(f"service [{self.name}]: bad request: {exc}") from exc
         if self.persistent:
             answer = self._call_direct(data)
             if answer is not None:
@@ -344,9 +344,9 @@ class ServiceProxy:
         except _direct.NotSent:  # the server closed the connection just now: nothing was asked
             self._drop_direct(conn)
             return None
-        except TimeoutError:
+        except TimeoutError as exc:
             self._drop_direct(conn)
-            raise self._timed_out() from None
+            raise self._timed_out() from exc
         except OSError:
             answer = None
         finally:

@@ -98,8 +98,8 @@ def zenoh_port() -> int:
         return DEFAULT_PORT
     try:
         port = int(raw)
-    except ValueError:
-        raise TransportException(f"{ENV_PORT}={raw!r} is not a port number") from None
+    except ValueError as exc:
+        raise TransportException(f"{ENV_PORT}={raw!r} is not a port number") from exc
     if not 0 < port < 65536:
         raise TransportException(f"{ENV_PORT}={port} is not a port number")
     return port
@@ -146,7 +146,7 @@ def open_session() -> zenoh.Session:
             return zenoh.open(cfg)
         except Exception as exc:
             raise TransportException(
-                f"{ENV_CONFIG}={path}: cannot open zenoh session: {zenoh_error(exc)}") from None
+                f"{ENV_CONFIG}={path}: cannot open zenoh session: {zenoh_error(exc)}") from exc
     port = zenoh_port()
     rendezvous = f"tcp/127.0.0.1:{port}"
     last: Exception | None = None
@@ -164,7 +164,7 @@ def open_session() -> zenoh.Session:
         return _open(peer_config(["tcp/127.0.0.1:0"], [rendezvous]))
     except Exception as exc:
         raise TransportException(
-            f"cannot open zenoh session on {rendezvous}: {zenoh_error(last or exc)}") from None
+            f"cannot open zenoh session on {rendezvous}: {zenoh_error(last or exc)}") from exc
 
 
 def direct(callback: Any) -> zenoh.handlers.Callback:

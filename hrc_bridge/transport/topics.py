@@ -86,9 +86,9 @@ def type_info(data_class: Any) -> tuple[str, str, str]:
     """``(type, md5, definition)`` of a message class (or AnyMsg-like class/instance)."""
     try:
         return data_class._type, data_class._md5sum, data_class._full_text
-    except AttributeError:
+    except AttributeError as exc:
         raise ROSException(
-            f"{data_class!r} is not a ROS message class (no _type/_md5sum/_full_text)") from None
+            f"{data_class!r} is not a ROS message class (no _type/_md5sum/_full_text)") from exc
 
 
 def _is_any(data_class: Any) -> bool:
@@ -198,7 +198,7 @@ class Publisher:
                 try:
                     data = message._serialize()
                 except Exception as exc:  # a field of the wrong type, named
-                    raise ROSSerializationException(f"publish() to [{self.name}]: {exc}") from None
+                    raise ROSSerializationException(f"publish() to [{self.name}]: {exc}") from exc
                 self._put(data)
                 return
         self._publish(args if message is _NONE else (message, *args), kwds)
@@ -215,7 +215,7 @@ class Publisher:
                 try:
                     message = build_message(self.data_class, args, kwds)
                 except (TypeError, ValueError) as exc:
-                    raise ROSSerializationException(f"publish() to [{self.name}]: {exc}") from None
+                    raise ROSSerializationException(f"publish() to [{self.name}]: {exc}") from exc
                 if message._type != self.type or message._md5sum != self.md5sum:
                     raise ROSSerializationException(
                         f"publish() to [{self.name}]: expected [{self.type}] but got [{message._type}]")
@@ -225,7 +225,7 @@ class Publisher:
             try:
                 data = self._serialize(message)
             except (TypeError, ValueError, AttributeError, _msg.SerializationError) as exc:
-                raise ROSSerializationException(f"publish() to [{self.name}]: {exc}") from None
+                raise ROSSerializationException(f"publish() to [{self.name}]: {exc}") from exc
         self._put(data)
 
     def _raw_bytes(self, args: tuple, kwds: dict) -> bytes:
@@ -242,7 +242,7 @@ class Publisher:
         try:
             return self._serialize(message)
         except Exception as exc:  # anything unserializable is the caller's error, named
-            raise ROSSerializationException(f"publish() to [{self.name}]: {exc}") from None
+            raise ROSSerializationException(f"publish() to [{self.name}]: {exc}") from exc
 
     def publish_bytes(self, data: bytes) -> None:
         """Send an already-serialized body as is (fast path for bag play)."""
