@@ -47,7 +47,7 @@ MODULE_ALIASES = {
     "cv_bridge": "hrc_bridge.companions.cv_bridge",
 }
 #: top-level names that are both a client library and a message package
-PACKAGE_PROXIES = {"actionlib": "hrc_bridge.transport.actionlib"}
+PACKAGE_PROXIES = {"actionlib": "hrc_bridge.actionlib"}
 #: pure-Python modules beside a message package's ``msg`` and ``srv``
 PACKAGE_MODULES = {"sensor_msgs.point_cloud2": "hrc_bridge.companions.point_cloud2"}
 NOT_MAPPED = frozenset({"rosbag"})
