@@ -315,8 +315,11 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def _json(proc: subprocess.Popen, timeout: float = 180) -> dict:
-    out, _ = proc.communicate(timeout=timeout)
+def _json(proc: subprocess.Popen, timeout: float = 400) -> dict:
+    try:
+        out, _ = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        raise SystemExit(f"a benchmark process did not finish within {timeout:g} s (machine overloaded?)") from None
     for line in reversed(out.splitlines()):
         if line.startswith("{"):
             return json.loads(line)
@@ -367,10 +370,10 @@ def mix(run: Run, sender: str, seconds: float, topics: int) -> dict:
         assert proc.stdout is not None
         proc.stdout.readline()  # ready
     args = (MIX_SENDER, seconds, prefix, sender, topics, ",".join(flags))
-    sent = _json(run.ros(*args) if sender == "ros" else run.hrc(*args), timeout=seconds + 120)
+    sent = _json(run.ros(*args) if sender == "ros" else run.hrc(*args), timeout=seconds + 400)
     out = {"sent": sent}
     for side, proc in receivers.items():
-        lat = _json(proc, timeout=seconds + 120)
+        lat = _json(proc, timeout=seconds + 400)
         out[side] = {kind: {"got": len(v), "p50": _pct(v, 0.5), "p99": _pct(v, 0.99), "max": _pct(v, 1.0)}
                      for kind, v in lat.items()}
     return out
