@@ -319,7 +319,8 @@ def _json(proc: subprocess.Popen, timeout: float = 400) -> dict:
     try:
         out, _ = proc.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:
-        raise SystemExit(f"a benchmark process did not finish within {timeout:g} s (machine overloaded?)") from None
+        raise SystemExit(f"a benchmark process did not finish within {timeout:g} s "
+                         "(machine overloaded?)") from None
     for line in reversed(out.splitlines()):
         if line.startswith("{"):
             return json.loads(line)
