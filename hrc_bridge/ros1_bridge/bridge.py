@@ -126,6 +126,7 @@ class Bridge:
         self.restarts = 0
         self.shutdown_requested = threading.Event()
         self.params: MasterParams | None = None
+        self._md5_warned: set[tuple[str, str]] = set()
         self._ros_nodes: dict[str, Any] = {}  # ROS node name -> its hrc_bridge liveliness token
 
     # --- life cycle ----------------------------------------------------------------------------
@@ -419,6 +420,10 @@ class Bridge:
                 desired[name] = (type_name, md5, latched)
             elif prev[1] == md5 and latched:
                 desired[name] = (type_name, md5, True)
+            elif prev[1] != md5 and (name, md5) not in self._md5_warned:
+                self._md5_warned.add((name, md5))  # what ROS does: refuse the second type, say so once
+                print(f"[ros1-bridge] {name}: not bridging [{type_name}/{md5}] from [{_node}]: the ROS "
+                      f"side carries [{prev[0]}/{prev[1]}]", file=sys.stderr)
         for name in sorted(self.topics_z2r):
             mirror = self.topics_z2r[name]
             want = desired.get(name)
