@@ -572,6 +572,8 @@ class Reader:
             if n != current:
                 if n in bad:
                     continue
+                if current >= 0 and buf is self._map:
+                    self._release(current)
                 try:
                     buf, base = self._chunk_buffer(n)
                 except BagError as exc:
@@ -608,6 +610,23 @@ class Reader:
                 yield by_id[cid], t, view[dpos : dpos + dlen]
             else:
                 yield by_id[cid], t, buf[dpos : dpos + dlen]
+        if current >= 0 and buf is self._map:
+            self._release(current)
+
+    def _release(self, n: int) -> None:
+        """Drop the mapped pages of chunk ``n`` from the process's resident set once it is read.
+
+        They are the file's own pages (a read-only shared mapping): a view still held is read
+        again from the page cache on access, so streaming a bag keeps the RSS of one chunk.
+        """
+        if self._map is None or not hasattr(mmap, "MADV_DONTNEED"):
+            return
+        chunk = self.chunks[n]
+        first = chunk.data_pos - chunk.data_pos % mmap.PAGESIZE
+        try:
+            self._map.madvise(mmap.MADV_DONTNEED, first, chunk.data_pos + chunk.size - first)
+        except (OSError, ValueError):  # a closed map, or a range past its end: nothing to drop
+            pass
 
     def _chunk_buffer(self, n: int) -> tuple[Any, int]:
         """(buffer, offset of the chunk's data in it): the file mapping for an uncompressed chunk."""
