@@ -1,10 +1,10 @@
-"""Planner speed: faithful and default POMCP against the original's figures (planner.md 5.3-5.5).
+"""Planner speed: faithful and default POMCP against the original's figures (their published figures).
 
 Run: ``python bench/planner.py [--quick] [--original PATH [--original-python PY]]``. Everything is
 process CPU time (``time.process_time``), the metric of the spec. With ``--original PATH`` (a
 checkout of ScazLab/task-models) the original planner runs in this same command, in a child
-process under ``PY`` (default: this interpreter; it needs numpy), on the live-experiment model of
-planner.md 5.3 (raw ``sample_transition`` loop; 20 it/decision, 200 particles, ``NHTMHorizon(3)``,
+process under ``PY`` (default: this interpreter; it needs numpy), on the live-experiment model
+(raw ``sample_transition`` loop; 20 it/decision, 200 particles, ``NHTMHorizon(3)``,
 c 50, a warm-up, episodes seeded 1000 + k), and ratios are printed against it. Without it, the
 original's figures are the spec's, printed as "spec figures, not measured here" with no ratio.
 The original at the paper's settings (seconds per decision) is never run here: its figures are
@@ -49,7 +49,7 @@ from hrc_bridge.planner import evaluation as ev
 from hrc_bridge.planner import exact, htm, policies, pomcp
 from hrc_bridge.planner import supportive as sp
 
-# the original's figures from planner.md 5.3-5.5 (another day and machine): never a measured ratio
+# the original's published figures (another day and machine): never a measured ratio
 SPEC = {"raw_calls_per_cpu_s": 73150.0, "live_sims_per_cpu_s": 107.0, "live_ms_per_decision": 186.8,
         "live_warmup_cpu_s": 25.1, "paper_s_per_decision": (5.8, 7.3)}
 
@@ -62,7 +62,7 @@ from task_models.supportive import SupportivePOMDP, AssembleLeg, AssembleLegToTo
 from task_models.lib.pomcp import POMCPPolicyRunner
 raw_n, warmup, episodes, cap = map(int, sys.argv[1:5])
 
-def model():  # human_robot_collaboration/scripts/supportive.py's live model (planner.md 5.3)
+def model():  # human_robot_collaboration/scripts/supportive.py's live model
     leg = "leg-{}".format
     htm = SequentialCombination([SequentialCombination([
         LeafCombination(AssembleLeg(leg(i))), LeafCombination(AssembleLegToTop(leg(i), bring_top=(i == 0)))])
@@ -314,7 +314,7 @@ def main(argv: list[str]) -> int:
               f"{orig['decisions']} decisions over {orig['episodes']} episodes, "
               f"warm-up {orig['warmup_decisions']} decisions each\n")
     else:
-        print("no --original checkout: the original's figures are the spec's (planner.md 5.3-5.5, "
+        print("no --original checkout: the original's figures are the published ones ("
               "another day and machine): spec figures, not measured here, so no ratio\n")
 
     def versus(key: str, mine: float, higher_better: bool, fmt: str) -> str:

@@ -1,7 +1,7 @@
 """The supportive controller node ``/supportive_controller`` (``hrc-bridge supportive-controller``).
 
 hrc_bridge's version of the original ``hrc/scripts/supportive.py`` + ``BaseController``
-(``original_system.md`` section 5): it homes both arms, then loops: ask the planner for an action,
+(the original's ``scripts/supportive.py``): it homes both arms, then loops: ask the planner for an action,
 map it onto a ``DoAction`` call of the arm whose object database holds the object (or onto speech),
 turn the outcome into an observation, and feed it back, until the belief that the task is finished
 exceeds 0.8. Every decision is published on ``/supportive_controller/decision``

@@ -6,7 +6,7 @@
   sparse (state, state') table per (action, observation). One update costs well under a
   millisecond; it gives the true p_H estimate and the belief over HTM nodes that the original
   approximated with a 200-particle histogram.
-* :func:`particle_successor` is the faithful mode's per-node particle belief (``planner.md`` 3.4):
+* :func:`particle_successor` is the faithful mode's per-node particle belief:
   the original rebuilt it by rejection sampling (draw a parent particle, simulate the action, keep
   the successor if the observation matches; give up after 100 x n_particles draws; fill a short set
   by resampling; no match raises). Here the same distribution is drawn without the trial

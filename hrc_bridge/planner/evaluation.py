@@ -1,4 +1,4 @@
-"""The paper's offline evaluation (``planner.md`` 4-5): seeded episodes, several processes, plots.
+"""The paper's offline evaluation (the paper's Section V): seeded episodes, several processes, plots.
 
 Protocol (the spec's section 5.0, made reproducible): the planner is built and warmed up in the
 parent with ``seed``; episode ``i`` runs in a worker process from a copy of that warmed-up planner,

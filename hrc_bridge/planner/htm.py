@@ -8,12 +8,12 @@ and which hold helps (``'h'``, ``'v'`` or ``None``). Inner nodes combine childre
 * :class:`Parallel` - the children in any order;
 * :class:`Alternative` - exactly one child (with optional probabilities).
 
-:meth:`HTM.flatten` turns the tree into the DAG of leaves that the supportive POMDP walks on
-(``planner.md`` section 1.3). JSON uses the original layout (``name, id, parent, combination,
+:meth:`HTM.flatten` turns the tree into the DAG of leaves that the supportive POMDP walks on.
+JSON uses the original layout (``name, id, parent, combination,
 attributes, children``) extended with ``conditions`` and ``hold`` on leaves and an optional top-level
 ``objects`` list, so that a JSON file alone defines a plannable task.
 
-Fixes over the original (ScazLab/task-models, ``planner.md`` 1.2 and 7.3):
+Fixes over the original (ScazLab/task-models):
 
 * Parallel nodes work: the original expanded them into permutations of *plain* actions that lost
   their conditions (``AttributeError`` in the supportive model); here the leaves keep everything.
@@ -126,7 +126,7 @@ COMBINATIONS: dict[str, type] = {"Sequential": Sequential, "Parallel": Parallel,
 
 @dataclass
 class TaskDAG:
-    """The HTM flattened to its leaves (``planner.md`` 1.3), the shape the POMDP walks on.
+    """The HTM flattened to its leaves, the shape the POMDP walks on.
 
     ``leaves[i]`` is DAG leaf i (DFS order); ``successors[i]`` with ``successor_probs[i]`` lists the
     leaves that may follow it (empty: the task ends and the model's *clean* state follows);

@@ -1,4 +1,4 @@
-"""Scripted baseline policies of the paper's offline evaluation (``planner.md`` 4.1).
+"""Scripted baseline policies of the paper's offline evaluation.
 
 All four are the original's ``PolicyLongSupportiveSequence`` script with a different list of
 "next" actions: bring the three tools (screws, screwdriver, joints), then per subtask ``bring leg``

@@ -1,4 +1,4 @@
-"""The supportive POMDP generated from an HTM (``planner.md`` section 2; the paper's restricted model).
+"""The supportive POMDP generated from an HTM (the paper's restricted model).
 
 A state is one integer. From the least significant bit upwards: one bit per object (present on the
 workspace), the dead 'holding' body bit (faithful mode only), one bit per preference (bit 0 = the
@@ -25,7 +25,7 @@ Two configurations (``SupportivePOMDP(htm, params, faithful=...)``):
 Simulation is table-driven: :meth:`SupportivePOMDP.tables` precomputes, for every (action, state
 after noise), the outcome distribution; one simulator step then costs one or two uniform draws and
 a few list look-ups (no allocation). :meth:`SupportivePOMDP.world_step` instead replays the
-original's exact calls to numpy's legacy generator (``planner.md`` 2.8), so scripted baselines
+original's exact calls to numpy's legacy generator, so scripted baselines
 reproduce the original episodes seed for seed.
 """
 
@@ -179,7 +179,7 @@ class SupportivePOMDP:
         self.n_htm_states = self.n_leaves + 2
         self.n_states = self.n_htm_states << self.shift_htm
         self.htm_names = [leaf.name for leaf in dag.leaves] + ["clean", "final"]
-        # actions (fixed order, planner.md 2.2)
+        # actions (the original's fixed order)
         self.actions = ["wait", "hold H", "hold V", "ask hold"]
         self.action_object: list[int] = [-1, -1, -1, -1]
         self.action_is_bring: list[bool] = [False] * 4
@@ -270,7 +270,7 @@ class SupportivePOMDP:
     def effects(self, a: int, st: int) -> list[tuple[float, int, int, float]]:
         """Outcomes ``(probability, s', o, r)`` of action ``a`` in state ``st`` (after the noise).
 
-        This is ``planner.md`` 2.5 steps 2-4 written out; the tables and the legacy world step
+        This is the original's transition, steps 2-4, written out; the tables and the legacy world step
         are derived from or checked against it.
         """
         p = self.params
@@ -519,7 +519,7 @@ class SupportivePOMDP:
         return s
 
     def world_step(self, s: int, a: int, rs: np.random.RandomState) -> tuple[int, int, float]:
-        """``sample_transition(a, s)`` with the original's legacy-numpy call order (``planner.md`` 2.8).
+        """``sample_transition(a, s)`` with the original's legacy-numpy call order.
 
         Used as the "real world" of the evaluation; with the same seed and actions it reproduces the
         original's episodes. Its outcome distribution equals :meth:`effects` after :meth:`noise`.

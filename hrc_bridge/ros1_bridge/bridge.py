@@ -53,7 +53,7 @@ from hrc_bridge.transport import keys
 
 # rospy/roscpp give every node these; they make no sense on the other side
 DEFAULT_SERVICE_DENY = r".*/(get_loggers|set_logger_level)"
-# zenoh-bridge-ros1 declares a resource lost 3 beacons (3 s) after the last one (ecosystem.md C.5)
+# zenoh-bridge-ros1 declares a resource lost 3 beacons (3 s) after the last one
 BEACON_LEASE = 3.0
 BEACON_GRACE = 1.5
 

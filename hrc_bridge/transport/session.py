@@ -12,7 +12,7 @@ Configuration, by environment (read when the session opens):
 ``MALLOC_MMAP_THRESHOLD_`` / ``MALLOC_TRIM_THRESHOLD_``
     glibc's own allocator settings; when either is set, :func:`tune_allocator` leaves them alone.
 
-The default topology needs no router and no ``core`` (ecosystem.md B.4): every process is a Zenoh
+The default topology needs no router and no ``core``: every process is a Zenoh
 peer that listens on ``tcp/127.0.0.1:0``, with multicast scouting off and gossip on. Exactly one
 process holds the rendezvous port: a process first tries to *listen* on it; if that fails (someone
 holds it) it *connects* to it instead and gossip then links it directly to every other peer. The

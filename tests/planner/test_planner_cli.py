@@ -26,7 +26,7 @@ def test_preference_faithful_baselines(tmp_path):
     assert rc == 0
     doc = json.loads((tmp_path / "preference-faithful.json").read_text())
     means = {c["policy"]: c["mean"] for c in doc["cells"]}
-    # planner.md 5.1, first ten episodes at p_H = 0.5
+    # the original's reference figures: first ten episodes at p_H = 0.5
     assert means["always-hold"] == sum([41, 40, -26, 41, 41, 40, -26, -26, 41, -26]) / 10
     assert means["never-hold"] == sum([13, 12, 40, 13, 13, 12, 41, 41, 13, 41]) / 10
     assert (tmp_path / "preference-faithful.png").exists()

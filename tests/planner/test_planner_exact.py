@@ -19,7 +19,7 @@ def _mean_return(model, policy, episodes, seed0):
 def test_sequence_optimum_is_below_the_original_pomcp_figure():
     m = _model("sequence", sp.multitask_params("sequence"))
     sol = exact.solve_chain(m, age_cap=6)
-    # 344 noise-free (planner.md 5.7); the flips the robot cannot see in time cost about 23
+    # 344 noise-free; the flips the robot cannot see in time cost about 23
     assert 320.5 < sol.value < 321.5 < 328.5
     assert abs(exact.solve_chain(m, age_cap=4).value - sol.value) < 1e-3  # stable in the age cap
     # the solution's own policy achieves its value, and repeat does not beat it (common seeds)

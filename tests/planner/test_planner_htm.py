@@ -8,7 +8,7 @@ from hrc_bridge.planner import htm
 from hrc_bridge.planner.htm import HTM, HTMError, Leaf, Parallel, Sequential
 from hrc_bridge.planner.supportive import SupportivePOMDP
 
-# planner.md 1.4: (leaves, initial leaves, states in the original layout, actions)
+# the original's figures: (leaves, initial leaves, states in the original layout, actions)
 TABLE = {"live": (8, 1, 1280, 12), "sequence": (20, 1, 1408, 11), "uniform": (64, 16, 4224, 11),
          "alternative": (16, 4, 1152, 11), "preference": (1, 1, 192, 11)}
 

@@ -53,7 +53,7 @@ def test_fast_sampler_and_legacy_world_match_the_exact_law(action):
 
 
 def test_analytic_best_cases():
-    # planner.md 5.7
+    # the original's reference figures
     assert sp.expected_best_case(_model("preference", sp.preference_params(0.0))) == 41
     assert sp.expected_best_case(_model("preference", sp.preference_params(1.0))) == 41
     assert sp.expected_best_case(_model("sequence", sp.multitask_params("sequence"))) == 344
@@ -72,7 +72,7 @@ def test_scripted_noise_free_returns(p_h, policy, expected):
     assert ev.run_episode(job, 0, None).ret == expected
 
 
-# planner.md 5.1: first ten returns, episode i seeded 100000 + i
+# the original's reference figures: first ten returns, episode i seeded 100000 + i
 SPEC_FIRST_TEN = {
     ("sequence", "random"): [251, 276, 289, 285, 265, 238, 237, 232, 219, 250],
     ("sequence", "repeat"): [344, 328, 328, 328, 299, 297, 299, 329, 298, 329],

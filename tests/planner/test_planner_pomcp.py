@@ -181,7 +181,7 @@ def _preference_decision(p_h, seed):
 
 
 def test_preference_question_is_decided_by_its_value_of_information():
-    # exact values at the leaf (planner.md 2.4, preference job): wait 10 + 28 (1 - p); a hold
+    # exact values at the leaf (the preference job): wait 10 + 28 (1 - p); a hold
     # first 38 p + 36 (1 - p); asking costs 1 and its answer is uninformative 10 % / 5 % of the
     # time, so at p_H = 0.1 asking is best by about 0.7 over a hold and 1.7 over a wait
     for seed in (0, 1, 2):

@@ -94,7 +94,7 @@ def test_recorders_on_both_sides(ros1, tmp_path):
         chatter.publish(ArmState("WORKING", "get", f"leg{i}"))
         time.sleep(0.02)
     time.sleep(0.5)
-    rec.popen.send_signal(signal.SIGINT)  # the C++ recorder itself, not a wrapper (ros1.md 8)
+    rec.popen.send_signal(signal.SIGINT)  # the C++ recorder itself, not a wrapper
     rec.wait(15)
     data = _read(bag)
     _check_conn(data["conns"]["/hrc/left/state"], "1")

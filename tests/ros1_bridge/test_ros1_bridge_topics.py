@@ -165,7 +165,7 @@ print("seen", " ".join(seen), flush=True)
     assert "/secret/plan" not in ros1.bridge.stdout() and "/elsewhere" not in ros1.bridge.stdout()
 
 
-# A zenoh-bridge-ros1 elsewhere, on the wire exactly as ecosystem.md C.1/C.5 describe it: data on
+# A zenoh-bridge-ros1 elsewhere, on the wire exactly as zenoh-bridge-ros1 writes it: data on
 # <hex(type)>/<md5>/*/<topic> with no attachment, an empty ALOHA beacon every second, no liveliness.
 FOREIGN_BRIDGE = r"""
 import sys, time, zenoh
