@@ -125,7 +125,7 @@ class PlannerConfig:
 
     @classmethod
     def original(cls, **kw: Any) -> PlannerConfig:
-        """The original evaluation defaults (the original's evaluation scripts): 1000 it, c 50, 150 particles, 20 steps."""
+        """The original evaluation defaults: 1000 it, c 50, 150 particles, 20 steps."""
         base = dict(faithful=True, iterations=1000, exploration=50.0, n_particles=150, horizon=20,
                     horizon_type="transitions", rollout="uniform", warmup=2000)
         base.update(kw)
