@@ -23,7 +23,8 @@ for unstamped images), as the original does with TF.
 
 Differences from the original, on purpose: the nodes never block at start-up waiting for
 ``camera_info`` (images are dropped with a warning until one arrives, and a later CameraInfo
-replaces the model); bad input (an unsupported encoding, an image whose size is not the
+replaces the model; a latched image that came before camera_info or its transform is used when
+they arrive); bad input (an unsupported encoding, an image whose size is not the
 camera_info's, an uncalibrated camera_info, a bad ``objects_db`` entry, a missing transform) gets a
 one-line warning naming the problem (throttled) and the node keeps running; the ArUco node
 publishes ``~markers`` for every image, with or without subscribers (free on Zenoh), so a late
@@ -66,8 +67,8 @@ class CameraInput:
         self._cond = threading.Condition()
         self._latest: Any = None
         self._fresh = False
-        #: the latest image was dropped for want of camera_info or TF: offer it again when they come
-        #: (a latched image can arrive before the latched camera_info and /tf_static)
+        #: the latest image is latched and was dropped for want of camera_info or TF: offer it again
+        #: when they come (a latched image can arrive before the latched camera_info and /tf_static)
         self._retry = False
         self.image_topic = rospy.resolve_name(image_topic)
         self.info_topic = rospy.resolve_name(info_topic)
@@ -131,7 +132,7 @@ class CameraInput:
         """Image as an array via ``convert``, or None after a warning naming the problem."""
         if self.camera is None:
             with self._cond:
-                self._retry = msg is self._latest
+                self._retry = msg is self._latest and _latched(msg)
             self.rospy.logwarn_throttle(
                 WARN_PERIOD, f"no camera_info received on {self.info_topic} yet: dropping images"
             )
@@ -161,7 +162,7 @@ class CameraInput:
         T = self.tf.lookup(reference_frame, camera_frame, stamp)
         if T is None:
             with self._cond:
-                self._retry = msg is not None and msg is self._latest
+                self._retry = msg is not None and msg is self._latest and _latched(msg)
             self.rospy.logwarn_throttle(
                 WARN_PERIOD,
                 f"no transform {reference_frame} <- {camera_frame} on /tf yet: detections not published",
@@ -172,6 +173,11 @@ class CameraInput:
         """The image's stamp, or now when it has none."""
         st = msg.header.stamp
         return st if (st.secs or st.nsecs) else self.rospy.Time.now()
+
+
+def _latched(msg: Any) -> bool:
+    """Whether ``msg`` came from a latched publisher (its rospy connection header says so)."""
+    return getattr(msg, "_connection_header", {}).get("latching") == "1"
 
 
 def _param(rospy: Any, name: str, default: Any) -> Any:
