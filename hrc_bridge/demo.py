@@ -27,6 +27,11 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
+from hrc_bridge.bag import Bag
+from hrc_bridge.launch import LaunchError, load_launch
+from hrc_bridge.resources import launch_dir
+from hrc_bridge.session.recording import SessionError, load_session
+
 __all__ = ["ConditionResult", "main", "read_back", "run_condition"]
 
 PAPER = {"A": {"time": 649.0, "actions": 21}, "B": {"time": 747.0, "actions": 14}}
@@ -136,9 +141,6 @@ def run_condition(
     The launcher runs as a subprocess (``hrc-bridge launch --isolated``) so that each condition has
     its own Zenoh session and port, and the demo process stays off the graph.
     """
-    from hrc_bridge.launch import load_launch
-    from hrc_bridge.resources import launch_dir
-
     out = out or sys.stdout
     out_dir.mkdir(parents=True, exist_ok=True)
     name = name or f"session_{condition}"
@@ -213,8 +215,6 @@ def _pump(stream: IO[bytes], sink: _Progress) -> None:
 
 
 def read_back(result: ConditionResult, timer_path: Path) -> None:
-    from hrc_bridge.session.recording import SessionError, load_session
-
     try:
         session = load_session(result.bag)
     except SessionError as exc:
@@ -291,8 +291,6 @@ def human_figures(builder: dict[str, Any]) -> dict[str, Any]:
 
 def _builder_state(bag: str) -> dict[str, Any]:
     """The simulated builder's last progress report (subtasks done, objects taken and fetched)."""
-    from hrc_bridge.bag import Bag
-
     state: dict[str, Any] = {}
     with Bag(bag) as b:
         for _, msg, _ in b.read_messages(topics=["/builder/state"]):
@@ -437,8 +435,6 @@ def main(argv: list[str] | None = None) -> int:
     )
     say(f"  {SIMULATED}; nothing else is simulated: planner, transport, launch and recorder are the product.")
     results = []
-    from hrc_bridge.launch import LaunchError
-
     for condition in conditions:
         say(f"\nCondition {condition}: the builder {'wants' if condition == 'A' else 'does not want'} holds")
         try:

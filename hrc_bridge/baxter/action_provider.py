@@ -54,6 +54,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from hrc_bridge import rospy
+
 ARMS = ("left", "right")
 NODE_NAME = "modular_action_provider"
 ROOT = "/action_provider"
@@ -151,8 +153,8 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"hrc-bridge action-provider: {exc}", file=sys.stderr)
         return 2
-    # heavy imports (pybullet prints its build time on import) only once the arguments are good
-    from hrc_bridge import rospy
+    # the robot's modules load pybullet, which prints its build time on stderr: only once the
+    # arguments are good, so that a usage error stays one line
     from hrc_bridge.baxter import actions as act
     from hrc_bridge.baxter.robot_node import RobotNode
 

@@ -58,6 +58,7 @@ from collections.abc import Generator
 from dataclasses import dataclass, field
 from typing import Any
 
+from hrc_bridge import rospy
 from hrc_bridge.baxter.layout import ASSEMBLY_SPOTS
 from hrc_bridge.msg import Time, get_message_class
 
@@ -678,8 +679,6 @@ def main(argv: list[str] | None = None) -> int:
         print("hrc-bridge builder: --jitter must be in [0, 1)", file=sys.stderr)
         return 2
     settings = Settings(**{k: v for k, v in vars(args).items() if k in Settings.__dataclass_fields__})
-    from hrc_bridge import rospy
-
     rospy.init_node("builder", argv=ros_argv, disable_signals=True)
     builder = Builder(rospy, settings)
     try:

@@ -30,10 +30,12 @@ from collections import deque
 from pathlib import Path
 from typing import Any
 
+from hrc_bridge import rospy
 from hrc_bridge.controller.mapping import ControllerError, ObjectDB
 from hrc_bridge.controller.node import ControllerOptions, RobotLink, SupportiveController
 from hrc_bridge.controller.timer import Timer
 from hrc_bridge.errors import HrcBridgeError
+from hrc_bridge.msg import get_message_class
 from hrc_bridge.session.recording import NODE_NAME
 
 __all__ = ["POLICIES", "PolicyError", "ScriptedPlanner", "main", "script"]
@@ -141,9 +143,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """``hrc-bridge policy-controller [path] [user] --policy NAME [name:=remap ...]``."""
-    from hrc_bridge import rospy
-    from hrc_bridge.msg import get_message_class
-
     argv = list(sys.argv[1:] if argv is None else argv)
     ros_args = [a for a in argv if ":=" in a]
     opts = build_parser().parse_args([a for a in argv if ":=" not in a])

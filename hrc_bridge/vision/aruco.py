@@ -46,7 +46,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from hrc_bridge.vision.camera import PinholeCamera
+from hrc_bridge.vision.camera import PinholeCamera, box_corners
 from hrc_bridge.vision.geometry import fit_lines, intersect_consecutive
 
 #: The original's marker family (aruco 1.x ``FiducidalMarkers``): 5x5 bits, ids 0-1023.
@@ -505,8 +505,6 @@ def marker_square_hull(thickness: float = 0.002, size: float = DEFAULT_MARKER_SI
     """Corners (8, 3) of the black square of a ``create_marker_body`` slab, in the body's frame
     (face at z = 0, slab below): where an integrating camera model samples finer
     (``camera.render_sensor``); the white quiet zone around it is uniform."""
-    from hrc_bridge.vision.camera import box_corners
-
     return box_corners([size / 2, size / 2, thickness / 2], [0.0, 0.0, -thickness / 2])
 
 

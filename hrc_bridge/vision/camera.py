@@ -45,6 +45,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import cv2
 import numpy as np
 
 #: Baxter hand camera intrinsics at 640x400 (rectified P of a real left hand camera; see module doc).
@@ -381,8 +382,6 @@ def image_regions(
     never change a frame), and its bounding box grown by ``margin`` pixels. Windows that overlap
     are replaced by their bounding box until none do; the result is sorted (deterministic).
     """
-    import cv2
-
     T_cw = np.linalg.inv(_as_transform(T_world_camera))
     W, H = camera.width, camera.height
     image = np.array([[-0.5, -0.5], [W - 0.5, -0.5], [W - 0.5, H - 0.5], [-0.5, H - 0.5]], np.float32)

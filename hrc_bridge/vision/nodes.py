@@ -42,6 +42,11 @@ from typing import Any
 import cv2
 import numpy as np
 
+from hrc_bridge import rospy
+from hrc_bridge.msgs.aruco_msgs.msg import MarkerArray
+from hrc_bridge.msgs.sensor_msgs.msg import CameraInfo, Image
+from hrc_bridge.msgs.std_msgs.msg import UInt32MultiArray
+from hrc_bridge.msgs.tf2_msgs.msg import TFMessage
 from hrc_bridge.vision import messages
 from hrc_bridge.vision.aruco import DEFAULT_MARKER_SIZE, ArucoDetector, to_gray
 from hrc_bridge.vision.camera import PinholeCamera
@@ -55,9 +60,6 @@ class CameraInput:
     """Latest image, camera model from CameraInfo, and TF, for one detector node."""
 
     def __init__(self, rospy: Any, image_topic: str, info_topic: str, rectified: bool) -> None:
-        from hrc_bridge.msgs.sensor_msgs.msg import CameraInfo, Image
-        from hrc_bridge.msgs.tf2_msgs.msg import TFMessage
-
         self.rospy = rospy
         self.rectified = rectified
         self.tf = TransformBuffer()
@@ -195,8 +197,6 @@ def _aruco_parser() -> argparse.ArgumentParser:
 
 def aruco_main(argv: list[str]) -> int:
     """``hrc-bridge aruco-detector``: run the ArUco node until shutdown."""
-    from hrc_bridge import rospy
-
     args = _aruco_parser().parse_args(rospy.myargv(argv))
     arm = args.arm
     remaps = {}
@@ -206,11 +206,6 @@ def aruco_main(argv: list[str]) -> int:
             "camera_info": f"/cameras/{arm}_hand_camera/camera_info",
         }
     _init(rospy, f"baxter_aruco_{arm or 'left'}", argv, remaps)
-    from hrc_bridge.msgs.aruco_msgs.msg import MarkerArray
-    from hrc_bridge.msgs.sensor_msgs.msg import Image
-    from hrc_bridge.msgs.std_msgs.msg import UInt32MultiArray
-    from hrc_bridge.msgs.tf2_msgs.msg import TFMessage
-
     marker_size = float(_param(rospy, "~marker_size", DEFAULT_MARKER_SIZE))
     camera_frame = str(_param(rospy, "~camera_frame", f"/{arm}_hand_camera" if arm else ""))
     reference_frame = str(_param(rospy, "~reference_frame", "/base" if arm else ""))
@@ -310,8 +305,6 @@ def _objects(rospy: Any) -> list:
 
 def hsv_main(argv: list[str]) -> int:
     """``hrc-bridge hsv-detector``: run the HSV node until shutdown."""
-    from hrc_bridge import rospy
-
     args = _hsv_parser().parse_args(rospy.myargv(argv))
     if not args.rate > 0:
         print("hrc-bridge hsv-detector: --rate must be positive", file=sys.stderr)
@@ -362,10 +355,6 @@ class HsvNode:
         camera_frame: str,
         reference_frame: str,
     ) -> None:
-        from hrc_bridge.msgs.aruco_msgs.msg import MarkerArray
-        from hrc_bridge.msgs.sensor_msgs.msg import Image
-        from hrc_bridge.msgs.tf2_msgs.msg import TFMessage
-
         self.rospy = rospy
         self.specs, self.area_threshold, self.corner_method = specs, area_threshold, corner_method
         self.camera_frame, self.reference_frame = camera_frame, reference_frame

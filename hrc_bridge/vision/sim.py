@@ -15,6 +15,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
+import cv2
 import numpy as np
 
 from hrc_bridge.vision import aruco, hsv
@@ -83,8 +84,6 @@ def degrade(
     image: np.ndarray, noise_sigma: float = 0.0, blur_sigma: float = 0.0, seed: int = 0
 ) -> np.ndarray:
     """Gaussian blur (sigma px) then additive Gaussian noise (sigma grey levels) of a uint8 image."""
-    import cv2
-
     out = image.astype(np.float32)
     if blur_sigma > 0:
         out = cv2.GaussianBlur(out, (0, 0), blur_sigma)
