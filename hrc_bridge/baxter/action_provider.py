@@ -1,6 +1,6 @@
 """``hrc-bridge action-provider``: the robot process (node ``/modular_action_provider``).
 
-Serves the original modular-furniture provider's interfaces (original_system.md 1.1, names rooted
+Serves the interfaces of the original's C++ modular-furniture action provider (names rooted
 at ``/action_provider/``) on a simulated Baxter (``actions.Robot``), plus the robot's own topics:
 
 - ``/action_provider/service_left|right`` (DoAction server): blocking, as the original;

@@ -6,7 +6,7 @@ simulation loop (``actions.ArmController``) advances each arm's running generato
 then steps the physics, so actions, physics and the simulated clock stay in lock step and a
 primitive never needs a lock or a thread.
 
-Faithful to ``RobotInterface``/``ArmCtrl`` (original_system.md 3.5) with these documented fixes:
+Faithful to the original's C++ ``RobotInterface``/``ArmCtrl`` classes, with these documented fixes:
 
 - motion loops have a timeout (the original's ``goToPose``/``homePoseStrict`` could hang forever):
   ``MOTION_TIMEOUT`` seconds of simulated time, after which the primitive returns False;
@@ -33,7 +33,7 @@ Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
 Motion = Generator[None, None, bool]
 
-# constants of lib/include/robot_utils/utils.h and arm_ctrl.cpp (original_system.md 3.5)
+# constants of the original's C++ sources (lib/include/robot_utils/utils.h and arm_ctrl.cpp)
 HOME_CONF = {
     ("pool", "left"): (0.7060, -1.2717, 0.3846, 1.5405, -0.1273, 1.3135, 0.3206),
     ("pool", "right"): (-1.6801, -1.0500, 1.1693, 1.9762, -0.5722, 1.0205, 0.5430),

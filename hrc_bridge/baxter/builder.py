@@ -1,8 +1,8 @@
 """``hrc-bridge builder``: the simulated human partner (node ``/builder``).
 
-The participant of the supportive experiment, built from the task the planner models (planner.md
-1.3): the live HTM is ``for leg i in 0..3: AssembleLeg(leg i), AssembleLegToTop(leg i, bring_top =
-(i == 0))``. Each subtask needs its parts and tools in the workspace:
+The participant of the supportive experiment, built from the task the planner models
+(``hrc_bridge.planner.htm.live_task``): the live HTM is ``for leg i in 0..3: AssembleLeg(leg i),
+AssembleLegToTop(leg i, bring_top = (i == 0))``. Each subtask needs its parts and tools in the workspace:
 
 =======================  ==============================================  =====  ==========
 subtask                  needs (original object names)                   hold   duration

@@ -1,6 +1,6 @@
 """Baxter's head display (``baxter_display``): both arms' states and the last utterance as an image.
 
-As the original node (original_system.md 1.7): a 1024x600 bgr8 image for ``/robot/xdisplay``, the
+As the original's ``baxter_display`` node: a 1024x600 bgr8 image for ``/robot/xdisplay``, the
 right arm's panel on the left half of the screen and the left arm's on the right half (as seen by a
 person facing the robot), red for ERROR/RECOVER/KILLED, green for DONE/START, and the last
 utterance of ``/svox_tts/speech_output`` at the bottom for ``onscreen_duration`` seconds (16 in the

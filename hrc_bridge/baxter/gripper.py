@@ -1,15 +1,15 @@
 """Baxter's end effectors in simulation: the left vacuum gripper and the right electric gripper.
 
-The left arm of the modular experiment carries a suction cup; the model's left hand has the
-electric gripper's fingers, so the cup is the ``left_gripper`` frame between the finger tips (the
-original's IK endpoint). A *suction* ``go`` turns the pump on for up to ``grip_attempt_seconds``
-(5 s): as soon as an object's surface lies within 1.5 cm of the cup along the gripper axis, a fixed
-constraint ties it to the hand at its current relative pose (the vacuum analog of ecosystem.md D.4).
-The right *electric* gripper closes its two prismatic fingers; when both fingers touch the same
-object, a fixed constraint ties the object to the hand (the fingers alone do not hold reliably in
-pybullet). Either way the object moves only through contacts and that constraint.
+The left arm of the modular experiment carries a suction cup; the model's left hand has the electric
+gripper's fingers, so the cup is the ``left_gripper`` frame between the finger tips (the original's
+IK endpoint). A *suction* ``go`` turns the pump on for up to ``grip_attempt_seconds`` (5 s): as soon
+as an object's surface lies within 1.5 cm of the cup along the gripper axis, a fixed constraint ties
+it to the hand at its current relative pose (the vacuum analog of the electric gripper's grasp
+constraint below). The right *electric* gripper closes its two prismatic fingers; when both fingers
+touch the same object, a fixed constraint ties the object to the hand (the fingers alone do not hold
+reliably in pybullet). Either way the object moves only through contacts and that constraint.
 
-Semantics kept from the original ``Gripper`` class (original_system.md 1.5, G7):
+Semantics kept from the original's C++ ``Gripper`` class (the robot interface's end-effector wrapper):
 
 - ``close()``/``open()`` never block; ``is_gripping()`` is ``gripping == 1``;
 - suction ``open()`` returns False without doing anything when not sucking (position >= 80), which

@@ -4,12 +4,12 @@
 prismatic fingers, every DAE mesh). Its URDF names meshes as
 ``package://example-robot-data/robots/baxter_description/...``; pybullet cannot resolve that package
 name, so we write a copy of the URDF with those URIs rewritten to absolute paths into a per-user cache
-directory (ecosystem.md D.1) and load that. The original text (``package://`` URIs kept) is what
+directory and load that. The original text (``package://`` URIs kept) is what
 :func:`robot_description` returns, for the ``/robot_description`` parameter.
 
 The physics world never renders the robot (the hand cameras see only the table and the objects, see
-``world.py``), so the model is loaded without its visual meshes by default: the load takes a fraction
-of the 1.5 s a full load costs, and nothing is lost in the images.
+``world.py``), so the model is loaded without its visual meshes by default: the load is many times
+cheaper (figures in ``docs/decisions.md``) and nothing is lost in the images.
 """
 
 from __future__ import annotations
@@ -133,7 +133,7 @@ def load(client: int, *, visuals: bool = False) -> BaxterModel:
         if info[2] != p.JOINT_FIXED:
             model.movable.append(name)
             model.lower[name], model.upper[name] = float(info[8]), float(info[9])
-    # TRAC-IK in the original uses custom s1 limits [-1.35, 1.0] rad (original_system.md 3.5)
+    # the original's TRAC-IK solver uses custom s1 limits [-1.35, 1.0] rad (its C++ robot interface)
     for arm in ARMS:
         model.lower[f"{arm}_s1"], model.upper[f"{arm}_s1"] = -1.35, 1.0
     return model

@@ -1,9 +1,9 @@
 """In-process perception for the pick-ups: the vision library run on the rendered hand-camera image.
 
-The original arm controllers read detections from ``/markers/<arm>`` (ArUco on the left, HSV on the
-right; original_system.md 1.4). Over the transport that round trip (render, publish a 768 kB image,
-detect in another process, publish back) would cost wall time on every 10 Hz servoing update, so
-the action provider calls the same detectors in-process on the same rendered image: ArUco
+The original's C++ arm controllers read detections from ``/markers/<arm>`` (ArUco on the left, HSV
+on the right). Over the transport that round trip (render, publish a 768 kB image, detect in another
+process, publish back) would cost wall time on every 10 Hz servoing update, so the action provider
+calls the same detectors in-process on the same rendered image: ArUco
 (``hrc_bridge.vision.aruco.ArucoDetector``) on the left, HSV (``hrc_bridge.vision.hsv.HSVDetector``,
 the original's ``objects_db`` and ``area_threshold`` 250) on the right, poses composed with the
 camera's pose in ``/base`` exactly as the detector nodes do. The detector *nodes* still run as

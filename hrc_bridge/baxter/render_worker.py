@@ -1,8 +1,9 @@
 """The hand cameras' renderer in a process of its own, so that rendering runs beside the physics.
 
-pybullet's TinyRenderer holds the GIL for the whole ~40 ms of a 640x400 frame, so in the robot
-process the published camera frames cost the simulation thread about as much as everything else
-together, while the machine's other core waits. ``RenderWorker`` starts ``python -m
+pybullet's TinyRenderer holds the GIL for the whole of a 640x400 frame, so in the robot process the
+published camera frames cost the simulation thread about as much as everything else together, while
+the machine's other core waits (figures: ``docs/decisions.md``, "Rendering the hand cameras in a
+process of their own"). ``RenderWorker`` starts ``python -m
 hrc_bridge.baxter.render_worker``, which builds the same visual-only scene (``world.Renderer``) and
 renders what it is asked (``Renderer.image``: the simulation's camera model, supersampled over the
 markers). Each request carries the camera, its pose and every object's pose, so a frame is

@@ -1,6 +1,6 @@
 """The ``svox_tts`` node: ``/svox_tts/speech`` (``svox_tts/Speech``) and ``/svox_tts/speech_output``.
 
-Like ScazLab/svox_tts (original_system.md 1.10): ``SAY`` publishes the text on
+Like the original's ScazLab/svox_tts node: ``SAY`` publishes the text on
 ``/svox_tts/speech_output`` just before "playback" and the call returns when playback is over.
 Playback is simulated: it lasts ``speaking_time(text)`` seconds of the *simulated* clock (the time
 svox pico takes at its default speed 110 %), so the planner's timing matches the original's without

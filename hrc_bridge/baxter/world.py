@@ -1,8 +1,8 @@
 """The simulated scene of the modular-furniture experiment, in pybullet.
 
 All coordinates are in Baxter's ``/base`` frame (the pybullet world frame; the robot's base link sits
-at the origin). The geometry is derived from the original's hard-coded poses (original_system.md 3.5
-and 3.6), so that the original motion sequence does the right thing:
+at the origin). The geometry is derived from the poses hard-coded in the original's C++ robot interface
+and arm controllers, so that the original motion sequence does the right thing:
 
 - the **workspace table** in front of the robot, top at z = -0.22: the right arm puts the boxes down
   at z = -0.14 and a box cleanup stops at z < -0.17, i.e. 2-5 cm into a 7 cm box;
@@ -16,13 +16,14 @@ and 3.6), so that the original motion sequence does the right thing:
 
 Two pybullet clients: the *physics* client simulates the robot and the objects; a *render* client
 holds visual-only copies of the tables and objects (no robot) and is what the hand cameras see.
-Rendering a few boxes costs ~30 ms per 640x400 frame with TinyRenderer, rendering Baxter's meshes
-~160 ms (ecosystem.md D.3); the hand cameras point away from the robot, so only its own gripper
-fingers are missing from the images. The hand cameras are the simulation's camera model
+Baxter's meshes cost TinyRenderer several times what the tables and objects do, and the hand
+cameras point away from the robot, so it is left out of the render client: only its own gripper
+fingers are missing from the images (figures: ``docs/decisions.md``, "Rendering only what the hand
+cameras see"). The hand cameras are the simulation's camera model
 (``camera.render_sensor``): their pixels integrate over their area (2x2 samples, box-averaged)
 where the markers are, which a point-sampled render of a near-frontal marker cannot stand in for
 (aruco.py); the regions come from the markers' corners, so the cost grows with the image area the
-markers cover (~4 % of the session's views: 1.45x the plain frame), not with the whole image's.
+markers cover, not with the whole image's (figures: ``docs/decisions.md``, "The hand cameras' model").
 
 Objects move only through physics: contacts, the grippers' constraints (``gripper.py``) and the
 simulated human's hand, which is a world-anchored constraint moved along a path (``HumanHand``).
@@ -52,7 +53,7 @@ RIGHT_POOL_Z = -0.325
 
 WOOD = (0.86, 0.72, 0.52, 1.0)
 
-# colours that render inside the original HSV ranges (original_system.md 4) under the cameras' light
+# colours that render inside the original HSV detector's ranges under the cameras' light
 RED_HANDLE = tuple(hsv.object_rgba("screwdriver"))
 BLUE_BOX = tuple(hsv.object_rgba("screws_box"))
 GREEN_BOX = tuple(hsv.object_rgba("brackets_box"))
