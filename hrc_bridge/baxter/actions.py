@@ -71,6 +71,7 @@ from hrc_bridge.baxter.requests import (
     Reply,
     Request,
     StateListener,
+    Strikes,
     WaitListener,
 )
 from hrc_bridge.baxter.world import World
@@ -145,10 +146,10 @@ class Robot:
         except Exception:
             return True
 
-    def draw_faults(self, faults: Faults | None = None) -> Faults:
+    def draw_faults(self, faults: Faults | None = None) -> Strikes:
         """Which faults strike this action (one draw per fault kind with a non-zero probability)."""
         f = faults or self.faults
-        return Faults(
+        return Strikes(
             not_found=self.rng.random() < f.not_found if f.not_found else False,
             slip=self.rng.random() < f.slip if f.slip else False,
             ik=self.rng.random() < f.ik if f.ik else False,

@@ -356,8 +356,8 @@ class Builder:
         ):
             self._pending_done = False
             self._queue_answer(now + self._jitter(self.s.answer_delay), "I'm done")
-        due = [a for a in self._answers if a[0] <= now]
-        for item in due:
+        ready = [a for a in self._answers if a[0] <= now]
+        for item in ready:
             self._answers.remove(item)
             self.say(item[1])
 

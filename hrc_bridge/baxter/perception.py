@@ -60,11 +60,14 @@ class PerceptionClient:
             full.frame_id,
         )
         self.cameras = (half, full)
+        # per resolution (half, full): ArUco on the left arm, HSV on the right
+        self._aruco: list[aruco.ArucoDetector] = []
+        self._hsv: list[hsv.HSVDetector] = []
         if arm == "left":
-            self._detectors = [aruco.ArucoDetector(c, aruco.DEFAULT_MARKER_SIZE) for c in self.cameras]
+            self._aruco = [aruco.ArucoDetector(c, aruco.DEFAULT_MARKER_SIZE) for c in self.cameras]
         else:
             # the area threshold is in pixels of the full image
-            self._detectors = [
+            self._hsv = [
                 hsv.HSVDetector(half, area_threshold=HSV_AREA_THRESHOLD // 4),
                 hsv.HSVDetector(full, area_threshold=HSV_AREA_THRESHOLD),
             ]
@@ -80,20 +83,20 @@ class PerceptionClient:
 
     def detect(self, full: bool = False) -> dict[int, np.ndarray]:
         """Render and detect at half (default) or full resolution: object id -> position in /base."""
-        camera, detector = self.cameras[int(full)], self._detectors[int(full)]
+        camera = self.cameras[int(full)]
         T = self.world.camera_pose(self.arm)
         image = self.world.camera_image(self.arm, camera)
         found: dict[int, np.ndarray] = {}
         if self.arm == "left":
-            for det in detector.detect(image):
+            for det in self._aruco[int(full)].detect(image):
                 found[det.marker_id] = det.ros_pose_in(T)[:3, 3]
         else:
-            for det in detector.detect(cv2.cvtColor(image, cv2.COLOR_RGB2BGR)):
+            for obj in self._hsv[int(full)].detect(cv2.cvtColor(image, cv2.COLOR_RGB2BGR)):
                 # an object cut by the image border gives a biased centre: keep the last estimate
                 # (close to the object, the offset hand camera sees only part of it)
-                if _touches_border(det.corners, camera):
+                if _touches_border(obj.corners, camera):
                     continue
-                found[det.object_id] = det.pose_in(T)[:3, 3]
+                found[obj.object_id] = obj.pose_in(T)[:3, 3]
         return {oid: pos for oid, pos in found.items() if oid not in self.hidden}
 
     def poll(self, wanted: int | None = None, fallback: bool = True) -> dict[int, np.ndarray]:

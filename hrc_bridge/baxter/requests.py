@@ -71,6 +71,16 @@ class Faults:
 
 
 @dataclass
+class Strikes:
+    """The injected failures drawn for one action from ``Faults`` (True = this one strikes)."""
+
+    not_found: bool = False
+    slip: bool = False
+    ik: bool = False
+    no_ir: bool = False
+
+
+@dataclass
 class Reply:
     """The pending answer to a DoAction request; ``event`` is set when it is ready."""
 

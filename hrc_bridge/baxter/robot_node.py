@@ -150,7 +150,7 @@ class RobotNode:
             )
             for a, o in (("left", "right"), ("right", "left"))
         ]
-        self.speech = None
+        self.speech: Speech | None = None
         if not args.no_tts:
             Speech_srv = get_service_class("svox_tts/Speech")
             self.speech = Speech(publish=self._say, wait=self.wait_sim, espeak=args.espeak)
@@ -228,6 +228,7 @@ class RobotNode:
 
     def _on_speech(self, req: Any) -> Any:
         Speech_srv = get_service_class("svox_tts/Speech")
+        assert self.speech is not None  # the service is advertised only with the speech
         ok, response, value = self.speech.handle(int(req.mode), req.string, int(req.value))
         return Speech_srv._response_class(success=ok, response=response, value=value)
 

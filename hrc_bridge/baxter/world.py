@@ -53,10 +53,16 @@ RIGHT_POOL_Z = -0.325
 
 WOOD = (0.86, 0.72, 0.52, 1.0)
 
+
+def _rgba(name: str) -> tuple[float, float, float, float]:
+    r, g, b, a = hsv.object_rgba(name)
+    return (r, g, b, a)
+
+
 # colours that render inside the original HSV detector's ranges under the cameras' light
-RED_HANDLE = tuple(hsv.object_rgba("screwdriver"))
-BLUE_BOX = tuple(hsv.object_rgba("screws_box"))
-GREEN_BOX = tuple(hsv.object_rgba("brackets_box"))
+RED_HANDLE = _rgba("screwdriver")
+BLUE_BOX = _rgba("screws_box")
+GREEN_BOX = _rgba("brackets_box")
 STEEL = (0.6, 0.6, 0.62, 1.0)
 
 
@@ -410,7 +416,7 @@ class World:
         lift = max(start[2], end[2]) + 0.10
         waypoints = [start, np.array([start[0], start[1], lift]), np.array([end[0], end[1], lift]), end]
         end_quat = _quat_yaw(target[2])
-        path = []
+        path: list[tuple[np.ndarray, None]] = []
         step = speed * DT
         for a, b in itertools.pairwise(waypoints):
             n = max(1, int(np.linalg.norm(b - a) / step))

@@ -17,6 +17,7 @@ from typing import Any
 
 from hrc_bridge.planner import evaluation as ev
 from hrc_bridge.planner.pomcp import POMCP
+from hrc_bridge.planner.search import Search
 
 __all__ = ["connect", "run_job"]
 
@@ -33,7 +34,7 @@ def connect(address: str) -> Any:
         raise ValueError(f"cannot reach the Dask scheduler at {address}: {exc}") from exc
 
 
-def _episode(episode: int, job: ev.Job, planner: POMCP | None, episode_seed: int) -> dict[str, Any]:
+def _episode(episode: int, job: ev.Job, planner: Search | None, episode_seed: int) -> dict[str, Any]:
     return asdict(ev.run_episode(job, episode, planner, episode_seed))
 
 

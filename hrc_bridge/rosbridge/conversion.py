@@ -203,6 +203,7 @@ def _to_field(value: Any, type_: str, cls: type[Message] | None, root: str, stac
               now: Callable[[], Time]) -> Any:
     base, array = split_array(type_)
     if array is not None:
+        data: bytes | list[Any]
         if base in _BINARY:
             data = _to_binary(value, root, stack)
         else:

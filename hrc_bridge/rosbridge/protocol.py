@@ -526,7 +526,7 @@ class Client:
         adv = self.services.pop(name, None)
         if adv is None:
             raise ProtocolError(f"service {name} is not advertised by this client")
-        if self.bridge.advertised.get(name) is adv:
+        if name in self.bridge.advertised and self.bridge.advertised[name] is adv:
             del self.bridge.advertised[name]
         adv.close()
         self.status("info", f"Unadvertised service {name}", msg.get("id"))

@@ -458,7 +458,7 @@ def marker_visual_shape(
 
     # top face, counter-clockwise seen from +z; pybullet's v = 0 is the texture's last row (GL
     # convention), so v = 1 at +y puts the marker's top row there
-    top_uvs = [[0, 0], [1, 0], [1, 1], [0, 1]]
+    top_uvs: list[list[float]] = [[0, 0], [1, 0], [1, 1], [0, 1]]
     quad([[-s, -s, 0.0], [s, -s, 0.0], [s, s, 0.0], [-s, s, 0.0]], [0, 0, 1], top_uvs)
     flat = [edge_uv] * 4
     quad([[-s, s, -t], [s, s, -t], [s, -s, -t], [-s, -s, -t]], [0, 0, -1], flat)

@@ -47,6 +47,7 @@ from typing import Any
 
 import cv2
 import numpy as np
+from numpy.typing import ArrayLike
 
 #: Baxter hand camera intrinsics at 640x400 (rectified P of a real left hand camera; see module doc).
 BAXTER_HAND_CAMERA_INTRINSICS: dict[str, float] = {
@@ -341,7 +342,7 @@ def gl_view_matrix(T_world_camera: np.ndarray) -> list[float]:
 
 
 def look_at(
-    eye: Sequence[float], target: Sequence[float], up: Sequence[float] = (0.0, 0.0, 1.0)
+    eye: ArrayLike, target: ArrayLike, up: ArrayLike = (0.0, 0.0, 1.0)
 ) -> np.ndarray:
     """``T_world_camera`` of an optical camera at ``eye`` looking at ``target`` (image top towards ``up``)."""
     eye_v, target_v = np.asarray(eye, dtype=np.float64), np.asarray(target, dtype=np.float64)
@@ -484,6 +485,7 @@ def render(
             sub = cam.window(u0, v0, u1 - u0, v1 - v0)
             patch = render(client_id, T_world_camera, sub, near, far, renderer, light, with_depth, k)
             if with_depth:
+                assert depth is not None  # with_depth: render returned (rgb, depth)
                 rgb[v0:v1, u0:u1], depth[v0:v1, u0:u1] = patch
             else:
                 rgb[v0:v1, u0:u1] = patch

@@ -207,7 +207,7 @@ def marker_message(
     marker_id: int,
     T_reference_marker: np.ndarray,
     corners: np.ndarray,
-    center: Sequence[float],
+    center: Sequence[float] | np.ndarray,
     stamp: Any = None,
     frame_id: str = "",
     confidence: float = 0.0,

@@ -233,8 +233,11 @@ def aruco_main(argv: list[str]) -> int:
         img = cam_in.to_array(msg, messages.image_to_array)
         if img is None:
             continue
-        if detector is None or detector.camera != cam_in.camera:
-            detector = ArucoDetector(cam_in.camera, marker_size)
+        camera = cam_in.camera
+        if camera is None:  # to_array has warned; set once, by the first CameraInfo
+            continue
+        if detector is None or detector.camera != camera:
+            detector = ArucoDetector(camera, marker_size)
         cam_frame = camera_frame or cam_in.camera_frame_from_info
         ref_frame = reference_frame or cam_frame
         found = detector.detect(img)
@@ -383,11 +386,10 @@ class HsvNode:
         msg, fresh = self.input.latest_image()
         if msg is not None and fresh:
             bgr = self.input.to_array(msg, messages.image_to_bgr)
-            if bgr is not None:
-                if self.detector is None or self.detector.camera != self.input.camera:
-                    self.detector = HSVDetector(
-                        self.input.camera, self.specs, self.area_threshold, self.corner_method
-                    )
+            camera = self.input.camera
+            if bgr is not None and camera is not None:  # to_array has warned when no camera yet
+                if self.detector is None or self.detector.camera != camera:
+                    self.detector = HSVDetector(camera, self.specs, self.area_threshold, self.corner_method)
                 self.found = self.detector.detect(bgr)
                 self.frame = (bgr, msg)
         if self.frame is not None:

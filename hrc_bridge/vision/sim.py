@@ -84,7 +84,7 @@ def degrade(
     image: np.ndarray, noise_sigma: float = 0.0, blur_sigma: float = 0.0, seed: int = 0
 ) -> np.ndarray:
     """Gaussian blur (sigma px) then additive Gaussian noise (sigma grey levels) of a uint8 image."""
-    out = image.astype(np.float32)
+    out: np.ndarray = image.astype(np.float32)
     if blur_sigma > 0:
         out = cv2.GaussianBlur(out, (0, 0), blur_sigma)
     if noise_sigma > 0:
