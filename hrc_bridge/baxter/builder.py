@@ -1,8 +1,8 @@
 """``hrc-bridge builder``: the simulated human partner (node ``/builder``).
 
-The participant of the supportive experiment, built from the task the planner models (planner.md
-1.3): the live HTM is ``for leg i in 0..3: AssembleLeg(leg i), AssembleLegToTop(leg i, bring_top =
-(i == 0))``. Each subtask needs its parts and tools in the workspace:
+The participant of the supportive experiment, built from the task the planner models
+(``hrc_bridge.planner.htm.live_task``): the live HTM is ``for leg i in 0..3: AssembleLeg(leg i),
+AssembleLegToTop(leg i, bring_top = (i == 0))``. Each subtask needs its parts and tools in the workspace:
 
 =======================  ==============================================  =====  ==========
 subtask                  needs (original object names)                   hold   duration
@@ -58,6 +58,7 @@ from collections.abc import Generator
 from dataclasses import dataclass, field
 from typing import Any
 
+from hrc_bridge import rospy
 from hrc_bridge.baxter.layout import ASSEMBLY_SPOTS
 from hrc_bridge.msg import Time, get_message_class
 
@@ -355,8 +356,8 @@ class Builder:
         ):
             self._pending_done = False
             self._queue_answer(now + self._jitter(self.s.answer_delay), "I'm done")
-        due = [a for a in self._answers if a[0] <= now]
-        for item in due:
+        ready = [a for a in self._answers if a[0] <= now]
+        for item in ready:
             self._answers.remove(item)
             self.say(item[1])
 
@@ -678,8 +679,6 @@ def main(argv: list[str] | None = None) -> int:
         print("hrc-bridge builder: --jitter must be in [0, 1)", file=sys.stderr)
         return 2
     settings = Settings(**{k: v for k, v in vars(args).items() if k in Settings.__dataclass_fields__})
-    from hrc_bridge import rospy
-
     rospy.init_node("builder", argv=ros_argv, disable_signals=True)
     builder = Builder(rospy, settings)
     try:

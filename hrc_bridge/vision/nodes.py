@@ -43,6 +43,11 @@ from typing import Any
 import cv2
 import numpy as np
 
+from hrc_bridge import rospy
+from hrc_bridge.msgs.aruco_msgs.msg import MarkerArray
+from hrc_bridge.msgs.sensor_msgs.msg import CameraInfo, Image
+from hrc_bridge.msgs.std_msgs.msg import UInt32MultiArray
+from hrc_bridge.msgs.tf2_msgs.msg import TFMessage
 from hrc_bridge.vision import messages
 from hrc_bridge.vision.aruco import DEFAULT_MARKER_SIZE, ArucoDetector, to_gray
 from hrc_bridge.vision.camera import PinholeCamera
@@ -56,9 +61,6 @@ class CameraInput:
     """Latest image, camera model from CameraInfo, and TF, for one detector node."""
 
     def __init__(self, rospy: Any, image_topic: str, info_topic: str, rectified: bool) -> None:
-        from hrc_bridge.msgs.sensor_msgs.msg import CameraInfo, Image
-        from hrc_bridge.msgs.tf2_msgs.msg import TFMessage
-
         self.rospy = rospy
         self.rectified = rectified
         self.tf = TransformBuffer()
@@ -221,8 +223,6 @@ def _aruco_parser() -> argparse.ArgumentParser:
 
 def aruco_main(argv: list[str]) -> int:
     """``hrc-bridge aruco-detector``: run the ArUco node until shutdown."""
-    from hrc_bridge import rospy
-
     args = _aruco_parser().parse_args(rospy.myargv(argv))
     arm = args.arm
     remaps = {}
@@ -232,11 +232,6 @@ def aruco_main(argv: list[str]) -> int:
             "camera_info": f"/cameras/{arm}_hand_camera/camera_info",
         }
     _init(rospy, f"baxter_aruco_{arm or 'left'}", argv, remaps)
-    from hrc_bridge.msgs.aruco_msgs.msg import MarkerArray
-    from hrc_bridge.msgs.sensor_msgs.msg import Image
-    from hrc_bridge.msgs.std_msgs.msg import UInt32MultiArray
-    from hrc_bridge.msgs.tf2_msgs.msg import TFMessage
-
     marker_size = float(_param(rospy, "~marker_size", DEFAULT_MARKER_SIZE))
     camera_frame = str(_param(rospy, "~camera_frame", f"/{arm}_hand_camera" if arm else ""))
     reference_frame = str(_param(rospy, "~reference_frame", "/base" if arm else ""))
@@ -264,8 +259,11 @@ def aruco_main(argv: list[str]) -> int:
         img = cam_in.to_array(msg, messages.image_to_array)
         if img is None:
             continue
-        if detector is None or detector.camera != cam_in.camera:
-            detector = ArucoDetector(cam_in.camera, marker_size)
+        camera = cam_in.camera
+        if camera is None:  # to_array has warned; set once, by the first CameraInfo
+            continue
+        if detector is None or detector.camera != camera:
+            detector = ArucoDetector(camera, marker_size)
         cam_frame = camera_frame or cam_in.camera_frame_from_info
         ref_frame = reference_frame or cam_frame
         found = detector.detect(img)
@@ -336,8 +334,6 @@ def _objects(rospy: Any) -> list:
 
 def hsv_main(argv: list[str]) -> int:
     """``hrc-bridge hsv-detector``: run the HSV node until shutdown."""
-    from hrc_bridge import rospy
-
     args = _hsv_parser().parse_args(rospy.myargv(argv))
     if not args.rate > 0:
         print("hrc-bridge hsv-detector: --rate must be positive", file=sys.stderr)
@@ -388,10 +384,6 @@ class HsvNode:
         camera_frame: str,
         reference_frame: str,
     ) -> None:
-        from hrc_bridge.msgs.aruco_msgs.msg import MarkerArray
-        from hrc_bridge.msgs.sensor_msgs.msg import Image
-        from hrc_bridge.msgs.tf2_msgs.msg import TFMessage
-
         self.rospy = rospy
         self.specs, self.area_threshold, self.corner_method = specs, area_threshold, corner_method
         self.camera_frame, self.reference_frame = camera_frame, reference_frame
@@ -420,11 +412,10 @@ class HsvNode:
         msg, fresh = self.input.latest_image()
         if msg is not None and fresh:
             bgr = self.input.to_array(msg, messages.image_to_bgr)
-            if bgr is not None:
-                if self.detector is None or self.detector.camera != self.input.camera:
-                    self.detector = HSVDetector(
-                        self.input.camera, self.specs, self.area_threshold, self.corner_method
-                    )
+            camera = self.input.camera
+            if bgr is not None and camera is not None:  # to_array has warned when no camera yet
+                if self.detector is None or self.detector.camera != camera:
+                    self.detector = HSVDetector(camera, self.specs, self.area_threshold, self.corner_method)
                 self.found = self.detector.detect(bgr)
                 self.frame = (bgr, msg)
         if self.frame is not None:
