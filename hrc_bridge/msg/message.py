@@ -11,7 +11,7 @@ from __future__ import annotations
 import numbers
 import struct
 from collections.abc import Sequence
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 from hrc_bridge.msg.errors import DeserializationError, SerializationError
 from hrc_bridge.msg.rostime import Duration, Time, TVal
@@ -31,6 +31,13 @@ class Message:
     _slot_types: ClassVar[list[str]] = []
     #: message-typed fields -> their classes (used by the type checker and tools)
     _field_classes: ClassVar[dict[str, type[Message]]] = {}
+
+    if TYPE_CHECKING:
+        # Generated classes add their fields and a keyword ``__init__`` at run time; to the type
+        # checker every field is ``Any``. Nothing here exists at run time (``__slots__`` unchanged).
+        def __init__(self, *args: Any, **kwargs: Any) -> None: ...
+
+        def __getattr__(self, name: str) -> Any: ...
 
     def _serialize(self) -> bytes:  # replaced in every generated class
         return b""
