@@ -39,6 +39,8 @@ class Message:
 
         def __getattr__(self, name: str) -> Any: ...
 
+        def __setattr__(self, name: str, value: Any) -> None: ...
+
     def _serialize(self) -> bytes:  # replaced in every generated class
         return b""
 
