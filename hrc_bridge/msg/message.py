@@ -20,7 +20,16 @@ from hrc_bridge.msg.spec import PRIMITIVE_CODES, split_type
 _BYTES_TYPES = (bytes, bytearray, memoryview)
 
 
-class Message:
+if TYPE_CHECKING:
+    class _MessageType(type):
+        """To the type checker, generated classes' constants (``PointField.FLOAT32``) are ``Any``."""
+
+        def __getattr__(cls, name: str) -> Any: ...
+else:
+    _MessageType = type  # at run time messages are plain classes
+
+
+class Message(metaclass=_MessageType):
     """Base class of ROS 1 messages with genpy's interface."""
 
     __slots__ = ("_connection_header",)
