@@ -9,13 +9,13 @@ unchanged; :func:`node_command` decides what a node line runs.
 
 from __future__ import annotations
 
-import importlib
 import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from hrc_bridge.commands import COMMANDS
 from hrc_bridge.errors import HrcBridgeError
 from hrc_bridge.rospack import Package, find_node
 
@@ -117,9 +117,9 @@ def node_type(pkg: str, type_: str) -> NodeType | None:
 
 
 def subcommand_available(name: str) -> bool:
-    """Whether ``hrc-bridge NAME`` is registered: the dispatcher's table, read at run time (a
+    """Whether ``hrc-bridge NAME`` is registered in :data:`hrc_bridge.commands.COMMANDS` (a
     subcommand another part of the project adds later, such as ``rosbridge``, counts once it is)."""
-    return name in importlib.import_module("hrc_bridge.cli").COMMANDS
+    return name in COMMANDS
 
 
 @dataclass(frozen=True)
