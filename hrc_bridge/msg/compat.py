@@ -3,7 +3,8 @@
 A single meta path finder (:data:`FINDER`) resolves
 
 - always (registered when :mod:`hrc_bridge.msgs` is imported): ``hrc_bridge.msgs.<pkg>``,
-  ``hrc_bridge.msgs.<pkg>.msg`` and ``hrc_bridge.msgs.<pkg>.srv`` for every known message package;
+  ``hrc_bridge.msgs.<pkg>.msg`` and ``hrc_bridge.msgs.<pkg>.srv`` for every known message package
+  (the module objects :mod:`hrc_bridge.msg.modules` makes);
 - after :func:`install` (what ``hrc-bridge exec`` runs first), also the top-level names rospy
   programs import, from the tables below:
 
@@ -36,6 +37,11 @@ import threading
 import types
 from collections.abc import Callable, Sequence
 
+from hrc_bridge.msg.errors import DeserializationError, MessageError, SerializationError
+from hrc_bridge.msg.message import Message
+from hrc_bridge.msg.modules import PREFIX, known_packages, make_module
+from hrc_bridge.msg.rostime import Duration, Time, TVal
+
 #: top-level names (with all their submodules) mapped to hrc_bridge modules, imported on first use
 MODULE_ALIASES = {
     "rospy": "hrc_bridge.rospy",
@@ -51,23 +57,18 @@ PACKAGE_PROXIES = {"actionlib": "hrc_bridge.transport.actionlib"}
 #: pure-Python modules beside a message package's ``msg`` and ``srv``
 PACKAGE_MODULES = {"sensor_msgs.point_cloud2": "hrc_bridge.companions.point_cloud2"}
 NOT_MAPPED = frozenset({"rosbag"})
-#: where the virtual message modules live
-PREFIX = "hrc_bridge.msgs."
-
-
-def _known_packages() -> frozenset[str]:
-    from hrc_bridge.msg import registry
-
-    return registry().packages()
+#: the runtime names of the ``genpy`` shim
+_GENPY_NAMES: dict[str, object] = {
+    "Message": Message, "Time": Time, "Duration": Duration, "TVal": TVal,
+    "DeserializationError": DeserializationError, "SerializationError": SerializationError,
+    "MessageException": MessageError,
+}
 
 
 def _genpy_module() -> types.ModuleType:
-    from hrc_bridge import msg
-
     module = types.ModuleType("genpy", "genpy shim (hrc_bridge): the runtime names scripts use.")
-    for name in ("Message", "Time", "Duration", "TVal", "DeserializationError", "SerializationError"):
-        setattr(module, name, getattr(msg, name))
-    module.MessageException = msg.MessageError
+    for name, value in _GENPY_NAMES.items():
+        setattr(module, name, value)
     return module
 
 
@@ -80,19 +81,16 @@ def _proxy_package(name: str, target: str) -> types.ModuleType:
     module = types.ModuleType(name, real.__doc__)
     module.__path__ = []
     # delegate every lookup (never a copy, so module-level state stays live)
-    module.__getattr__ = lambda attr: getattr(real, attr)
-    module.__dir__ = lambda: dir(real)
+    module.__dict__.update(__getattr__=lambda attr: getattr(real, attr), __dir__=lambda: dir(real))
     if hasattr(real, "__all__"):
-        module.__all__ = real.__all__
+        module.__dict__["__all__"] = real.__all__
     return module
 
 
 def _message_module(fullname: str) -> types.ModuleType:
     """The virtual module ``hrc_bridge.msgs.<fullname>`` (``pkg``, ``pkg.msg`` or ``pkg.srv``)."""
-    from hrc_bridge import msgs
-
     parts = fullname.split(".")
-    return msgs.make_module(PREFIX + fullname, parts[0], parts[1] if len(parts) == 2 else None)
+    return make_module(PREFIX + fullname, parts[0], parts[1] if len(parts) == 2 else None)
 
 
 _CREATED: set[str] = set()
@@ -138,7 +136,7 @@ class ImportFinder(importlib.abc.MetaPathFinder):
     def _is_package(self, name: str) -> bool:
         self._busy.active = True
         try:
-            return name in _known_packages()
+            return name in known_packages()
         finally:
             self._busy.active = False
 
@@ -193,7 +191,7 @@ def register() -> None:
 
 def install() -> None:
     """Map the rospy world's imports to hrc_bridge in this process (idempotent)."""
-    _known_packages()  # build the registry before the finder can see the imports that does
+    known_packages()  # build the registry before the finder can see the imports that does
     FINDER.mapping = True
     if sys.meta_path[:1] != [FINDER]:
         if FINDER in sys.meta_path:
