@@ -24,6 +24,7 @@ import re
 import sys
 from typing import Any
 
+import cv2
 import numpy as np
 
 from hrc_bridge.errors import HrcBridgeError
@@ -76,8 +77,6 @@ def _layout(encoding: str) -> str | None:
 
 
 def _convert_color(im: np.ndarray, src: str, dst: str) -> np.ndarray:
-    import cv2  # optional heavy dependency: only conversions need OpenCV
-
     src_layout, dst_layout = _layout(src), _layout(dst)
     if src.startswith("bayer_") and dst_layout is not None:
         code = {"rggb": "BG", "bggr": "RG", "gbrg": "GR", "grbg": "GB"}[src[6:10]]
@@ -167,8 +166,6 @@ class CvBridge:
     def compressed_imgmsg_to_cv2(self, cmprs_img_msg: Any,
                                  desired_encoding: str = "passthrough") -> np.ndarray:
         """The decoded image of a ``CompressedImage`` (``bgr8``, converted to ``desired_encoding``)."""
-        import cv2
-
         buf = np.frombuffer(bytes(cmprs_img_msg.data), dtype=np.uint8)
         im = cv2.imdecode(buf, cv2.IMREAD_UNCHANGED) if buf.size else None
         if im is None:
@@ -180,8 +177,6 @@ class CvBridge:
 
     def cv2_to_compressed_imgmsg(self, cvim: Any, dst_format: str = "jpg") -> Any:
         """A ``CompressedImage`` of ``cvim`` encoded as ``dst_format`` (``jpg``, ``png``...)."""
-        import cv2
-
         if not isinstance(cvim, (np.ndarray, np.generic)):
             raise TypeError("Your input type is not a numpy array")
         try:

@@ -13,6 +13,9 @@ import struct
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, ClassVar
 
+import numpy
+import yaml
+
 from hrc_bridge.msg.errors import DeserializationError, SerializationError
 from hrc_bridge.msg.rostime import Duration, Time, TVal
 from hrc_bridge.msg.spec import PRIMITIVE_CODES, split_type
@@ -136,8 +139,6 @@ _NUMPY_DTYPES = {"bool": "bool", "int8": "i1", "byte": "i1", "int16": "<i2", "ui
 
 
 def _arrays_to_numpy(msg: Message) -> None:
-    import numpy
-
     for name, type_ in zip(msg.__slots__, msg._slot_types, strict=True):
         base, array, _ = split_type(type_)
         value = getattr(msg, name)
@@ -217,7 +218,7 @@ def _check_value(path: str, type_: str, value: Any, field_class: type[Message] |
             if length is not None and len(value) != length:
                 return f"field '{path}' ({type_}) needs {length} bytes, got {len(value)}"
             return None
-        if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, *_array_types())):
+        if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, numpy.ndarray)):
             return f"field '{path}' ({type_}) must be a list, got {_describe(value)}"
         if length is not None and len(value) != length:
             return f"field '{path}' ({type_}) needs {length} elements, got {len(value)}"
@@ -248,14 +249,6 @@ def _check_value(path: str, type_: str, value: Any, field_class: type[Message] |
     return find_type_error(value, path + ".")
 
 
-def _array_types() -> tuple[type, ...]:
-    try:
-        import numpy
-    except ImportError:  # pragma: no cover - numpy is a dependency of rosbags
-        return ()
-    return (numpy.ndarray,)
-
-
 def find_type_error(msg: Message, prefix: str = "") -> str | None:
     """The first field of ``msg`` whose value cannot be written as its ROS type, described."""
     classes = type(msg)._field_classes
@@ -274,8 +267,6 @@ def find_type_error(msg: Message, prefix: str = "") -> str | None:
 
 
 def _yaml_str(value: str) -> str:
-    import yaml
-
     return yaml.dump(value, default_style='"').rstrip("\n")
 
 
@@ -298,8 +289,6 @@ def strify_message(val: Any, indent: str = "", time_offset: Time | None = None) 
             return "[]"
         first = val[0]
         if isinstance(first, str):
-            import yaml
-
             text = yaml.dump(list(val)).rstrip("\n")
             if text[0] == "[":
                 return text

@@ -21,6 +21,8 @@ from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from rosbags.typesys import Stores, TypesysError, get_types_from_msg, get_typestore
+
 from hrc_bridge.msg.codegen import generate_class
 from hrc_bridge.msg.errors import InvalidDefinitionError, UnknownTypeError
 from hrc_bridge.msg.message import Message
@@ -275,8 +277,6 @@ class GlobalRegistry(Registry):
 
 @lru_cache(maxsize=1)
 def _noetic_store() -> Typestore:
-    from rosbags.typesys import Stores, get_typestore
-
     return get_typestore(Stores.ROS1_NOETIC)
 
 
@@ -307,8 +307,6 @@ def typestore() -> Typestore:
     if _TYPESTORE is None:
         with _LOCK:
             if _TYPESTORE is None:
-                from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-
                 store = get_typestore(Stores.ROS1_NOETIC)
                 reg = registry()
                 add: dict = {}
@@ -328,8 +326,6 @@ def typestore() -> Typestore:
 def _add_to_typestore(specs: list[MsgSpec]) -> None:
     if _TYPESTORE is None:
         return
-    from rosbags.typesys import TypesysError, get_types_from_msg
-
     for spec in specs:
         pkg, short = spec.full_name.split("/")
         key = f"{pkg}/msg/{short}"
