@@ -80,10 +80,12 @@ def min_size(spec: MsgSpec, class_of: Callable[[str], type[Message]]) -> int:
     """The smallest serialization of the type (every array and string empty)."""
     size = 0
     for f in spec.fields:
-        if f.array and f.length is None:
-            size += 4
-            continue
-        count = f.length if f.array else 1
+        count = 1
+        if f.array:
+            if f.length is None:
+                size += 4
+                continue
+            count = f.length
         if f.base in PRIMITIVE_CODES:
             size += count * struct.calcsize("<" + PRIMITIVE_CODES[f.base])
         elif f.base in _TIME_CODES:
@@ -549,6 +551,6 @@ def generate_class(
     }
     for c in spec.constants:
         attrs[c.name] = c.value
-    cls = type(class_name or spec.short_name, (Message,), attrs)
+    cls: type[Message] = type(class_name or spec.short_name, (Message,), attrs)
     cls._min_size = min_size(spec, class_of)
     return cls

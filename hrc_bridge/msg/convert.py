@@ -49,7 +49,9 @@ def _fill_value(msg: Message | TVal, name: str, value: Any, keys: Mapping[str, A
         if base in BUILTIN_TYPES and base not in ("time", "duration"):
             setattr(msg, name, list(value))
             return
-        items = []
+        assert isinstance(msg, Message)  # a TVal has no list fields
+        items: list[Any] = []
+        item: Message | TVal
         for element in value:
             if base in ("time", "duration"):
                 kind = Time if base == "time" else Duration

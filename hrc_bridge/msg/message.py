@@ -47,6 +47,8 @@ class Message(metaclass=_MessageType):
     if TYPE_CHECKING:
         # Generated classes add their fields and a keyword ``__init__`` at run time; to the type
         # checker every field is ``Any``. Nothing here exists at run time (``__slots__`` unchanged).
+        _min_size: ClassVar[int]  # set by hrc_bridge.msg.codegen
+
         def __init__(self, *args: Any, **kwargs: Any) -> None: ...
 
         def __getattr__(self, name: str) -> Any: ...
@@ -56,7 +58,7 @@ class Message(metaclass=_MessageType):
     def _serialize(self) -> bytes:  # replaced in every generated class
         return b""
 
-    def _deserialize_into(self, data: bytes) -> int:  # replaced in every generated class
+    def _deserialize_into(self, data: bytes | bytearray | memoryview) -> int:  # generated per class
         return 0
 
     def serialize(self, buff: Any) -> None:
@@ -97,7 +99,7 @@ class Message(metaclass=_MessageType):
     def __ne__(self, other: object) -> bool:
         return not self.__eq__(other)
 
-    __hash__ = None  # mutable, like genpy messages
+    __hash__ = None  # type: ignore[assignment]  # mutable, like genpy messages
 
     def __repr__(self) -> str:
         return strify_message(self)
@@ -328,12 +330,14 @@ class AnyMsg(Message):
     def __init__(self, buff: bytes | None = None, msg_type: str | None = None, md5sum: str | None = None,
                  full_text: str | None = None) -> None:
         self._buff = buff
+        # an AnyMsg instance carries the type of the connection it came from (so the class
+        # attributes of Message are shadowed per instance, in ``__dict__``)
         if msg_type is not None:
-            self._type = msg_type
+            self._type = msg_type  # type: ignore[misc]
         if md5sum is not None:
-            self._md5sum = md5sum
+            self._md5sum = md5sum  # type: ignore[misc]
         if full_text is not None:
-            self._full_text = full_text
+            self._full_text = full_text  # type: ignore[misc]
 
     def _serialize(self) -> bytes:
         if self._buff is None:
@@ -362,7 +366,7 @@ class AnyMsg(Message):
         return [self._buff, self._type, self._md5sum, self._full_text]
 
     def __setstate__(self, state: list[Any]) -> None:
-        self._buff, self._type, self._md5sum, self._full_text = state
+        self._buff, self._type, self._md5sum, self._full_text = state  # type: ignore[misc]
 
 
 _ANY_CLASSES: dict[tuple[str, str, str], type[AnyMsg]] = {}

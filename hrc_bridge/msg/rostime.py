@@ -82,7 +82,7 @@ class TVal:
             raise TypeError(f"cannot compare {type(self).__name__} to {type(other).__name__}")
         return self.to_nsec(), other.to_nsec()
 
-    def _kind(self) -> type:
+    def _kind(self) -> type[TVal]:
         return TVal
 
     def __lt__(self, other: object) -> bool:
@@ -138,7 +138,7 @@ class Time(TVal):
         if self.secs < 0:
             raise TypeError("time values must be positive")
 
-    def _kind(self) -> type:
+    def _kind(self) -> type[TVal]:
         return Time
 
     def to_time(self) -> float:
@@ -170,7 +170,7 @@ class Duration(TVal):
 
     __slots__ = ("secs", "nsecs")  # noqa: RUF023 - genpy order (positional fill order)
 
-    def _kind(self) -> type:
+    def _kind(self) -> type[TVal]:
         return Duration
 
     def __hash__(self) -> int:
@@ -199,23 +199,23 @@ class Duration(TVal):
 
     def __mul__(self, val: object):
         if isinstance(val, numbers.Integral):
-            return self.__class__(self.secs * val, self.nsecs * val)
+            return self.__class__(self.secs * int(val), self.nsecs * int(val))
         if isinstance(val, numbers.Real):
-            return self.__class__.from_sec(self.to_sec() * val)
+            return self.__class__.from_sec(self.to_sec() * float(val))
         return NotImplemented
 
     __rmul__ = __mul__
 
     def __floordiv__(self, val: object):
         if isinstance(val, numbers.Real):
-            return self.__class__.from_sec(self.to_sec() // val)
+            return self.__class__.from_sec(self.to_sec() // float(val))
         if isinstance(val, Duration):
             return int(self.to_sec() // val.to_sec())
         return NotImplemented
 
     def __truediv__(self, val: object):
         if isinstance(val, numbers.Real):
-            return self.__class__.from_sec(self.to_sec() / val)
+            return self.__class__.from_sec(self.to_sec() / float(val))
         if isinstance(val, Duration):
             return self.to_sec() / val.to_sec()
         return NotImplemented

@@ -213,7 +213,7 @@ def parse_srv(text: str, full_name: str) -> SrvSpec:
 def split_full_text(full_text: str, full_name: str) -> dict[str, str]:
     """A ``message_definition`` (genmsg full text) -> ``{type: its own text}``, top type first."""
     texts: dict[str, str] = {}
-    name, lines = full_name, []
+    name, lines = full_name, list[str]()
     for line in full_text.split("\n"):
         if re.fullmatch(r"={10,}", line.strip()):
             texts[name] = "\n".join(lines)

@@ -7,6 +7,7 @@ import re
 import socket
 import sys
 import time
+from collections.abc import Mapping
 from typing import Any
 
 from hrc_bridge.transport.names import (
@@ -40,14 +41,14 @@ def isstring(s: Any) -> bool:
     return isinstance(s, str)
 
 
-def get_ros_namespace(env: dict[str, str] | None = None, argv: list[str] | None = None) -> str:
+def get_ros_namespace(env: Mapping[str, str] | None = None, argv: list[str] | None = None) -> str:
     """The namespace from ``__ns:=`` on ``argv`` or ``$ROS_NAMESPACE``, global with a trailing ``/``."""
-    env = os.environ if env is None else env
+    environ = os.environ if env is None else env
     argv = sys.argv if argv is None else argv
     for arg in argv:
         if arg.startswith("__ns:="):
             return make_global_ns(arg[len("__ns:="):])
-    return make_global_ns(env.get(ROS_NAMESPACE, GLOBALNS))
+    return make_global_ns(environ.get(ROS_NAMESPACE, GLOBALNS))
 
 
 def make_global_ns(name: str) -> str:

@@ -87,6 +87,7 @@ def list_pkgs_by_path(path: str, packages: list[str] | None = None, cache: dict 
 def find_resource(pkg: str, resource_name: str, filter_fn: Any = None, rospack_: Any = None) -> list[str]:
     """Files named ``resource_name`` below ``pkg``'s folder (``InvalidROSPkgException`` if no ``pkg``)."""
     pkg_dir = get_pkg_dir(pkg)
+    assert pkg_dir is not None  # required: get_pkg_dir raises instead
     matches = []
     for folder, dirs, files in os.walk(pkg_dir):
         dirs[:] = sorted(d for d in dirs if not d.startswith("."))
