@@ -79,8 +79,8 @@ def _layout(encoding: str) -> str | None:
 def _convert_color(im: np.ndarray, src: str, dst: str) -> np.ndarray:
     src_layout, dst_layout = _layout(src), _layout(dst)
     if src.startswith("bayer_") and dst_layout is not None:
-        code = {"rggb": "BG", "bggr": "RG", "gbrg": "GR", "grbg": "GB"}[src[6:10]]
-        im = cv2.cvtColor(im, getattr(cv2, f"COLOR_Bayer{code}2BGR"))
+        bayer = {"rggb": "BG", "bggr": "RG", "gbrg": "GR", "grbg": "GB"}[src[6:10]]
+        im = cv2.cvtColor(im, getattr(cv2, f"COLOR_Bayer{bayer}2BGR"))
         src_layout, src = "bgr", "bgr" + ("8" if im.dtype == np.uint8 else "16")
     if src_layout is None or dst_layout is None:
         raise CvBridgeError(
@@ -144,12 +144,13 @@ class CvBridge:
         depth = _DTYPE_DEPTHS.get(cvim.dtype.name)
         if depth is None:
             raise CvBridgeError(f"numpy type {cvim.dtype.name} has no OpenCV equivalent")
-        channels = 1 if cvim.ndim == 2 else cvim.shape[2]
+        shape: tuple[int, ...] = cvim.shape
+        channels = 1 if cvim.ndim == 2 else shape[2]
         cv_type = f"{depth}C{channels}"
         msg = Image()
         if header is not None:
             msg.header = header
-        msg.height, msg.width = int(cvim.shape[0]), int(cvim.shape[1])
+        msg.height, msg.width = int(shape[0]), int(shape[1])
         if encoding == "passthrough":
             msg.encoding = cv_type
         else:
@@ -180,7 +181,7 @@ class CvBridge:
         if not isinstance(cvim, (np.ndarray, np.generic)):
             raise TypeError("Your input type is not a numpy array")
         try:
-            ok, buf = cv2.imencode("." + dst_format, cvim)
+            ok, buf = cv2.imencode("." + dst_format, cvim)  # type: ignore[arg-type]  # stubs: fewer dtypes
         except cv2.error as exc:
             raise CvBridgeError(f"cannot encode the image as {dst_format}: {exc}") from None
         if not ok:

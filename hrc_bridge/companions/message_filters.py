@@ -22,7 +22,7 @@ import itertools
 import threading
 from collections.abc import Callable, Sequence
 from functools import reduce
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from hrc_bridge.transport.clock import Duration, Time
 from hrc_bridge.transport.rosout import logwarn
@@ -165,6 +165,10 @@ class _Synchronizer(SimpleFilter):
         self.input_connections = [
             f.registerCallback(self.add, q, i) for i, (f, q) in enumerate(zip(fs, self.queues, strict=True))
         ]
+
+    if TYPE_CHECKING:
+        # each synchronizer's own matching rule, the callback of every input
+        def add(self, msg: Any, my_queue: dict[Time, Any], my_queue_index: int | None = None) -> None: ...
 
     def _check_reset(self) -> None:
         if not self.enable_reset:

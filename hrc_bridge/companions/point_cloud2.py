@@ -83,7 +83,7 @@ def read_points_list(cloud: Any, field_names: Sequence[str] | None = None, skip_
                      uvs: Sequence[tuple[int, int]] = ()) -> list[Any]:
     """The points of ``cloud`` as a list of ``Point`` namedtuples named by the (selected) fields."""
     names = field_names if field_names is not None else [f.name for f in cloud.fields]
-    point = namedtuple("Point", names)
+    point = namedtuple("Point", names)  # type: ignore[misc]  # field names known at run time only
     return [point._make(p) for p in read_points(cloud, field_names, skip_nans, uvs)]
 
 
