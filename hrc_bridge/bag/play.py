@@ -44,7 +44,8 @@ from typing import Any, Protocol
 from hrc_bridge import rospy
 from hrc_bridge.msg import any_msg_class, full_text, md5sum
 from hrc_bridge.subcommands import Parser
-from hrc_bridge.transport.session import close_session
+from hrc_bridge.transport import graph, keys
+from hrc_bridge.transport.session import close_session, get_session
 
 from .reader import Connection, Reader
 from .records import BagError
@@ -117,14 +118,34 @@ class GraphSink:
             self._clock.publish_bytes(struct.pack("<II", *divmod(stamp_ns, 1_000_000_000)))
 
     def wait_for_subscribers(self) -> None:
-        """rosbag's ``--wait-for-subscribers``: each publisher has a subscriber (checked every 0.1 s)."""
+        """rosbag's ``--wait-for-subscribers``: each publisher has a subscriber (checked every 10 ms)."""
         waiting = list(self._pubs)
         while waiting:
             waiting = [pub for pub in waiting if pub.get_num_connections() == 0]
             if waiting:
-                time.sleep(0.1)
+                time.sleep(0.01)
+
+    def drain(self, timeout: float = 30.0) -> None:
+        """Return once every subscriber process has had what was published (at most ``timeout``).
+
+        Closing the session drops what still waits in Zenoh's send queue (up to about a megabyte),
+        so the end of a fast play would be lost. A query to each subscribing node goes down the
+        same ordered link behind the messages: its reply means they have arrived.
+        """
+        session = get_session()
+        cache = graph.GraphCache.of(session)
+        nodes = {tok.node for pub in self._pubs for tok in cache.find("sub", pub.name)}
+        deadline = time.monotonic() + timeout
+        for node in sorted(nodes):
+            left = deadline - time.monotonic()
+            if left <= 0:
+                break
+            for _ in session.get(keys.meta_key(node), timeout=left):
+                pass
 
     def close(self) -> None:
+        with contextlib.suppress(Exception):
+            self.drain()
         for pub in self._pubs:
             pub.unregister()
         if self._clock is not None:
@@ -347,7 +368,9 @@ class Player:
         if opts.delay > 0:
             time.sleep(opts.delay)  # let subscribers connect to the new publishers
         while True:
-            if opts.immediate:
+            if opts.immediate and len(readers) == 1 and not opts.clock:
+                self._play_immediate_one(readers[0], tables[0], start, stop)
+            elif opts.immediate:
                 self._play_immediate(self._stream(readers, tables, start, stop), start)
             else:
                 feed = ReadAhead(self._stream(readers, tables, start, stop))
@@ -360,6 +383,21 @@ class Player:
         if self._tty:
             sys.stdout.write("\n")
             sys.stdout.flush()
+
+    def _play_immediate_one(
+        self, reader: Reader, table: dict[int, Publish], start: int, stop: int | None
+    ) -> None:
+        """``--immediate`` of one bag without /clock: straight from the reader to the publishers."""
+        conns = [reader.connection(cid) for cid in table]
+        if not conns:
+            return
+        n = 0
+        try:
+            for conn, _, data in reader.messages(conns, start, stop):
+                table[conn.id](data if data.__class__ is bytes else bytes(data))
+                n += 1
+        finally:
+            self.published += n
 
     def _play_immediate(self, items: Iterator[Item], start: int) -> None:
         clock, rate = self.options.clock, self.options.rate

@@ -2,7 +2,7 @@
 
 The program runs in a Python interpreter whose imports are redirected by
 :func:`hrc_bridge.msg.compat.install`: ``rospy`` is :mod:`hrc_bridge.rospy`, ``actionlib`` is
-:mod:`hrc_bridge.transport.actionlib` (``actionlib.msg`` the message package), ``<pkg>.msg`` and
+:mod:`hrc_bridge.actionlib` (``actionlib.msg`` the message package), ``<pkg>.msg`` and
 ``<pkg>.srv`` are the generated classes. ROS packages of your own (``<pkg>/msg/*.msg``,
 ``<pkg>/srv/*.srv``, ``<pkg>/action/*.action``) are registered first, from ``--package-path DIR``
 and the whole package path (``$HRC_BRIDGE_PACKAGE_PATH`` and ``$ROS_PACKAGE_PATH``, found as
