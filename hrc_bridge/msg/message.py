@@ -11,7 +11,10 @@ from __future__ import annotations
 import numbers
 import struct
 from collections.abc import Sequence
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
+
+import numpy
+import yaml
 
 from hrc_bridge.msg.errors import DeserializationError, SerializationError
 from hrc_bridge.msg.rostime import Duration, Time, TVal
@@ -20,7 +23,16 @@ from hrc_bridge.msg.spec import PRIMITIVE_CODES, split_type
 _BYTES_TYPES = (bytes, bytearray, memoryview)
 
 
-class Message:
+if TYPE_CHECKING:
+    class _MessageType(type):
+        """To the type checker, generated classes' constants (``PointField.FLOAT32``) are ``Any``."""
+
+        def __getattr__(cls, name: str) -> Any: ...
+else:
+    _MessageType = type  # at run time messages are plain classes
+
+
+class Message(metaclass=_MessageType):
     """Base class of ROS 1 messages with genpy's interface."""
 
     __slots__ = ("_connection_header",)
@@ -32,10 +44,21 @@ class Message:
     #: message-typed fields -> their classes (used by the type checker and tools)
     _field_classes: ClassVar[dict[str, type[Message]]] = {}
 
+    if TYPE_CHECKING:
+        # Generated classes add their fields and a keyword ``__init__`` at run time; to the type
+        # checker every field is ``Any``. Nothing here exists at run time (``__slots__`` unchanged).
+        _min_size: ClassVar[int]  # set by hrc_bridge.msg.codegen
+
+        def __init__(self, *args: Any, **kwargs: Any) -> None: ...
+
+        def __getattr__(self, name: str) -> Any: ...
+
+        def __setattr__(self, name: str, value: Any) -> None: ...
+
     def _serialize(self) -> bytes:  # replaced in every generated class
         return b""
 
-    def _deserialize_into(self, data: bytes) -> int:  # replaced in every generated class
+    def _deserialize_into(self, data: bytes | bytearray | memoryview) -> int:  # generated per class
         return 0
 
     def serialize(self, buff: Any) -> None:
@@ -76,7 +99,7 @@ class Message:
     def __ne__(self, other: object) -> bool:
         return not self.__eq__(other)
 
-    __hash__ = None  # mutable, like genpy messages
+    __hash__ = None  # type: ignore[assignment]  # mutable, like genpy messages
 
     def __repr__(self) -> str:
         return strify_message(self)
@@ -118,8 +141,6 @@ _NUMPY_DTYPES = {"bool": "bool", "int8": "i1", "byte": "i1", "int16": "<i2", "ui
 
 
 def _arrays_to_numpy(msg: Message) -> None:
-    import numpy
-
     for name, type_ in zip(msg.__slots__, msg._slot_types, strict=True):
         base, array, _ = split_type(type_)
         value = getattr(msg, name)
@@ -199,7 +220,7 @@ def _check_value(path: str, type_: str, value: Any, field_class: type[Message] |
             if length is not None and len(value) != length:
                 return f"field '{path}' ({type_}) needs {length} bytes, got {len(value)}"
             return None
-        if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, *_array_types())):
+        if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, numpy.ndarray)):
             return f"field '{path}' ({type_}) must be a list, got {_describe(value)}"
         if length is not None and len(value) != length:
             return f"field '{path}' ({type_}) needs {length} elements, got {len(value)}"
@@ -230,14 +251,6 @@ def _check_value(path: str, type_: str, value: Any, field_class: type[Message] |
     return find_type_error(value, path + ".")
 
 
-def _array_types() -> tuple[type, ...]:
-    try:
-        import numpy
-    except ImportError:  # pragma: no cover - numpy is a dependency of rosbags
-        return ()
-    return (numpy.ndarray,)
-
-
 def find_type_error(msg: Message, prefix: str = "") -> str | None:
     """The first field of ``msg`` whose value cannot be written as its ROS type, described."""
     classes = type(msg)._field_classes
@@ -256,8 +269,6 @@ def find_type_error(msg: Message, prefix: str = "") -> str | None:
 
 
 def _yaml_str(value: str) -> str:
-    import yaml
-
     return yaml.dump(value, default_style='"').rstrip("\n")
 
 
@@ -280,8 +291,6 @@ def strify_message(val: Any, indent: str = "", time_offset: Time | None = None) 
             return "[]"
         first = val[0]
         if isinstance(first, str):
-            import yaml
-
             text = yaml.dump(list(val)).rstrip("\n")
             if text[0] == "[":
                 return text
@@ -321,12 +330,14 @@ class AnyMsg(Message):
     def __init__(self, buff: bytes | None = None, msg_type: str | None = None, md5sum: str | None = None,
                  full_text: str | None = None) -> None:
         self._buff = buff
+        # an AnyMsg instance carries the type of the connection it came from (so the class
+        # attributes of Message are shadowed per instance, in ``__dict__``)
         if msg_type is not None:
-            self._type = msg_type
+            self._type = msg_type  # type: ignore[misc]
         if md5sum is not None:
-            self._md5sum = md5sum
+            self._md5sum = md5sum  # type: ignore[misc]
         if full_text is not None:
-            self._full_text = full_text
+            self._full_text = full_text  # type: ignore[misc]
 
     def _serialize(self) -> bytes:
         if self._buff is None:
@@ -355,7 +366,7 @@ class AnyMsg(Message):
         return [self._buff, self._type, self._md5sum, self._full_text]
 
     def __setstate__(self, state: list[Any]) -> None:
-        self._buff, self._type, self._md5sum, self._full_text = state
+        self._buff, self._type, self._md5sum, self._full_text = state  # type: ignore[misc]
 
 
 _ANY_CLASSES: dict[tuple[str, str, str], type[AnyMsg]] = {}
