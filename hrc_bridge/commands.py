@@ -13,7 +13,7 @@ __all__ = ["COMMANDS"]
 COMMANDS: dict[str, tuple[str, str]] = {
     "demo": ("hrc_bridge.demo:main", "run a complete simulated supportive session (conditions A and B)"),
     "core": ("hrc_bridge.transport.core:main", "parameter server and /rosout aggregation (roscore)"),
-    "exec": ("hrc_bridge.transport.execute:main", "run an unmodified rospy program on hrc_bridge"),
+    "exec": ("hrc_bridge.launch.execute:main", "run an unmodified rospy program on hrc_bridge"),
     "topic": ("hrc_bridge.tools.rostopic:main", "rostopic: list, echo, pub, hz, bw, delay, info, type, find"),
     "service": ("hrc_bridge.tools.rosservice:main", "rosservice: list, call, type, info, args, find"),
     "param": ("hrc_bridge.tools.rosparam:main", "rosparam: get, set, list, load, dump, delete"),
@@ -32,7 +32,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "rosrun": ("hrc_bridge.launch.cli:rosrun_main", "rosrun: run an executable of a ROS package"),
     "regress": ("hrc_bridge.session.cli:regress_main", "re-run the planner on a recorded session bag"),
     "replay-peer": ("hrc_bridge.session.cli:peer_main", "serve a recorded robot and human to a live planner"),
-    "ros1-bridge": ("hrc_bridge.ros1_bridge:main", "bridge a live ROS 1 graph to hrc_bridge"),
+    "ros1-bridge": ("hrc_bridge.ros1_bridge.cli:main", "bridge a live ROS 1 graph to hrc_bridge"),
     "rosbridge": ("hrc_bridge.rosbridge.server:main", "rosbridge v2 websocket server (rosapi, live view)"),
     "view": ("hrc_bridge.rosbridge.view.command:main", "live view of a session in the browser (or of a bag)"),
 }

@@ -23,7 +23,7 @@ A single meta path finder (:data:`FINDER`) resolves
 
 ``rosbag`` is deliberately not mapped (use ``hrc-bridge bag`` or rosbags). The types of the packages
 on the package path are registered by ``hrc-bridge exec`` before it installs the mapping
-(:mod:`hrc_bridge.transport.bootstrap`), so ``__all__`` lists them too.
+(:mod:`hrc_bridge.launch.bootstrap`), so ``__all__`` lists them too.
 """
 
 from __future__ import annotations

@@ -8,10 +8,9 @@ bridge's ROS node: slave API, TCPROS server, raw topics and services), ``topics`
 (the four kinds of mirror), ``bridge`` (reconciliation, master restarts), ``cli``.
 
 API: ``Bridge(BridgeConfig(...))`` with ``start()``, ``step()``/``run(stop_event)``, ``close()``;
-``main(argv)`` is the command.
+``hrc_bridge.ros1_bridge.cli.main(argv)`` is the command.
 """
 
 from hrc_bridge.ros1_bridge.bridge import Bridge, BridgeConfig
-from hrc_bridge.ros1_bridge.cli import main
 
-__all__ = ["Bridge", "BridgeConfig", "main"]
+__all__ = ["Bridge", "BridgeConfig"]

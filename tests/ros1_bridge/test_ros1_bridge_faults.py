@@ -11,7 +11,7 @@ from hrc_bridge.msgs.human_robot_collaboration_msgs.msg import ArmState
 from hrc_bridge.msgs.human_robot_collaboration_msgs.srv import DoAction
 from r1b_helpers import wait_for
 
-from hrc_bridge.ros1_bridge import main
+from hrc_bridge.ros1_bridge.cli import main
 from hrc_bridge.transport.node import Node
 from hrc_bridge.transport.services import Service
 from hrc_bridge.transport.topics import Publisher, Subscriber

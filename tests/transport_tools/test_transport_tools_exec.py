@@ -9,7 +9,7 @@ import os
 import shutil
 import sys
 
-from hrc_bridge.transport import execute
+from hrc_bridge.launch import execute
 
 
 def test_exec_talker_listener(cli, ros_graph):

@@ -10,7 +10,7 @@ rospack finds packages), so ``from my_pkg.msg import FooAction`` works too; type
 already knows keep their bundled definitions. The packages' Python modules import as in a catkin
 workspace (``<pkg>/src`` or ``<pkg>/<pkg>`` on ``sys.path``, see :func:`hrc_bridge.rospack.python_paths`).
 This module is the parent side (it stays light: it only chooses the command and replaces itself);
-:mod:`hrc_bridge.transport.bootstrap` is what the child runs first.
+:mod:`hrc_bridge.launch.bootstrap` is what the child runs first.
 
 Accepted forms (everything after ``--``):
 
@@ -46,14 +46,14 @@ PACKAGE_PATH_ENV = "HRC_BRIDGE_PACKAGE_PATH"
 #: what the child interpreter runs first: the hook, the package path, then the program as ``__main__``
 BOOTSTRAP = """\
 import sys
-from hrc_bridge.transport.bootstrap import bootstrap
+from hrc_bridge.launch.bootstrap import bootstrap
 bootstrap(sys.argv[1:])
 """
 
 SITECUSTOMIZE = """\
 # written by hrc-bridge exec: rospy-world imports resolve to hrc_bridge in every Python started here
 try:
-    from hrc_bridge.transport.bootstrap import install_hook
+    from hrc_bridge.launch.bootstrap import install_hook
     install_hook()
 except Exception as exc:  # a broken hook must not break unrelated Python programs
     import sys

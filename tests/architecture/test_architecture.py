@@ -1,0 +1,158 @@
+"""The folder layout is the architecture: this test keeps the arrows going one way.
+
+It reads every module of ``hrc_bridge`` with :mod:`ast` (no imports are executed), builds the graph of
+the package's own imports and checks:
+
+1. no cycle between packages (a package is a folder directly under ``hrc_bridge/``, or a top-level
+   module), counting imports wherever they stand;
+2. no forbidden arrow (``FORBIDDEN``): the planner is a pure library, messages know no transport, the
+   transport knows none of the rooms built on it, and nothing imports a command-line module;
+3. imports stand at the top of modules: an import inside a function or class body is allowed only
+   for the optional heavy dependencies listed in ``LAZY_ALLOWED`` (the one place that lists them).
+"""
+
+from __future__ import annotations
+
+import ast
+from collections import defaultdict
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2] / "hrc_bridge"
+
+#: (from package, to package): arrows that must not exist
+FORBIDDEN: list[tuple[str, set[str]]] = [
+    ("planner", {"transport", "baxter", "vision", "bag", "session", "controller", "launch", "actionlib"}),
+    ("msg", {"transport", "actionlib", "rospy"}),
+    ("transport", {"bag", "planner", "baxter", "vision", "session", "controller", "launch"}),
+]
+
+#: third-party modules that may be imported inside a function: heavy, and needed by few code paths
+LAZY_ALLOWED: set[str] = {
+    "pybullet",
+    "pybullet_data",
+    "example_robot_data",
+    "matplotlib",
+    "dask",
+    "distributed",
+    "mcap",
+    "mcap_ros1",
+    "roslibpy",
+    "cbor2",
+    "websockets",
+}
+
+
+def _module_name(path: Path) -> str:
+    parts = path.relative_to(ROOT.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _modules() -> dict[str, Path]:
+    return {
+        _module_name(p): p
+        for p in ROOT.rglob("*.py")
+        if "definitions" not in p.parts
+    }
+
+
+def _resolve(module: str, node: ast.ImportFrom, is_package: bool) -> str:
+    if node.level == 0:
+        return node.module or ""
+    base = module.split(".") if is_package else module.split(".")[:-1]
+    base = base[: len(base) - (node.level - 1)]
+    return ".".join([*base, node.module] if node.module else base)
+
+
+def _imports(module: str, path: Path) -> list[tuple[str, bool, int]]:
+    """(imported module, at top level, line) for every import in ``path``."""
+    tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
+    top = set()
+    for node in tree.body:
+        if isinstance(node, ast.If):  # `if TYPE_CHECKING:` and platform switches count as top level
+            top.update(id(n) for n in ast.walk(node))
+        top.add(id(node))
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            found += [(alias.name, id(node) in top, node.lineno) for alias in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            target = _resolve(module, node, path.name == "__init__.py")
+            found.append((target, id(node) in top, node.lineno))
+            found += [(f"{target}.{alias.name}", id(node) in top, node.lineno) for alias in node.names]
+    return found
+
+
+def _package(module: str) -> str:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else parts[0]
+
+
+def _is_cli(module: str) -> bool:
+    return module in {"hrc_bridge.cli", "hrc_bridge.__main__"} or module.rsplit(".", 1)[-1] == "cli"
+
+
+MODULES = _modules()
+
+
+def _own_edges() -> list[tuple[str, str, int]]:
+    edges = []
+    for module, path in MODULES.items():
+        for target, _top, line in _imports(module, path):
+            if target in MODULES and target != module:
+                edges.append((module, target, line))
+    return edges
+
+
+EDGES = _own_edges()
+
+
+def test_no_cycle_between_packages():
+    graph: dict[str, set[str]] = defaultdict(set)
+    for src, dst, _ in EDGES:
+        a, b = _package(src), _package(dst)
+        if a != b:
+            graph[a].add(b)
+    cycles: list[list[str]] = []
+    state: dict[str, int] = {}
+
+    def visit(node: str, stack: list[str]) -> None:
+        state[node] = 1
+        for nxt in sorted(graph[node]):
+            if state.get(nxt) == 1:
+                cycles.append([*stack[stack.index(nxt):], nxt])
+            elif nxt not in state:
+                visit(nxt, [*stack, nxt])
+        state[node] = 2
+
+    for node in sorted(graph):
+        if node not in state:
+            visit(node, [node])
+    examples = {
+        " -> ".join(cycle): [f"{s}:{ln} -> {d}" for s, d, ln in EDGES
+                             if (_package(s), _package(d)) in zip(cycle, cycle[1:])][:4]
+        for cycle in cycles
+    }
+    assert not cycles, f"cycles between packages: {examples}"
+
+
+@pytest.mark.parametrize(("source", "targets"), FORBIDDEN, ids=[f[0] for f in FORBIDDEN])
+def test_forbidden_arrows(source, targets):
+    bad = [f"{s}:{ln} -> {d}" for s, d, ln in EDGES if _package(s) == source and _package(d) in targets]
+    assert not bad, f"{source} must not import {sorted(targets)}: {bad}"
+
+
+def test_nothing_imports_a_cli_module():
+    bad = [f"{s}:{ln} -> {d}" for s, d, ln in EDGES if _is_cli(d) and not _is_cli(s)]
+    assert not bad, f"command-line modules are entry points only: {bad}"
+
+
+def test_imports_stand_at_the_top_of_modules():
+    bad = []
+    for module, path in MODULES.items():
+        for target, top, line in _imports(module, path):
+            if not top and target.split(".")[0] not in LAZY_ALLOWED:
+                bad.append(f"{path.relative_to(ROOT.parent)}:{line}")
+    bad = sorted(set(bad))  # one entry per import statement
+    assert not bad, f"{len(bad)} imports inside functions or classes (allowed only: LAZY_ALLOWED): {bad}"
