@@ -18,10 +18,24 @@ ROS ``queue_size`` semantics (``RingChannel``: the oldest message is dropped; an
 queue is a large FIFO with back-pressure) which one Python thread per subscriber drains,
 deserializes and hands to the callback (rospy also runs one thread per subscription).
 Publisher ``queue_size`` is accepted for compatibility; Zenoh's own batching queue takes its role.
+
+``Publisher(headers={...})``: the extra headers go into the publisher's endpoint metadata (see
+``node``), and its encoding schema gains ``;headers``, which tells a subscriber to fetch that
+metadata once per publisher and merge the headers into ``_connection_header`` (as rospy lets them
+override the built-in fields). Without ``headers=`` the wire is unchanged.
+
+``Publisher(subscriber_listener=L)``: a connection is a subscribing node (rospy's TCPROS
+connection); the publisher watches the graph's subscription tokens of its topic and calls
+``L.peer_subscribe`` / ``L.peer_unsubscribe`` on a thread of its own as nodes come and go.
+``peer_publish`` puts the message on ``@hrc/peer/<node>/<data key>``, which only the subscriptions
+of that node declare (each subscriber declares it besides its data subscription; ``@hrc`` is a
+verbatim chunk, so no data subscription and no bridge sees it).
 """
 
 from __future__ import annotations
 
+import functools
+import queue
 import sys
 import threading
 import time
@@ -34,6 +48,7 @@ import zenoh
 import zenoh.ext as zx
 
 from hrc_bridge import msg as _msg
+from hrc_bridge.transport import graph as _graph
 from hrc_bridge.transport import keys
 from hrc_bridge.transport.exceptions import ROSException, ROSInterruptException, ROSSerializationException
 from hrc_bridge.transport.node import Node, get_node
@@ -45,6 +60,13 @@ UNBOUNDED_QUEUE = 1 << 16
 TOKEN_WAIT = 0.5
 _new = object.__new__
 _NONE: Any = object()  # publish() without a positional argument
+PEER_PREFIX = "@hrc/peer"
+HEADERS_FLAG = ";headers"
+
+
+def peer_key(node: str, data_key: str) -> str:
+    """Key of messages for one subscribing node only: ``@hrc/peer/<node>/<data key>``."""
+    return f"{PEER_PREFIX}/{keys.mangle(node)}/{data_key}"
 
 
 @dataclass(frozen=True)
@@ -58,28 +80,88 @@ class ConnectionInfo:
     latched: bool
     callerid: str
     receipt_time: float = 0.0
+    #: the publisher's extra headers (``Publisher(headers=...)``) as ``(key, value)`` pairs
+    headers: tuple[tuple[str, str], ...] = ()
 
     def header(self) -> dict[str, str]:
-        """As a rospy ``_connection_header`` dict."""
-        return {"callerid": self.callerid, "latching": "1" if self.latched else "0", "md5sum": self.md5sum,
+        """As a rospy ``_connection_header`` dict (extra headers override the built-in fields)."""
+        base = {"callerid": self.callerid, "latching": "1" if self.latched else "0", "md5sum": self.md5sum,
                 "message_definition": self.definition, "topic": self.topic, "type": self.type}
+        base.update(self.headers)
+        return base
 
 
 ENCODING = "application/x-ros1"
 
 
-def caller_encoding(callerid: str) -> zenoh.Encoding:
-    """The publisher's Zenoh encoding: ``application/x-ros1;callerid=<node>``.
+def caller_encoding(callerid: str, headers: bool = False) -> zenoh.Encoding:
+    """The publisher's Zenoh encoding: ``application/x-ros1;callerid=<node>`` (``;headers``
+    appended when the publisher has extra connection headers in its metadata).
 
     Set once per publisher (unlike an attachment it costs nothing per message); zenoh-bridge-ros1
     ignores it, and samples without it (from the bridge) have an empty callerid.
     """
-    return zenoh.Encoding(ENCODING).with_schema(f"callerid={callerid}")
+    return zenoh.Encoding(ENCODING).with_schema(f"callerid={callerid}{HEADERS_FLAG if headers else ''}")
 
 
 def callerid_of(encoding: Any) -> str:
     text = str(encoding)
-    return text.partition(";callerid=")[2] if text.startswith(ENCODING) else ""
+    return text.partition(";callerid=")[2].partition(";")[0] if text.startswith(ENCODING) else ""
+
+
+def has_headers(encoding: Any) -> bool:
+    """Whether a sample's publisher announced extra connection headers (see ``caller_encoding``)."""
+    return str(encoding).endswith(HEADERS_FLAG)
+
+
+def clean_headers(headers: dict | None) -> dict[str, str]:
+    """``headers=`` of a publisher or service proxy as ``str -> str`` (rospy sends them as text)."""
+    if not headers:
+        return {}
+    if not isinstance(headers, dict):
+        raise ROSException(f"headers must be a dict of str to str, not {type(headers).__name__}")
+    return {str(k): str(v) for k, v in headers.items()}
+
+
+@dataclass(frozen=True)
+class _Relayed:
+    """A sample received on a peer key, as the receiving code reads samples (``payload.to_bytes()``,
+    ``encoding``, ``key_expr`` of the data key, ``timestamp``)."""
+
+    data: bytes
+    encoding: Any
+    key_expr: str
+    timestamp: Any
+
+    @property
+    def payload(self) -> _Relayed:
+        return self
+
+    def to_bytes(self) -> bytes:
+        return self.data
+
+
+def _declare_peer(node: Node, type_name: str, md5sum: str, name: str,
+                  handle: Callable[[Any], None]) -> Any:
+    """The subscription of ``node``'s peer key for ``name``; ``handle(sample)`` runs on a new
+    thread per message (a peer message is rare: one per connection at most, as the user sends)."""
+    prefix = f"{PEER_PREFIX}/{keys.mangle(node.name)}/"
+
+    def on_sample(sample: zenoh.Sample) -> None:
+        relayed = _Relayed(sample.payload.to_bytes(), sample.encoding,
+                           str(sample.key_expr)[len(prefix):], sample.timestamp)
+        threading.Thread(target=handle, args=(relayed,), name=f"hrc-peer{name}", daemon=True).start()
+
+    key = peer_key(node.name, keys.data_key(type_name, md5sum, name, "*"))
+    return node.session.declare_subscriber(key, direct(on_sample))
+
+
+def _undeclare(obj: Any) -> None:
+    if obj is not None:
+        try:
+            obj.undeclare()
+        except Exception:  # session already closed
+            pass
 
 
 def type_info(data_class: Any) -> tuple[str, str, str]:
@@ -105,7 +187,12 @@ def build_message(data_class: type, args: tuple, kwds: dict) -> Any:
 
 
 class Publisher:
-    """``rospy.Publisher(name, data_class, latch=False, queue_size=None)``.
+    """``rospy.Publisher(name, data_class, subscriber_listener=None, latch=False, headers=None,
+    queue_size=None)``.
+
+    ``subscriber_listener``: a ``SubscribeListener``-like object told when subscribing nodes
+    connect and leave (see the module docstring); ``headers``: extra connection headers the
+    subscribers see in ``_connection_header``.
 
     ``data_class`` may be an ``AnyMsg`` subclass with a concrete ``_type``/``_md5sum``/``_full_text``
     (``hrc_bridge.msg.any_msg_class``): then ``publish`` takes ``AnyMsg`` instances (or ``bytes``)
@@ -137,13 +224,15 @@ class Publisher:
         # header whose seq publish() sets (as rospy does)
         self._fast = None if (self._raw or self._has_header) else data_class
         self._stamped = data_class if self._has_header else None
+        self.headers = clean_headers(headers)
         self._declare()
+        self._peers = _PeerWatch(self, subscriber_listener) if subscriber_listener is not None else None
 
     def _declare(self) -> None:
         """Declare the Zenoh publisher and announce the endpoint under ``self._node``."""
         sess = self._node.session
         self.key = keys.data_key(self.type, self.md5sum, self.name, self._node.bridge_ns)
-        encoding = caller_encoding(self._node.name)
+        encoding = self._encoding = caller_encoding(self._node.name, bool(self.headers))
         if self.latch:
             self._pub = zx.declare_advanced_publisher(
                 sess, self.key, encoding=encoding, cache=zx.CacheConfig(1), publisher_detection=True,
@@ -155,7 +244,8 @@ class Publisher:
                 reliability=zenoh.Reliability.RELIABLE)
             self._put = self._pub.put
         self._uid = self._node.register("pub", self.name, self.type, self.md5sum, self.definition,
-                                        self.latch, beacon="pub")
+                                        self.latch, beacon="pub",
+                                        extra={"headers": self.headers} if self.headers else None)
         self._node.add_closable(self)
 
     def _put_latched(self, data: bytes) -> None:
@@ -182,6 +272,8 @@ class Publisher:
             old_pub.undeclare()
         except Exception:  # session already closed
             pass
+        if self._peers is not None:
+            self._peers.refresh()
 
     def publish(self, message: Any = _NONE, /, *args: Any, **kwds: Any) -> None:
         """Publish a message instance, or build one from constructor ``args``/``kwds``.
@@ -204,10 +296,14 @@ class Publisher:
         self._publish(args if message is _NONE else (message, *args), kwds)
 
     def _publish(self, args: tuple, kwds: dict) -> None:
+        self._put(self._message_bytes(args, kwds))
+
+    def _message_bytes(self, args: tuple, kwds: dict) -> bytes:
+        """The body ``publish(*args, **kwds)`` sends (the slow path: any argument form, checked)."""
         if self._closed:
             raise ROSException(f"publish() to an unregistered() handle of [{self.name}]")
         if self._raw or (len(args) == 1 and isinstance(args[0], _msg.AnyMsg)):
-            data = self._raw_bytes(args, kwds)
+            return self._raw_bytes(args, kwds)
         else:
             if len(args) == 1 and not kwds and args[0].__class__ is self.data_class:
                 message = args[0]
@@ -223,10 +319,15 @@ class Publisher:
                 self._seq += 1
                 message.header.seq = self._seq
             try:
-                data = self._serialize(message)
+                return self._serialize(message)
             except (TypeError, ValueError, AttributeError, _msg.SerializationError) as exc:
                 raise ROSSerializationException(f"publish() to [{self.name}]: {exc}") from exc
-        self._put(data)
+
+    def _peer_publish(self, node: str, message: Any) -> None:
+        """Send ``message`` to the subscriptions of ``node`` only (``peer_publish`` of a listener)."""
+        data = self._message_bytes((message,), {})
+        self._node.session.put(peer_key(node, self.key), data, encoding=self._encoding,
+                               congestion_control=zenoh.CongestionControl.BLOCK)
 
     def _raw_bytes(self, args: tuple, kwds: dict) -> bytes:
         if len(args) != 1 or kwds:
@@ -276,6 +377,8 @@ class Publisher:
             return
         self._closed = True
         self._fast = self._stamped = None
+        if self._peers is not None:
+            self._peers.close()
         self._node.unregister(self._uid)
         self._node.remove_closable(self)
         try:
@@ -287,6 +390,64 @@ class Publisher:
 
     def __repr__(self) -> str:
         return f"<Publisher {self.name} [{self.type}]>"
+
+
+class _PeerWatch:
+    """A publisher's ``subscriber_listener``: the subscribing nodes of its topic (of its md5, or
+    AnyMsg), diffed against the graph on every change of its subscription tokens; the listener's
+    calls run in order on this watch's own thread (never the graph's: they may block)."""
+
+    def __init__(self, pub: Publisher, listener: Any) -> None:
+        self.pub = pub
+        self.listener = listener
+        self.connected: set[str] = set()
+        self._lock = threading.Lock()
+        self._events: queue.Queue = queue.Queue()
+        self._graph = pub._node.graph
+        self._graph.listeners.append(self._on_graph)
+        self._thread = threading.Thread(target=self._run, name=f"hrc-peers{pub.name}", daemon=True)
+        self._thread.start()
+        self.refresh()
+
+    def _on_graph(self, added: bool, tok: Any) -> None:
+        if tok.kind == "sub" and tok.name == self.pub.name:
+            self.refresh()
+
+    def refresh(self) -> None:
+        pub = self.pub
+        with self._lock:
+            now = {t.node for t in self._graph.find("sub", pub.name) if t.md5sum in (pub.md5sum, "any")}
+            new, gone = sorted(now - self.connected), sorted(self.connected - now)
+            self.connected = now
+            for _node in gone:
+                self._events.put(("unsubscribe", len(now)))
+            for node in new:
+                self._events.put(("subscribe", node))
+
+    def _run(self) -> None:
+        while True:
+            event = self._events.get()
+            if event is None:
+                return
+            kind, arg = event
+            pub = self.pub
+            try:
+                if kind == "subscribe":
+                    peer_publish = functools.partial(pub._peer_publish, arg)
+                    self.listener.peer_subscribe(pub.name, pub.publish, peer_publish)
+                else:
+                    self.listener.peer_unsubscribe(pub.name, arg)
+            except Exception:  # a listener that raised: logged, like a rospy callback
+                try:
+                    pub._node.log.err(f"subscriber_listener of [{pub.name}] failed:\n"
+                                      f"{traceback.format_exc()}", stacklevel=0)
+                except Exception:  # logging itself failed (node shutting down)
+                    traceback.print_exc()
+
+    def close(self) -> None:
+        if self._on_graph in self._graph.listeners:
+            self._graph.listeners.remove(self._on_graph)
+        self._events.put(None)
 
 
 class _Receiver:
@@ -328,18 +489,20 @@ class _Receiver:
         self._thread = threading.Thread(target=self._run, name=f"hrc-sub{self.name}", daemon=True)
         self._thread.start()
 
-    def connection(self, sample: zenoh.Sample, definition: str | None) -> tuple[ConnectionInfo, dict]:
+    def connection(self, sample: Any, definition: str | None,
+                   remember: bool = True) -> tuple[ConnectionInfo, dict]:
         """Connection info of a sample and its rospy header dict, cached per publisher.
 
         A typed subscription only ever sees its own type and md5, so the callerid alone identifies
         the connection (and consecutive samples of one publisher share it; with a single publisher
         on the graph the sample is not even looked at); an AnyMsg one also needs the key (type and
-        md5 of that publisher).
+        md5 of that publisher). ``remember=False`` (a peer message, on a thread of its own) leaves
+        the receiving thread's last-connection shortcut alone.
         """
-        if self.single and self._last_conn is not None:
+        if remember and self.single and self._last_conn is not None:
             return self._last_conn
         enc = sample.encoding
-        if self._last_conn is not None and not self._any and enc == self._last_enc:
+        if remember and self._last_conn is not None and not self._any and enc == self._last_enc:
             return self._last_conn
         caller = callerid_of(enc)
         key = str(sample.key_expr) if self._any else ""
@@ -350,14 +513,20 @@ class _Receiver:
             type_name, md5 = (dk.type, dk.md5sum) if dk else ("*", "*")
             tokens = self._publisher_tokens(caller)
             latched = any(t.latched for t in tokens)
-            if definition is None:
-                definition = self._lookup_definition(caller, md5)
-            info = ConnectionInfo(self.name, type_name, md5, definition, latched, caller)
+            extra: tuple = ()
+            if definition is None or has_headers(enc):
+                endpoint = self._publisher_endpoint(caller, md5)
+                if definition is None:
+                    definition = endpoint.get("definition", "")
+                extra = tuple(clean_headers(endpoint.get("headers")).items())
+            info = ConnectionInfo(self.name, type_name, md5, definition, latched, caller, headers=extra)
             found = (info, info.header())
             if tokens or not caller:  # else the graph has not caught up yet: ask again next time
                 self._conns[ck] = found
             else:
                 return found
+        if not remember:
+            return found
         self._last_enc, self._last_conn = enc, found
         if self.single:
             self.header = found[1]
@@ -382,14 +551,13 @@ class _Receiver:
             tokens = find()
         return tokens
 
-    def _lookup_definition(self, caller: str, md5: str) -> str:
-        from hrc_bridge.transport import graph
-
+    def _publisher_endpoint(self, caller: str, md5: str) -> dict:
+        """``caller``'s metadata entry of its publisher of this topic and md5 (``{}``: none)."""
         if caller:
-            for ep in graph.metadata(caller, session=self._node.session).get("endpoints", []):
+            for ep in _graph.metadata(caller, session=self._node.session).get("endpoints", []):
                 if ep["kind"] == "pub" and ep["name"] == self.name and ep["md5sum"] == md5:
-                    return ep.get("definition", "")
-        return ""
+                    return ep
+        return {}
 
     def _run(self) -> None:
         if self.serve is not None:
@@ -482,6 +650,9 @@ class Subscriber:
         self._receiver.start()
 
     def _announce(self) -> None:
+        # the peer subscription first: a publisher's listener may send to it once it sees the token
+        self._peer_sub = _declare_peer(self._node, "*" if self._any else self.type, self.md5sum, self.name,
+                                       self._handle_peer)
         token_md5 = "any" if self._any else self.md5sum
         self._uid = self._node.register("sub", self.name, self.type, token_md5, self.definition,
                                         beacon=None if self._any else "sub")
@@ -498,6 +669,7 @@ class Subscriber:
         old = self._node
         old.unregister(self._uid)
         old.remove_closable(self)
+        _undeclare(self._peer_sub)
         if self._on_graph in old.graph.listeners:
             old.graph.listeners.remove(self._on_graph)
         self._node = node
@@ -569,21 +741,25 @@ class Subscriber:
     def _handle_untyped(self, sample: zenoh.Sample) -> None:
         self._handle_slow(sample, sample.payload.to_bytes())
 
-    def _handle_slow(self, sample: zenoh.Sample, data: bytes) -> None:
+    def _handle_peer(self, sample: _Relayed) -> None:
+        if not self._closed:
+            self._handle_slow(sample, sample.data, remember=False)
+
+    def _handle_slow(self, sample: Any, data: bytes, remember: bool = True) -> None:
         if self._any:
-            info, header = self._receiver.connection(sample, None)
+            info, header = self._receiver.connection(sample, None, remember)
             message = _msg.AnyMsg(data, info.type, info.md5sum, info.definition)
         else:
             try:
                 message = self._deserialize(self.data_class, data)
             except Exception as exc:  # garbage on the wire: report once per publisher, keep going
-                info, header = self._receiver.connection(sample, self.definition)
+                info, header = self._receiver.connection(sample, self.definition, remember)
                 if info.callerid not in self._bad:
                     self._bad.add(info.callerid)
                     self._node.log.err(f"cannot deserialize [{self.type}] from [{info.callerid}] on "
                                        f"[{self.name}]: {exc}", stacklevel=0)
                 return
-            info, header = self._receiver.connection(sample, self.definition)
+            info, header = self._receiver.connection(sample, self.definition, remember)
         try:
             message._connection_header = header
         except AttributeError:
@@ -618,6 +794,7 @@ class Subscriber:
             return
         self._closed = True
         self._receiver.close()
+        _undeclare(self._peer_sub)
         self._node.unregister(self._uid)
         self._node.remove_closable(self)
         if self._on_graph in self._node.graph.listeners:
@@ -656,6 +833,7 @@ class RawSubscriber:
         self._keep_local = None if origin in (None, ANY) else origin == SESSION_LOCAL
         self._own_id = str(self._node.session.zid())
         self._receiver = _Receiver(self._node, self.name, "*", "*", queue_size, self._handle, origin)
+        self._peer_sub = _declare_peer(self._node, "*", "*", self.name, self._handle_peer)
         self._uid = self._node.register("sub", self.name, "*", "any", "")
         self._node.add_closable(self)
         self._receiver.start()
@@ -666,13 +844,19 @@ class RawSubscriber:
             return
         self._node.unregister(self._uid)
         self._node.remove_closable(self)
+        _undeclare(self._peer_sub)
         self._node = node
         self._receiver = _rebind_receiver(self._receiver, node, node.resolve_name(self._given_name))
         self.name = self._receiver.name
+        self._peer_sub = _declare_peer(node, "*", "*", self.name, self._handle_peer)
         self._uid = node.register("sub", self.name, "*", "any", "")
         node.add_closable(self)
 
-    def _handle(self, sample: zenoh.Sample) -> None:
+    def _handle_peer(self, sample: _Relayed) -> None:
+        if not self._closed:
+            self._handle(sample, remember=False)
+
+    def _handle(self, sample: Any, remember: bool = True) -> None:
         now = time.time()
         if self._keep_local is not None:
             stamp = sample.timestamp
@@ -680,10 +864,10 @@ class RawSubscriber:
             if local != self._keep_local:
                 return
         data = sample.payload.to_bytes()
-        info, _ = self._receiver.connection(sample, None)
+        info, _ = self._receiver.connection(sample, None, remember)
         try:
             self.callback(data, ConnectionInfo(info.topic, info.type, info.md5sum, info.definition,
-                                               info.latched, info.callerid, now))
+                                               info.latched, info.callerid, now, info.headers))
         except Exception:  # report and keep the subscription, like a rospy callback
             print(f"[ERROR] raw subscriber callback on [{self.name}] failed:\n{traceback.format_exc()}",
                   file=sys.stderr)
@@ -693,6 +877,7 @@ class RawSubscriber:
             return
         self._closed = True
         self._receiver.close()
+        _undeclare(self._peer_sub)
         self._node.unregister(self._uid)
         self._node.remove_closable(self)
 

@@ -52,12 +52,10 @@ PROGRAMS = {
     "subscribe_notification": Program(
         "subscribe_notification.py",
         expect=("greeted True", "subscribe /greetings", "unsubscribe /greetings 0"),
-        xfail="SubscribeListener is the transport helper's (issue 18)",
     ),
     "connection_header": Program(
         "connection_header.py",
-        expect=("received True", "cookies oatmeal"),
-        xfail="publisher headers= are the transport helper's (issue 18)",
+        expect=("received True", "cookies oatmeal callerid /cookie_jar topic /cookies"),
     ),
     "rostopic_list": Program("rostopic_list.py", expect=("getUri 1 True", "lookupNode unknown -1 ''")),
     "rosgraph_master": Program("rosgraph_master.py", expect=("MasterError MasterError True", "online True")),
