@@ -21,10 +21,18 @@ by that connection's own server thread, with the same answers, errors and failur
 back to Zenoh whenever there is no such connection. Each call's request and response are also
 published on ``<name>/request`` and ``<name>/response`` (types ``<srv>Request``/``<srv>Response``)
 while someone subscribes to them, so ``bag record -a`` records the service traffic.
+
+``ServiceProxy(..., headers={...})``: each call's query carries rospy's client connection header
+(``service``, ``md5sum``, ``callerid``, ``persistent`` if so, then the extra headers, which may
+override those) as a JSON attachment, and the handler sees it as ``request._connection_header``.
+Without ``headers=`` nothing is attached (the bridge's wire) and the handler sees ``service`` and
+``md5sum`` with an empty ``callerid``. A proxy with headers calls through Zenoh only (the direct
+connection carries no header).
 """
 
 from __future__ import annotations
 
+import json
 import os
 import sys
 import threading
@@ -41,7 +49,7 @@ from hrc_bridge.transport import graph, keys
 from hrc_bridge.transport.exceptions import ROSException, ROSInterruptException, ServiceException
 from hrc_bridge.transport.node import Node, get_node
 from hrc_bridge.transport.session import direct
-from hrc_bridge.transport.topics import Publisher, build_message
+from hrc_bridge.transport.topics import Publisher, build_message, clean_headers
 
 ENV_TIMEOUT = "HRC_BRIDGE_SERVICE_TIMEOUT"
 WORKERS = 4
@@ -163,20 +171,37 @@ class Service:
 
     def _serve(self, query: zenoh.Query) -> None:
         payload = query.payload
-        ok, body = self._answer(payload.to_bytes() if payload is not None else b"")
+        attachment = query.attachment
+        header = None if attachment is None else self._client_header(attachment.to_bytes())
+        ok, body = self._answer(payload.to_bytes() if payload is not None else b"", header)
         if ok:
             query.reply(query.key_expr, body)
         else:
             query.reply_err(body)
 
-    def _answer(self, data: bytes) -> tuple[bool, bytes]:
+    def _client_header(self, raw: bytes) -> dict[str, str] | None:
+        """A call's attached client header (see the module docstring); ``None`` if unreadable."""
+        try:
+            header = json.loads(raw)
+        except ValueError:
+            return None
+        return clean_headers(header) if isinstance(header, dict) else None
+
+    def _answer(self, data: bytes, header: dict[str, str] | None = None) -> tuple[bool, bytes]:
         """One call, for the queryable and the direct socket: ``(True, response body)`` or
-        ``(False, error text)``. The call is mirrored on ``<name>/request|response`` first."""
+        ``(False, error text)``. The call is mirrored on ``<name>/request|response`` first.
+
+        ``header``: the client's connection header, else what the server knows of the call."""
         try:
             request = _msg.deserialize(self.request_class, data)
         except Exception as exc:  # a malformed request is the caller's error, answered as such
             return False, (f"error processing request: cannot deserialize "
                            f"[{self.request_class._type}]: {exc}").encode()
+        try:
+            request._connection_header = header if header is not None else {
+                "callerid": "", "md5sum": self.md5sum, "service": self.name}
+        except AttributeError:  # a request class without the attribute slot
+            pass
         try:
             response = convert_return_to_response(self.handler(request), self.response_class)
             body = _msg.serialize(response)
@@ -233,7 +258,8 @@ def _declare_querier(session: zenoh.Session, key: str, timeout: float) -> zenoh.
 
 
 class ServiceProxy:
-    """``rospy.ServiceProxy(name, service_class, persistent=False)``; call with a request or its fields.
+    """``rospy.ServiceProxy(name, service_class, persistent=False, headers=None)``; call with a request
+    or its fields (``headers``: extra connection headers the handler sees, see the module docstring).
 
     ``timeout`` (seconds) bounds every call; see the module docstring. A persistent proxy keeps one
     direct connection to a server on the same host (``transport``, as in rospy; see
@@ -249,6 +275,8 @@ class ServiceProxy:
         self.service_class = service_class
         self.type, self.md5sum, self.request_class, self.response_class = _service_types(service_class)
         self.persistent = persistent
+        self.headers = clean_headers(headers)
+        self._attachment = self._header_bytes()
         self.timeout = float(timeout) if timeout is not None else default_timeout()
         self.key = keys.data_key(self.type, self.md5sum, self.name, "*")
         self._querier = _declare_querier(self._node.session, self.key, self.timeout)
@@ -258,6 +286,16 @@ class ServiceProxy:
         self._direct_retry = 0.0  # time.monotonic() before which no new direct connection is tried
         self._closed = False
         self._node.add_follower(self)
+
+    def _header_bytes(self) -> bytes | None:
+        """The attachment of every call: rospy's client header, only when ``headers`` were given."""
+        if not self.headers:
+            return None
+        header = {"service": self.name, "md5sum": self.md5sum, "callerid": self._node.name}
+        if self.persistent:
+            header["persistent"] = "1"
+        header.update(self.headers)
+        return json.dumps(header).encode()
 
     def _rebind(self, node: Node) -> None:
         """Follow ``node`` (``Node.adopt``); a new querier only if ``node`` resolves the name differently."""
@@ -271,6 +309,7 @@ class ServiceProxy:
             self._drop_direct()
             self._direct_retry = 0.0
         self._node = node
+        self._attachment = self._header_bytes()
         node.add_follower(self)
         if old_querier is not None:
             try:
@@ -290,11 +329,14 @@ class ServiceProxy:
             data = _msg.serialize(request)
         except (TypeError, ValueError, AttributeError) as exc:
             raise ServiceException(f"service [{self.name}]: bad request: {exc}") from exc
-        if self.persistent:
+        attachment = self._attachment
+        if self.persistent and attachment is None:
             answer = self._call_direct(data)
             if answer is not None:
                 return self._response(*answer)
-        for reply in self._querier.get(payload=data):
+        replies = (self._querier.get(payload=data) if attachment is None
+                   else self._querier.get(payload=data, attachment=attachment))
+        for reply in replies:
             ok = reply.ok
             if ok is None:
                 err = reply.err.payload.to_bytes() if reply.err else b""
