@@ -15,11 +15,11 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from hrc_bridge.actionlib import ActionException, load_action_file
+from hrc_bridge.launch.execute import PACKAGE_PATH_ENV, PROG, ExecError
 from hrc_bridge.msg import compat
 from hrc_bridge.msg.spec import parse_msg, parse_srv
 from hrc_bridge.msg.types import Registry, register_definition, registry
 from hrc_bridge.rospack import RosPack, package_path, python_paths
-from hrc_bridge.launch.execute import PACKAGE_PATH_ENV, PROG, ExecError
 
 
 def message_packages(extra: Sequence[str | os.PathLike[str]] = (),
