@@ -39,6 +39,7 @@ web-deps:
 
 # The tests start `hrc-bridge` and the other console scripts from the project's environment only.
 test: setup ros1-oracle web-deps
+	$(BIN)/ruff check hrc_bridge tests bench
 	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/python -m pytest -n 2 $(ARGS) tests
 
 lint: setup
