@@ -34,7 +34,9 @@ web-deps:
 	       apt-get install -y -qq --no-install-recommends chromium >/dev/null; } \
 	  || echo "chromium not installed (needs root): the browser tests will be skipped"
 	@[ -f .cache/web/node_modules/roslib/build/roslib.min.js ] || { mkdir -p .cache/web && \
-	  npm install --prefix .cache/web --no-audit --no-fund --silent roslib@1 >/dev/null; } \
+	  NODE_EXTRA_CA_CERTS=$${NODE_EXTRA_CA_CERTS:-/etc/ssl/certs/ca-certificates.crt} npm install \
+	    --prefix .cache/web --no-audit --no-fund --silent --fetch-timeout=60000 --fetch-retries=1 \
+	    roslib@1 >/dev/null; } \
 	  || echo "npm roslib not installed: the roslibjs test will be skipped"
 
 # The tests start `hrc-bridge` and the other console scripts from the project's environment only.
