@@ -16,6 +16,7 @@ import re
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import oracle
@@ -48,10 +49,30 @@ def run_recipe(name: str, tmp_path: Path, env: dict[str, str] | None = None,
         printed = f"{out_path.read_text()}\n{err_path.read_text()}"
         pytest.fail(f"recipe {name} did not finish in {timeout} s:\n{printed}")
     finally:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(proc.pid, signal.SIGKILL)
+        _stop_group(proc)
     out, err = out_path.read_text(), err_path.read_text()
     return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
+
+
+def _group_alive(pgid: int) -> bool:
+    try:
+        os.killpg(pgid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def _stop_group(proc: subprocess.Popen) -> None:
+    """SIGTERM the recipe's process group (a launcher then stops its own nodes), SIGKILL what is left."""
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(proc.pid, signal.SIGTERM)
+    deadline = time.monotonic() + 15.0
+    while _group_alive(proc.pid) and time.monotonic() < deadline:
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            proc.wait(timeout=0.2)
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
 
 
 def test_readme_has_the_recipes():
