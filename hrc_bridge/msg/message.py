@@ -14,7 +14,6 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy
-import yaml
 
 from hrc_bridge.msg.errors import DeserializationError, SerializationError
 from hrc_bridge.msg.rostime import Duration, Time, TVal
@@ -268,8 +267,14 @@ def find_type_error(msg: Message, prefix: str = "") -> str | None:
 # --- genpy's YAML-ish text form ---------------------------------------------------------------------
 
 
+def _yaml(value: Any, **options: Any) -> str:
+    import yaml  # only the text form needs it: rospy processes that never print one start without it
+
+    return yaml.dump(value, **options).rstrip("\n")
+
+
 def _yaml_str(value: str) -> str:
-    return yaml.dump(value, default_style='"').rstrip("\n")
+    return _yaml(value, default_style='"')
 
 
 def strify_message(val: Any, indent: str = "", time_offset: Time | None = None) -> str:
@@ -291,7 +296,7 @@ def strify_message(val: Any, indent: str = "", time_offset: Time | None = None) 
             return "[]"
         first = val[0]
         if isinstance(first, str):
-            text = yaml.dump(list(val)).rstrip("\n")
+            text = _yaml(list(val))
             if text[0] == "[":
                 return text
             return "\n" + "\n".join(indent + line for line in text.splitlines())

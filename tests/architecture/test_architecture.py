@@ -32,7 +32,9 @@ FORBIDDEN: list[tuple[str, set[str]]] = [
 ]
 
 #: third-party modules that may be imported inside a function: heavy, and needed by few code paths
+#: (yaml: every rospy process would load it at start-up, for the text form only tools print)
 LAZY_ALLOWED: set[str] = {
+    "yaml",
     "pybullet",
     "pybullet_data",
     "example_robot_data",
