@@ -62,8 +62,9 @@ def test_tutorial_talker_publisher_before_init_node_is_the_talkers(ros_graph):
     assert state.data == "before init" and state._connection_header["callerid"] == "/early"
     subs = ros_graph.wait_for(lambda: [t for t in graph.subscriptions() if t.node == "/early"], 10, "sub")
     assert {t.name for t in subs} == {"/inbox"}  # the in:=/inbox remapping applies
-    srvs = [s for s in graph.services() if s.name == "/trigger"]
-    assert [s.node for s in srvs] == ["/early"]
+    # served before init_node too: the implicit node holds it until the move, as for /chatter
+    ros_graph.wait_for(lambda: [s.node for s in graph.services() if s.name == "/trigger"] == ["/early"],
+                       30, "/trigger served by /early only")
     early.wait_output("self-call ok /early", 20)
     pub = rospy.Publisher("/inbox", String, latch=True)
     pub.publish("mail")
