@@ -11,6 +11,7 @@ other random calls, so a run is reproducible.
 
 from __future__ import annotations
 
+import abc
 import bisect
 import random
 from typing import Any
@@ -40,7 +41,7 @@ class Node:
         self.refined: dict[int, float] | None = None  # default mode: lookahead values (decision)
 
 
-class Search:
+class Search(abc.ABC):
     """The search tree and the real belief of one planning agent (a planner protocol policy).
 
     Args:
@@ -66,33 +67,36 @@ class Search:
         return self.model
 
     def _prepare(self) -> None:
-        """Per-model tables of the search, built once after seeding."""
+        """Per-model tables of the search, built once after seeding (none by default)."""
+        return None
 
     def _root_particles(self) -> bool:
         """Whether the start node holds particles."""
         return True
 
+    @abc.abstractmethod
     def _simulate(self, root: Node, forced: int | None) -> None:
-        raise NotImplementedError
+        """One simulation from ``root`` (its first action ``forced`` when given)."""
 
     def _after_search(self) -> None:
-        """Refine the decision after the simulations of :meth:`get_action`."""
+        """Refine the decision after the simulations of :meth:`get_action` (nothing by default)."""
+        return None
 
+    @abc.abstractmethod
     def choose(self) -> int:
         """The decision at the current node without further search."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def _advance(self, prev: Node, a: int, o: int, p_before: float) -> None:
         """Move the tree to the child of ``(a, o)`` after the real belief was updated."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def real_belief(self) -> np.ndarray:
         """The belief the mode reports."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def q_values(self) -> list[float | None]:
         """The value estimate of every action at the current node (None: never tried)."""
-        raise NotImplementedError
 
     # ---------------------------------------------------------------------------- bookkeeping
     def _seed(self, seed: int) -> None:
