@@ -1,7 +1,8 @@
 """The live view in headless Chromium: of a recorded session (``hrc-bridge view --bag``, play
 controls) and of a live one (``hrc-bridge launch supportive.launch``): the history table fills as
-decisions arrive and the page's lower-cuff (error) button kills a hold. The live test saves the
-screenshot docs/images/view.png."""
+decisions arrive and the page's lower-cuff (error) button kills a hold. The live test saves a
+screenshot in its tmp folder; ``HRC_BRIDGE_SCREENSHOT=PATH`` saves it there instead (the README's
+docs/images/view.png is refreshed that way, on purpose)."""
 
 from __future__ import annotations
 
@@ -18,7 +19,6 @@ from hrc_bridge.testing.graph import free_port
 
 ROOT = Path(__file__).resolve().parents[2]
 BAG = ROOT / "bags" / "session_B.bag"
-SCREENSHOT = ROOT / "docs" / "images" / "view.png"
 
 pytestmark = pytest.mark.skipif(not cdp.available(), reason="needs chromium (make web-deps)")
 
@@ -52,6 +52,7 @@ def test_view_of_a_recorded_session(ros_graph, tmp_path):
 @pytest.mark.timeout(1200)  # a whole session's start on a loaded machine
 def test_view_of_a_live_session(ros_graph, tmp_path):
     """The server on a free port of the session's graph serves the page."""
+    screenshot = Path(os.environ.get("HRC_BRIDGE_SCREENSHOT", tmp_path / "view.png"))
     server = start_server(ros_graph)
     port = server.port
     env = {"HRC_BRIDGE_SESSIONS": str(tmp_path / "sessions")}
@@ -83,12 +84,12 @@ def test_view_of_a_live_session(ros_graph, tmp_path):
         browser.wait("hrcView.images.left > 0 && hrcView.images.right > 0", timeout=120,
                      what="both hand-camera images drawn")
         browser.wait("hrcView.builder && hrcView.arms.left", what="builder and left arm shown")
-        SCREENSHOT.parent.mkdir(parents=True, exist_ok=True)
-        browser.screenshot(SCREENSHOT)
-        assert SCREENSHOT.stat().st_size > 10_000
+        screenshot.parent.mkdir(parents=True, exist_ok=True)
+        browser.screenshot(screenshot)
+        assert screenshot.stat().st_size > 10_000
     finally:
         browser.close()
         launch.signal(2)
         launch.terminate(10)
         server.process.terminate()
-    assert os.path.exists(SCREENSHOT) and time.time() - SCREENSHOT.stat().st_mtime < 600
+    assert os.path.exists(screenshot) and time.time() - screenshot.stat().st_mtime < 600
