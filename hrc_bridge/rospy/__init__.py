@@ -28,6 +28,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from hrc_bridge.msg import AnyMsg, Message, get_message_class
+from hrc_bridge.transport import init as _init
 from hrc_bridge.transport import names as _names
 from hrc_bridge.transport import node as _node
 from hrc_bridge.transport.clock import Duration, Rate, Time, Timer, TimerEvent, get_rostime, get_time, sleep
@@ -197,10 +198,9 @@ def init_node(name: str, argv: Sequence[str] | None = None, anonymous: bool = Fa
             raise ROSException(
                 f"rospy.init_node() has already been called with different arguments: {_init_args}")
         return
-    node = _node.Node(name, argv=list(sys.argv if argv is None else argv), anonymous=anonymous,
-                      log_level=log_level, disable_rosout=disable_rosout, disable_rostime=disable_rostime)
-    _node.set_default_node(node)
-    _node.adopt_implicit(node)
+    node = _init.init_node(name, list(sys.argv if argv is None else argv), anonymous=anonymous,
+                           log_level=log_level, disable_rosout=disable_rosout,
+                           disable_rostime=disable_rostime)
     _init_args = args
     for hook in _pending_hooks:
         node.on_shutdown(hook)

@@ -12,10 +12,16 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from hrc_bridge import msg as _msg
+from hrc_bridge.transport.endpoint import Endpoint
 from hrc_bridge.transport.exceptions import ROSInterruptException, ROSTimeMovedBackwardsException
+from hrc_bridge.transport.registration import default_node
+from hrc_bridge.transport.topics import Subscriber
+
+if TYPE_CHECKING:  # typing only: node is built on this module
+    from hrc_bridge.transport.node import Node
 
 
 class Time(_msg.Time):
@@ -54,17 +60,16 @@ def _to_sec(d: Any) -> float:
 
 
 class Clock:
-    """The time source of one node."""
+    """The time source of one node: wall time, or with ``use_sim_time`` the last ``/clock``
+    message (its subscription is an endpoint of ``node``, which stays with it on adoption)."""
 
-    def __init__(self, node: Any, use_sim_time: bool = False) -> None:
+    def __init__(self, node: Node, use_sim_time: bool = False) -> None:
         self._node = node
         self.use_sim_time = use_sim_time
         self._sim_ns = 0
         self._cond = threading.Condition()
-        self._sub = None
+        self._sub: Subscriber | None = None
         if use_sim_time:
-            from hrc_bridge.transport.topics import Subscriber
-
             clock_class = _msg.get_message_class("rosgraph_msgs/Clock")
             self._sub = Subscriber("/clock", clock_class, self._on_clock, queue_size=1, node=node)
             node.on_shutdown(self._wake)
@@ -114,8 +119,6 @@ class Clock:
 
 
 def _clock() -> Clock | None:
-    from hrc_bridge.transport.node import default_node
-
     node = default_node()
     return node.clock if node is not None else None
 
@@ -198,30 +201,29 @@ class TimerEvent:
         self.last_duration = last_duration
 
 
-class Timer(threading.Thread):
-    """``rospy.Timer(period, callback, oneshot=False, reset=False)``: calls ``callback(TimerEvent)``."""
+class Timer(threading.Thread, Endpoint):
+    """``rospy.Timer(period, callback, oneshot=False, reset=False)``: calls ``callback(TimerEvent)``.
+
+    A follower of its node (an unnamed endpoint, see ``endpoint``): moved by ``Node.adopt``, it
+    keeps running on the new node's clock.
+    """
+
+    owned = False
 
     def __init__(self, period: Any, callback: Callable[[TimerEvent], Any], oneshot: bool = False,
-                 reset: bool = False, *, node: Any = None) -> None:
+                 reset: bool = False, *, node: Node | None = None) -> None:
         super().__init__(name="hrc-timer", daemon=True)
-        from hrc_bridge.transport.node import get_node
-
-        self._node = get_node(node)
-        self._node.add_follower(self)
+        self._attach(node, None)
+        self._announce()
         self._period = _to_sec(period)
         self._callback = callback
         self._oneshot = oneshot
         self._reset = reset
-        self._shutdown = False
         self.start()
 
     def shutdown(self) -> None:
-        self._shutdown = True
-
-    def _rebind(self, node: Any) -> None:
-        """Follow ``node`` (``Node.adopt``): the timer keeps running on its clock."""
-        self._node = node
-        node.add_follower(self)
+        """Stop the timer (it ends at its next wake-up)."""
+        self.close()
 
     def run(self) -> None:
         node = self._node
@@ -229,7 +231,7 @@ class Timer(threading.Thread):
         rate = Rate(1.0 / self._period, reset=self._reset, clock=clock)
         current_expected = Time.from_nsec(clock.now_nsec() + int(self._period * 1e9))
         last_expected = last_real = last_duration = None
-        while not self._shutdown and not self._node.is_shutdown():
+        while not self._closed and not self._node.is_shutdown():
             try:
                 rate.sleep()
             except ROSInterruptException:
@@ -239,7 +241,7 @@ class Timer(threading.Thread):
                 clock = node.clock
                 rate = Rate(1.0 / self._period, reset=self._reset, clock=clock)
                 continue
-            if self._shutdown or self._node.is_shutdown():
+            if self._closed or self._node.is_shutdown():
                 return
             current_real = Time.from_nsec(clock.now_nsec())
             start = time.time()

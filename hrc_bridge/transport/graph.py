@@ -12,6 +12,7 @@ live view the transport itself uses (md5 mismatch warnings, ``get_num_connection
 from __future__ import annotations
 
 import json
+import sys
 import threading
 import time
 from collections.abc import Callable
@@ -226,8 +227,6 @@ class Watcher:
             try:
                 self._callback("added" if added else "removed", info)
             except Exception as exc:  # a watcher callback must not kill the watcher
-                import sys
-
                 print(f"[ERROR] graph watch callback failed: {exc}", file=sys.stderr)
 
     def close(self) -> None:

@@ -1,15 +1,26 @@
 """The node: a name in the graph plus its endpoints, parameters, clock and ``/rosout`` logger.
 
 ``Node`` is an ordinary object, so tools and tests may create several in one process (they share
-the process's Zenoh session). ``hrc_bridge.rospy.init_node`` creates the process's *default* node,
-the one ``rospy.Publisher(...)`` and friends use when not given ``node=``; code that creates
-endpoints before (or without) ``init_node`` gets an implicit anonymous node instead, so raw tools
-work without ceremony. ``init_node`` then adopts the implicit node's endpoints (rospy: endpoints
-created before ``init_node`` belong to the node it creates), see :meth:`Node.adopt`.
+the process's Zenoh session). It is the top of the transport core: it composes its logger
+(``rosout``) and clock (``clock``), which are built on the endpoint modules (``topics``), and
+those know nodes only as objects (they find the process's nodes in ``registration``), so no
+module below imports this one.
+
+``hrc_bridge.rospy.init_node`` (through ``hrc_bridge.transport.init``) creates the process's
+*default* node, the one ``rospy.Publisher(...)`` and friends use when not given ``node=``; code
+that creates endpoints before (or without) ``init_node`` gets an implicit anonymous node instead
+(see ``registration``), so raw tools work without ceremony. ``init_node`` then adopts the implicit
+node's endpoints (rospy: endpoints created before ``init_node`` belong to the node it creates),
+see :meth:`Node.adopt`.
 
 Each node declares a liveliness token ``@hrc/lv/node/<name>/<pid>``, one token per endpoint, and a
 metadata queryable ``@hrc/meta/<name>`` answering the JSON list of its endpoints with their full
-message definitions (see ``keys`` and ``graph``).
+message definitions (see ``keys`` and ``graph``). Its endpoints (``endpoint.Endpoint``) attach
+to it: the owned ones are closed by :meth:`Node.shutdown`, the followers are only moved by
+:meth:`Node.adopt`.
+
+The registry's functions (``default_node``, ``get_node``, ...) are re-exported here for the
+callers that import them from this module.
 """
 
 from __future__ import annotations
@@ -27,10 +38,24 @@ from typing import Any
 import zenoh
 
 from hrc_bridge.transport import keys, names
-from hrc_bridge.transport.exceptions import InvalidNameError, ROSException, ROSInitException
+from hrc_bridge.transport.clock import Clock
+from hrc_bridge.transport.endpoint import Endpoint
+from hrc_bridge.transport.exceptions import InvalidNameError, ROSException
 from hrc_bridge.transport.graph import GraphCache
 from hrc_bridge.transport.params import ParamClient
+from hrc_bridge.transport.registration import (
+    adopt_implicit,
+    default_node,
+    get_node,
+    require_default_node,
+    reset,
+    set_default_node,
+)
+from hrc_bridge.transport.rosout import Rosout
 from hrc_bridge.transport.session import Beacons, bridge_ns, direct, get_session, joined_at
+
+__all__ = ["JOIN_SETTLE", "Node", "adopt_implicit", "anonymous_name", "default_node", "get_node",
+           "require_default_node", "reset", "set_default_node"]
 
 _UNSET = object()
 _uids = itertools.count(1)
@@ -90,16 +115,13 @@ class Node:
         self._endpoints: dict[int, dict[str, Any]] = {}
         self._tokens: dict[int, Any] = {}
         self._beacons: dict[int, str] = {}
-        self._closables: list[Any] = []
-        self._followers: weakref.WeakSet[Any] = weakref.WeakSet()
+        self._closables: list[Endpoint] = []
+        self._followers: weakref.WeakSet[Endpoint] = weakref.WeakSet()
         self._shutdown = threading.Event()
         self.shutdown_reason = ""
         self._hooks: list[Callable[..., Any]] = []
         self._meta = self.session.declare_queryable(keys.meta_key(self.name), direct(self._on_meta))
         self._node_token = self.session.liveliness().declare_token(keys.node_token(self.name, os.getpid()))
-
-        from hrc_bridge.transport.clock import Clock
-        from hrc_bridge.transport.rosout import Rosout
 
         # the logger needs no parameter server: set it up first, which also gives a process that
         # has just joined time to discover the server
@@ -152,6 +174,7 @@ class Node:
         return uid
 
     def unregister(self, uid: int) -> None:
+        """Withdraw the endpoint ``uid`` from the graph (token, metadata, beacon); once is enough."""
         with self._lock:
             self._endpoints.pop(uid, None)
             token = self._tokens.pop(uid, None)
@@ -165,23 +188,25 @@ class Node:
             Beacons.of(self.session).remove(beacon)
 
     def endpoints(self, kind: str | None = None) -> list[dict[str, Any]]:
+        """The metadata of this node's announced endpoints (of ``kind`` if given)."""
         with self._lock:
             return [dict(e) for e in self._endpoints.values() if kind is None or e["kind"] == kind]
 
-    def add_closable(self, obj: Any) -> None:
-        """Register an endpoint object whose ``close()`` runs at shutdown."""
-        with self._lock:
-            self._closables.append(obj)
+    def attach(self, endpoint: Endpoint) -> None:
+        """Hold ``endpoint``: an owned one is closed at :meth:`shutdown`; a follower (proxies,
+        timers) is weakly referenced, only so that :meth:`adopt` can hand it over."""
+        if endpoint.owned:
+            with self._lock:
+                self._closables.append(endpoint)
+        else:
+            self._followers.add(endpoint)
 
-    def remove_closable(self, obj: Any) -> None:
+    def detach(self, endpoint: Endpoint) -> None:
+        """Stop holding ``endpoint`` (it closed, or moved to another node)."""
         with self._lock:
-            if obj in self._closables:
-                self._closables.remove(obj)
-
-    def add_follower(self, obj: Any) -> None:
-        """Register an object holding this node without being closed by it (proxies, timers), so
-        :meth:`adopt` can hand it over; weakly referenced."""
-        self._followers.add(obj)
+            if endpoint in self._closables:
+                self._closables.remove(endpoint)
+        self._followers.discard(endpoint)
 
     def adopt(self, other: Node) -> None:
         """Take over every endpoint of ``other``, then shut ``other`` down.
@@ -195,17 +220,16 @@ class Node:
         if other is self:
             return
         # ``other``'s own clock subscription and /rosout publisher stay with it and close with it
-        own = {id(getattr(other.clock, "_sub", None)), id(getattr(other.log, "_pub", None))}
+        own = {id(other.clock._sub), id(other.log._pub)}
         with other._lock:
             closables = [c for c in other._closables if id(c) not in own]
             other._closables = [c for c in other._closables if id(c) in own]
             hooks = [h for h in other._hooks if getattr(h, "__self__", None) is not other.clock]
             other._hooks = [h for h in other._hooks if h not in hooks]
             followers = list(other._followers)
-        for obj in [*closables, *followers]:
-            rebind = getattr(obj, "_rebind", None)
-            if rebind is not None and getattr(obj, "_node", None) is other:
-                rebind(self)
+        for endpoint in [*closables, *followers]:
+            if endpoint._node is other:
+                endpoint._rebind(self)
         with self._lock:
             self._hooks.extend(hooks)
         other.shutdown(f"endpoints adopted by {self.name}")
@@ -322,57 +346,3 @@ def _call_hook(hook: Callable[..., Any], reason: str) -> None:
             hook()
     except Exception as exc:  # a failing hook must not stop the others
         print(f"[ERROR] on_shutdown hook {hook!r} failed: {exc}", file=sys.stderr)
-
-
-_default: Node | None = None
-_implicit: Node | None = None
-_default_lock = threading.Lock()
-
-
-def set_default_node(node: Node | None) -> None:
-    global _default
-    with _default_lock:
-        _default = node
-
-
-def default_node() -> Node | None:
-    """The node of ``init_node`` (``None`` before it)."""
-    return _default
-
-
-def get_node(node: Node | None = None) -> Node:
-    """``node``, else the default node, else the process's implicit anonymous node."""
-    global _implicit
-    if node is not None:
-        return node
-    if _default is not None and not _default.is_shutdown():
-        return _default
-    with _default_lock:
-        if _implicit is None or _implicit.is_shutdown() or _implicit.session.is_closed():
-            _implicit = Node("hrc_bridge", anonymous=True, disable_rosout=True)
-        return _implicit
-
-
-def adopt_implicit(node: Node) -> None:
-    """Move the implicit node's endpoints to ``node`` (``init_node``; see :meth:`Node.adopt`)."""
-    global _implicit
-    with _default_lock:
-        implicit, _implicit = _implicit, None
-    if implicit is not None and implicit is not node and not implicit.is_shutdown():
-        node.adopt(implicit)
-
-
-def require_default_node() -> Node:
-    if _default is None:
-        raise ROSInitException("client code must call rospy.init_node() first")
-    return _default
-
-
-def reset() -> None:
-    """Shut down the default and implicit nodes (tests, re-initialisation)."""
-    global _default, _implicit
-    with _default_lock:
-        nodes, _default, _implicit = [_default, _implicit], None, None
-    for n in nodes:
-        if n is not None:
-            n.shutdown("reset")

@@ -13,9 +13,16 @@ from __future__ import annotations
 import os
 import sys
 import threading
-from typing import Any
+import time
+from typing import TYPE_CHECKING, Any
 
 from hrc_bridge import msg as _msg
+from hrc_bridge.transport.clock import get_rostime
+from hrc_bridge.transport.registration import default_node
+from hrc_bridge.transport.topics import Publisher
+
+if TYPE_CHECKING:  # typing only: node is built on this module
+    from hrc_bridge.transport.node import Node
 
 DEBUG, INFO, WARN, ERROR, FATAL = 1, 2, 4, 8, 16
 LEVEL_NAMES = {DEBUG: "DEBUG", INFO: "INFO", WARN: "WARN", ERROR: "ERROR", FATAL: "FATAL"}
@@ -50,16 +57,15 @@ def emit_console(level: int, text: str, stamp: float) -> None:
 
 
 class Rosout:
-    """The logger of one node."""
+    """The logger of one node: console output, and with ``publish`` its latched ``/rosout``
+    publisher (an endpoint of ``node``, which stays with it on adoption)."""
 
-    def __init__(self, node: Any, level: int | None = None, publish: bool = True) -> None:
+    def __init__(self, node: Node, level: int | None = None, publish: bool = True) -> None:
         self._node = node
         self.level = level or INFO
-        self._pub = None
+        self._pub: Publisher | None = None
         self._lock = threading.Lock()
         if publish:
-            from hrc_bridge.transport.topics import Publisher
-
             self._log_class = _msg.get_message_class("rosgraph_msgs/Log")
             self._pub = Publisher("/rosout", self._log_class, latch=True, queue_size=100, node=node)
 
@@ -117,15 +123,11 @@ _state_lock = threading.Lock()
 
 
 def _log(level: int, msg: Any, args: tuple, depth: int) -> None:
-    from hrc_bridge.transport.node import default_node
-
     node = default_node()
     if node is not None and not node.is_shutdown():
         node.log.log(level, msg, args, depth + 1)
         return
     if level >= INFO:
-        import time
-
         emit_console(level, _format(msg, args), time.time())
 
 
@@ -135,8 +137,6 @@ def _site(depth: int) -> tuple:
 
 
 def _now_ns() -> int:
-    from hrc_bridge.transport.clock import get_rostime
-
     return get_rostime().to_nsec()
 
 

@@ -39,17 +39,21 @@ import threading
 import time
 import traceback
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import zenoh
 
 from hrc_bridge import msg as _msg
 from hrc_bridge.transport import direct as _direct
 from hrc_bridge.transport import graph, keys
+from hrc_bridge.transport.endpoint import Endpoint, Registration, undeclare
 from hrc_bridge.transport.exceptions import ROSException, ROSInterruptException, ServiceException
-from hrc_bridge.transport.node import Node, get_node
+from hrc_bridge.transport.registration import get_node
 from hrc_bridge.transport.session import direct
 from hrc_bridge.transport.topics import Publisher, build_message, clean_headers
+
+if TYPE_CHECKING:  # typing only: node is built on this module
+    from hrc_bridge.transport.node import Node
 
 ENV_TIMEOUT = "HRC_BRIDGE_SERVICE_TIMEOUT"
 WORKERS = 4
@@ -89,19 +93,16 @@ def _service_types(service_class: Any) -> tuple[str, str, type, type]:
         raise ServiceException(f"{service_class!r} is not a ROS service class") from exc
 
 
-class Service:
+class Service(Endpoint):
     """``rospy.Service(name, service_class, handler)``: serve until ``shutdown()`` or node shutdown."""
 
     def __init__(self, name: str, service_class: Any, handler: Callable[[Any], Any], buff_size: int = 65536,
                  error_handler: Callable[..., Any] | None = None, *, node: Node | None = None) -> None:
-        self._node = get_node(node)
-        self._given_name = name
-        self.resolved_name = self.name = self._node.resolve_name(name)
+        self._attach(node, name)
         self.service_class = service_class
         self.type, self.md5sum, self.request_class, self.response_class = _service_types(service_class)
         self.handler = handler
         self.error_handler = error_handler or self._default_error_handler
-        self._closed = False
         self._mirror_req = Publisher(self.name + "/request", self.request_class, node=self._node)
         self._mirror_resp = Publisher(self.name + "/response", self.response_class, node=self._node)
         self._serve_queries()
@@ -123,35 +124,26 @@ class Service:
             except OSError:  # no abstract sockets here: persistent proxies use the queryable
                 self._direct = None
 
-    def _announce(self) -> None:
+    def _registration(self) -> Registration:
         definition = f"{self.request_class._full_text}\n---\n{self.response_class._full_text}"
         extra = {"socket": self._direct.public_address} if self._direct is not None else None
-        self._uid = self._node.register("srv", self.name, self.type, self.md5sum, definition, beacon="srv",
-                                        extra=extra)
-        self._node.add_closable(self)
+        return Registration("srv", self.type, self.md5sum, definition, beacon="srv", extra=extra)
 
-    def _rebind(self, node: Node) -> None:
-        """Re-register under ``node`` (``Node.adopt``); a new queryable only if the name changes."""
-        if self._closed or node is self._node:
-            return
-        old = self._node
-        old.unregister(self._uid)
-        old.remove_closable(self)
-        self._node = node
-        new_name = node.resolve_name(self._given_name)
-        if new_name != self.name:
-            old_queryable, old_direct = self._queryable, self._direct
-            self.resolved_name = self.name = new_name
-            self._serve_queries()
-            try:
-                old_queryable.undeclare()
-            except Exception:  # session already closed
-                pass
+    def _move(self, old: Node, renamed: bool) -> Callable[[], None] | None:
+        """The mirrors follow; a new queryable and direct socket only if ``renamed``."""
+        self._mirror_req._rebind(self._node, self.name + "/request")
+        self._mirror_resp._rebind(self._node, self.name + "/response")
+        if not renamed:
+            return None
+        old_queryable, old_direct = self._queryable, self._direct
+        self._serve_queries()
+
+        def release() -> None:
+            undeclare(old_queryable)
             if old_direct is not None:
                 old_direct.close()
-        self._mirror_req._rebind(node, self.name + "/request")
-        self._mirror_resp._rebind(node, self.name + "/response")
-        self._announce()
+
+        return release
 
     def _default_error_handler(self, exc: BaseException, exc_type: Any, exc_value: Any, tb: Any) -> None:
         self._node.log.err(f"Error processing request: {exc}\n"
@@ -228,21 +220,15 @@ class Service:
             self._node.wait_shutdown(0.5)
 
     def shutdown(self, reason: str = "") -> None:
-        if self._closed:
-            return
-        self._closed = True
-        self._node.unregister(self._uid)
-        self._node.remove_closable(self)
-        try:
-            self._queryable.undeclare()
-        except Exception:  # session already closed
-            pass
+        """Stop serving (rospy's name; ``close()`` too)."""
+        self.close()
+
+    def _release(self) -> None:
+        undeclare(self._queryable)
         if self._direct is not None:
             self._direct.close()
         self._mirror_req.unregister()
         self._mirror_resp.unregister()
-
-    close = shutdown
 
     def __repr__(self) -> str:
         return f"<Service {self.name} [{self.type}]>"
@@ -257,7 +243,7 @@ def _declare_querier(session: zenoh.Session, key: str, timeout: float) -> zenoh.
     return session.declare_querier(key, timeout=timeout, consolidation=zenoh.ConsolidationMode.NONE)
 
 
-class ServiceProxy:
+class ServiceProxy(Endpoint):
     """``rospy.ServiceProxy(name, service_class, persistent=False, headers=None)``; call with a request
     or its fields (``headers``: extra connection headers the handler sees, see the module docstring).
 
@@ -267,11 +253,11 @@ class ServiceProxy:
     closed it between calls, or while another thread's call is using it.
     """
 
+    owned = False  # a follower of its node: moved by Node.adopt, closed by its user
+
     def __init__(self, name: str, service_class: Any, persistent: bool = False, headers: dict | None = None,
                  *, timeout: float | None = None, node: Node | None = None) -> None:
-        self._node = get_node(node)
-        self._given_name = name
-        self.resolved_name = self.name = self._node.resolve_name(name)
+        self._attach(node, name)
         self.service_class = service_class
         self.type, self.md5sum, self.request_class, self.response_class = _service_types(service_class)
         self.persistent = persistent
@@ -284,8 +270,7 @@ class ServiceProxy:
         self.transport: _direct.DirectClient | None = None
         self._direct_lock = threading.Lock()
         self._direct_retry = 0.0  # time.monotonic() before which no new direct connection is tried
-        self._closed = False
-        self._node.add_follower(self)
+        self._announce()
 
     def _header_bytes(self) -> bytes | None:
         """The attachment of every call: rospy's client header, only when ``headers`` were given."""
@@ -297,25 +282,17 @@ class ServiceProxy:
         header.update(self.headers)
         return json.dumps(header).encode()
 
-    def _rebind(self, node: Node) -> None:
-        """Follow ``node`` (``Node.adopt``); a new querier only if ``node`` resolves the name differently."""
-        old_querier = None
-        new_name = node.resolve_name(self._given_name)
-        if new_name != self.name and not self._closed:
-            old_querier = self._querier
-            self.resolved_name = self.name = new_name
-            self.key = keys.data_key(self.type, self.md5sum, self.name, "*")
-            self._querier = _declare_querier(node.session, self.key, self.timeout)
-            self._drop_direct()
-            self._direct_retry = 0.0
-        self._node = node
+    def _move(self, old: Node, renamed: bool) -> Callable[[], None] | None:
+        """The header names the new node; a new querier only if ``renamed``."""
         self._attachment = self._header_bytes()
-        node.add_follower(self)
-        if old_querier is not None:
-            try:
-                old_querier.undeclare()
-            except Exception:  # session already closed
-                pass
+        if not renamed:
+            return None
+        old_querier = self._querier
+        self.key = keys.data_key(self.type, self.md5sum, self.name, "*")
+        self._querier = _declare_querier(self._node.session, self.key, self.timeout)
+        self._drop_direct()
+        self._direct_retry = 0.0
+        return lambda: undeclare(old_querier)
 
     def __call__(self, *args: Any, **kwds: Any) -> Any:
         return self.call(*args, **kwds)
@@ -432,14 +409,9 @@ class ServiceProxy:
     def wait_for_service(self, timeout: float | None = None) -> None:
         wait_for_service(self.name, timeout, node=self._node)
 
-    def close(self) -> None:
-        if not self._closed:
-            self._closed = True
-            self._drop_direct()
-            try:
-                self._querier.undeclare()
-            except Exception:  # session already closed
-                pass
+    def _release(self) -> None:
+        self._drop_direct()
+        undeclare(self._querier)
 
     def __repr__(self) -> str:
         return f"<ServiceProxy {self.name} [{self.type}]>"

@@ -42,7 +42,7 @@ import time
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import zenoh
 import zenoh.ext as zx
@@ -50,9 +50,13 @@ import zenoh.ext as zx
 from hrc_bridge import msg as _msg
 from hrc_bridge.transport import graph as _graph
 from hrc_bridge.transport import keys
+from hrc_bridge.transport.endpoint import Endpoint, Registration, undeclare
 from hrc_bridge.transport.exceptions import ROSException, ROSInterruptException, ROSSerializationException
-from hrc_bridge.transport.node import Node, get_node
+from hrc_bridge.transport.registration import get_node
 from hrc_bridge.transport.session import direct
+
+if TYPE_CHECKING:  # typing only: node is built on this module
+    from hrc_bridge.transport.node import Node
 
 UNBOUNDED_QUEUE = 1 << 16
 #: seconds a subscription waits, once per publisher, for the token of a publisher whose first
@@ -156,14 +160,6 @@ def _declare_peer(node: Node, type_name: str, md5sum: str, name: str,
     return node.session.declare_subscriber(key, direct(on_sample))
 
 
-def _undeclare(obj: Any) -> None:
-    if obj is not None:
-        try:
-            obj.undeclare()
-        except Exception:  # session already closed
-            pass
-
-
 def type_info(data_class: Any) -> tuple[str, str, str]:
     """``(type, md5, definition)`` of a message class (or AnyMsg-like class/instance)."""
     try:
@@ -186,7 +182,7 @@ def build_message(data_class: type, args: tuple, kwds: dict) -> Any:
     return data_class(*args, **kwds)
 
 
-class Publisher:
+class Publisher(Endpoint):
     """``rospy.Publisher(name, data_class, subscriber_listener=None, latch=False, headers=None,
     queue_size=None)``.
 
@@ -203,9 +199,7 @@ class Publisher:
                  tcp_nodelay: bool = False, latch: bool = False, headers: dict | None = None,
                  queue_size: int | None = None, *,
                  node: Node | None = None) -> None:
-        self._node = get_node(node)
-        self._given_name = name
-        self.resolved_name = self.name = self._node.resolve_name(name)
+        self._attach(node, name)
         self.data_class = data_class
         self.type, self.md5sum, self.definition = type_info(data_class)
         if self.type == "*":
@@ -216,7 +210,6 @@ class Publisher:
         self._raw = issubclass(data_class, _msg.AnyMsg) if isinstance(data_class, type) else False
         self._has_header = bool(getattr(data_class, "_has_header", False)) and not self._raw
         self._seq = 0
-        self._closed = False
         self._matching: list[bool] | None = None
         self._last: bytes | None = None  # a latched publisher's last message (re-sent by _rebind)
         self._serialize = _msg.serialize
@@ -225,11 +218,14 @@ class Publisher:
         self._fast = None if (self._raw or self._has_header) else data_class
         self._stamped = data_class if self._has_header else None
         self.headers = clean_headers(headers)
+        self._peers: _PeerWatch | None = None
         self._declare()
-        self._peers = _PeerWatch(self, subscriber_listener) if subscriber_listener is not None else None
+        self._announce()
+        if subscriber_listener is not None:
+            self._peers = _PeerWatch(self, subscriber_listener)
 
     def _declare(self) -> None:
-        """Declare the Zenoh publisher and announce the endpoint under ``self._node``."""
+        """Declare the Zenoh publisher of ``self.name`` with ``self._node``'s callerid."""
         sess = self._node.session
         self.key = keys.data_key(self.type, self.md5sum, self.name, self._node.bridge_ns)
         encoding = self._encoding = caller_encoding(self._node.name, bool(self.headers))
@@ -243,37 +239,32 @@ class Publisher:
                 self.key, encoding=encoding, congestion_control=zenoh.CongestionControl.BLOCK,
                 reliability=zenoh.Reliability.RELIABLE)
             self._put = self._pub.put
-        self._uid = self._node.register("pub", self.name, self.type, self.md5sum, self.definition,
-                                        self.latch, beacon="pub",
-                                        extra={"headers": self.headers} if self.headers else None)
-        self._node.add_closable(self)
+
+    def _registration(self) -> Registration:
+        return Registration("pub", self.type, self.md5sum, self.definition, self.latch, beacon="pub",
+                            extra={"headers": self.headers} if self.headers else None)
+
+    def _announce(self) -> None:
+        super()._announce()
+        if self._last is not None:  # moved by Node.adopt: a latched message is sent again
+            self._put(self._last)
+
+    def _move(self, old: Node, renamed: bool) -> Callable[[], None]:
+        """A new Zenoh publisher: the key may have changed, the callerid in the encoding did."""
+        old_pub = self._pub
+        self._matching = None
+        self._declare()
+
+        def release() -> None:
+            undeclare(old_pub)
+            if self._peers is not None:
+                self._peers.refresh()
+
+        return release
 
     def _put_latched(self, data: bytes) -> None:
         self._last = data
         self._pub.put(data)
-
-    def _rebind(self, node: Node, name: str | None = None) -> None:
-        """Re-register under ``node`` (``Node.adopt``): new callerid, name resolved by ``node``."""
-        new_name = node.resolve_name(self._given_name if name is None else name)
-        if self._closed or (node is self._node and new_name == self.name):
-            return
-        old_node, old_pub, old_uid = self._node, self._pub, self._uid
-        if name is not None:
-            self._given_name = name
-        self._node = node
-        self.resolved_name = self.name = new_name
-        self._matching = None
-        self._declare()
-        if self._last is not None:
-            self._put(self._last)
-        old_node.unregister(old_uid)
-        old_node.remove_closable(self)
-        try:
-            old_pub.undeclare()
-        except Exception:  # session already closed
-            pass
-        if self._peers is not None:
-            self._peers.refresh()
 
     def publish(self, message: Any = _NONE, /, *args: Any, **kwds: Any) -> None:
         """Publish a message instance, or build one from constructor ``args``/``kwds``.
@@ -372,21 +363,18 @@ class Publisher:
             self._matching = state
         return self._matching[0]
 
-    def unregister(self) -> None:
-        if self._closed:
-            return
-        self._closed = True
-        self._fast = self._stamped = None
+    def close(self) -> None:
+        """``unregister()``: leave the graph; ``publish`` raises ``ROSException`` afterwards."""
+        if not self._closed:
+            self._fast = self._stamped = None  # publish() takes the checked path, which raises
+        super().close()
+
+    def _release(self) -> None:
         if self._peers is not None:
             self._peers.close()
-        self._node.unregister(self._uid)
-        self._node.remove_closable(self)
-        try:
-            self._pub.undeclare()
-        except Exception:  # session already closed
-            pass
+        undeclare(self._pub)
 
-    close = unregister
+    unregister = close
 
     def __repr__(self) -> str:
         return f"<Publisher {self.name} [{self.type}]>"
@@ -576,14 +564,24 @@ class _Receiver:
             except Exception:  # the subscriber's own error reporting failed: keep receiving
                 traceback.print_exc()
 
+    def moved(self, node: Node, name: str) -> _Receiver:
+        """This receiver moved to ``node``: the same subscription (its key names no node), or a new
+        one on ``name`` when the new node resolves the topic differently (remapping)."""
+        if name == self.name:
+            self._node = node
+            self._conns.clear()
+            return self
+        new = _Receiver(node, name, self.type_name, self.md5sum, self.queue_size, self.handle,
+                        self.allowed_origin, self.serve)
+        new.start()
+        self.close()
+        return new
+
     def close(self) -> None:
         if self._closed:
             return
         self._closed = True
-        try:
-            self._sub.undeclare()
-        except Exception:  # session already closed
-            pass
+        undeclare(self._sub)
 
 
 REMOTE = zenoh.Locality.REMOTE
@@ -601,21 +599,7 @@ def locality(origin: str | zenoh.Locality | None) -> zenoh.Locality | None:
     return value
 
 
-def _rebind_receiver(rx: _Receiver, node: Node, name: str) -> _Receiver:
-    """``rx`` moved to ``node``: the same subscription (its key names no node), or a new one on
-    ``name`` when the new node resolves the topic differently (remapping)."""
-    if name == rx.name:
-        rx._node = node
-        rx._conns.clear()
-        return rx
-    new = _Receiver(node, name, rx.type_name, rx.md5sum, rx.queue_size, rx.handle, rx.allowed_origin,
-                    rx.serve)
-    new.start()
-    rx.close()
-    return new
-
-
-class Subscriber:
+class Subscriber(Endpoint):
     """``rospy.Subscriber(name, data_class, callback=None, callback_args=None, queue_size=None)``.
 
     The callback runs on this subscriber's thread as ``callback(msg)`` or
@@ -627,9 +611,7 @@ class Subscriber:
     def __init__(self, name: str, data_class: type, callback: Callable[..., Any] | None = None,
                  callback_args: Any = None, queue_size: int | None = None, buff_size: int = 65536,
                  tcp_nodelay: bool = False, *, node: Node | None = None) -> None:
-        self._node = get_node(node)
-        self._given_name = name
-        self.resolved_name = self.name = self._node.resolve_name(name)
+        self._attach(node, name)
         self.data_class = data_class
         self.type, self.md5sum, self.definition = type_info(data_class)
         self._any = _is_any(data_class)
@@ -637,7 +619,6 @@ class Subscriber:
         self.callback_args = callback_args
         self.queue_size = queue_size
         self._warned = False
-        self._closed = False
         self._deserialize = _msg.deserialize
         self._bad: set[str] = set()
         #: the class whose generated reader the fast path runs (None: AnyMsg kinds, slow path only)
@@ -649,33 +630,29 @@ class Subscriber:
         self._announce()
         self._receiver.start()
 
+    def _registration(self) -> Registration:
+        return Registration("sub", self.type, "any" if self._any else self.md5sum, self.definition,
+                            beacon=None if self._any else "sub")
+
     def _announce(self) -> None:
         # the peer subscription first: a publisher's listener may send to it once it sees the token
         self._peer_sub = _declare_peer(self._node, "*" if self._any else self.type, self.md5sum, self.name,
                                        self._handle_peer)
-        token_md5 = "any" if self._any else self.md5sum
-        self._uid = self._node.register("sub", self.name, self.type, token_md5, self.definition,
-                                        beacon=None if self._any else "sub")
+        super()._announce()
         if not self._any:
             self._node.graph.listeners.append(self._on_graph)
             for tok in self._node.graph.find("pub", self.name):
                 self._on_graph(True, tok)
-        self._node.add_closable(self)
 
-    def _rebind(self, node: Node) -> None:
-        """Re-register under ``node`` (``Node.adopt``); a new subscription only if the name changes."""
-        if self._closed or node is self._node:
-            return
-        old = self._node
-        old.unregister(self._uid)
-        old.remove_closable(self)
-        _undeclare(self._peer_sub)
-        if self._on_graph in old.graph.listeners:
-            old.graph.listeners.remove(self._on_graph)
-        self._node = node
-        self._receiver = _rebind_receiver(self._receiver, node, node.resolve_name(self._given_name))
-        self.resolved_name = self.name = self._receiver.name
-        self._announce()
+    def _move(self, old: Node, renamed: bool) -> None:
+        """The same subscription (unless ``renamed``) and a new peer subscription, under the new node."""
+        undeclare(self._peer_sub)
+        self._forget_graph(old)
+        self._receiver = self._receiver.moved(self._node, self.name)
+
+    def _forget_graph(self, node: Node) -> None:
+        if self._on_graph in node.graph.listeners:
+            node.graph.listeners.remove(self._on_graph)
 
     def _on_graph(self, added: bool, tok: Any) -> None:
         if tok.kind != "pub" or tok.name != self.name:
@@ -789,24 +766,18 @@ class Subscriber:
         """Publishers on the graph this subscriber can receive from."""
         return sum(1 for t in self._node.graph.find("pub", self.name) if self._any or t.md5sum == self.md5sum)
 
-    def unregister(self) -> None:
-        if self._closed:
-            return
-        self._closed = True
+    def _release(self) -> None:
         self._receiver.close()
-        _undeclare(self._peer_sub)
-        self._node.unregister(self._uid)
-        self._node.remove_closable(self)
-        if self._on_graph in self._node.graph.listeners:
-            self._node.graph.listeners.remove(self._on_graph)
+        undeclare(self._peer_sub)
+        self._forget_graph(self._node)
 
-    close = unregister
+    unregister = Endpoint.close
 
     def __repr__(self) -> str:
         return f"<Subscriber {self.name} [{self.type}]>"
 
 
-class RawSubscriber:
+class RawSubscriber(Endpoint):
     """Bytes of every message on ``topic``, of any type: ``callback(data: bytes, info: ConnectionInfo)``.
 
     For the recorder and bridges: ``info`` carries the publisher's type, md5, full definition,
@@ -822,35 +793,28 @@ class RawSubscriber:
                  queue_size: int | None = None, *, node: Node | None = None,
                  allowed_origin: str | zenoh.Locality | None = None) -> None:
         origin = locality(allowed_origin)
-        self._node = get_node(node)
-        self._given_name = topic
-        self.name = self._node.resolve_name(topic)
+        self._attach(node, topic)
         self.callback = callback
-        self._closed = False
         # Zenoh applies allowed_origin to live samples only, not to the history a latched
         # publisher's cache answers with: samples are also checked here by the session id in
         # their timestamp (every hrc_bridge session stamps its samples)
         self._keep_local = None if origin in (None, ANY) else origin == SESSION_LOCAL
         self._own_id = str(self._node.session.zid())
         self._receiver = _Receiver(self._node, self.name, "*", "*", queue_size, self._handle, origin)
-        self._peer_sub = _declare_peer(self._node, "*", "*", self.name, self._handle_peer)
-        self._uid = self._node.register("sub", self.name, "*", "any", "")
-        self._node.add_closable(self)
+        self._announce()
         self._receiver.start()
 
-    def _rebind(self, node: Node) -> None:
-        """Re-register under ``node`` (``Node.adopt``)."""
-        if self._closed or node is self._node:
-            return
-        self._node.unregister(self._uid)
-        self._node.remove_closable(self)
-        _undeclare(self._peer_sub)
-        self._node = node
-        self._receiver = _rebind_receiver(self._receiver, node, node.resolve_name(self._given_name))
-        self.name = self._receiver.name
-        self._peer_sub = _declare_peer(node, "*", "*", self.name, self._handle_peer)
-        self._uid = node.register("sub", self.name, "*", "any", "")
-        node.add_closable(self)
+    def _registration(self) -> Registration:
+        return Registration("sub", "*", "any", "")
+
+    def _announce(self) -> None:
+        self._peer_sub = _declare_peer(self._node, "*", "*", self.name, self._handle_peer)
+        super()._announce()
+
+    def _move(self, old: Node, renamed: bool) -> None:
+        """The same subscription (unless ``renamed``) and a new peer subscription, under the new node."""
+        undeclare(self._peer_sub)
+        self._receiver = self._receiver.moved(self._node, self.name)
 
     def _handle_peer(self, sample: _Relayed) -> None:
         if not self._closed:
@@ -872,16 +836,11 @@ class RawSubscriber:
             print(f"[ERROR] raw subscriber callback on [{self.name}] failed:\n{traceback.format_exc()}",
                   file=sys.stderr)
 
-    def unregister(self) -> None:
-        if self._closed:
-            return
-        self._closed = True
+    def _release(self) -> None:
         self._receiver.close()
-        _undeclare(self._peer_sub)
-        self._node.unregister(self._uid)
-        self._node.remove_closable(self)
+        undeclare(self._peer_sub)
 
-    close = unregister
+    unregister = Endpoint.close
 
 
 def wait_for_message(topic: str, topic_type: type, timeout: float | None = None, *,
