@@ -163,7 +163,8 @@ def system_state(*, session: zenoh.Session | None = None, timeout: float = DEFAU
     for t in tokens("*", session=session, timeout=timeout):
         if t.kind in groups:
             groups[t.kind].setdefault(t.name, set()).add(t.node)
-    return tuple([[n, sorted(v)] for n, v in sorted(groups[k].items())] for k in ("pub", "sub", "srv"))
+    pubs, subs, srvs = ([[n, sorted(v)] for n, v in sorted(groups[k].items())] for k in ("pub", "sub", "srv"))
+    return pubs, subs, srvs
 
 
 WatchCallback = Callable[[str, Any], None]

@@ -38,7 +38,8 @@ def is_legal_name(name: str) -> bool:
 
 def is_legal_base_name(name: str) -> bool:
     """True for a legal base name (one chunk, no separators), e.g. a node name."""
-    return bool(name) and _LEGAL_BASE.match(name) is not None and _LEGAL_BASE.match(name).group(0) == name
+    m = _LEGAL_BASE.match(name)
+    return m is not None and m.group(0) == name
 
 
 def is_global(name: str) -> bool:

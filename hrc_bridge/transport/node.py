@@ -39,7 +39,7 @@ import zenoh
 
 from hrc_bridge.transport import keys, names
 from hrc_bridge.transport.clock import Clock
-from hrc_bridge.transport.endpoint import Endpoint
+from hrc_bridge.transport.endpoint import Endpoint, undeclare
 from hrc_bridge.transport.exceptions import InvalidNameError, ROSException
 from hrc_bridge.transport.graph import GraphCache
 from hrc_bridge.transport.params import ParamClient
@@ -179,11 +179,7 @@ class Node:
             self._endpoints.pop(uid, None)
             token = self._tokens.pop(uid, None)
             beacon = self._beacons.pop(uid, None)
-        if token is not None:
-            try:
-                token.undeclare()
-            except Exception:  # session already closed
-                pass
+        undeclare(token)
         if beacon:
             Beacons.of(self.session).remove(beacon)
 
@@ -315,18 +311,15 @@ class Node:
             _call_hook(hook, reason)
         with self._lock:
             closables, self._closables = list(self._closables), []
-        for obj in reversed(closables):
+        for endpoint in reversed(closables):
             try:
-                obj.close()
+                endpoint.close()
             except Exception:  # best effort at shutdown
                 pass
         for uid in list(self._tokens):
             self.unregister(uid)
-        for obj in (self._meta, self._node_token):
-            try:
-                obj.undeclare()
-            except Exception:  # session already closed
-                pass
+        undeclare(self._meta)
+        undeclare(self._node_token)
 
     def __enter__(self) -> Node:
         return self

@@ -69,7 +69,7 @@ def default_timeout() -> float:
         return 300.0
 
 
-def convert_return_to_response(response: Any, response_class: type) -> Any:
+def convert_return_to_response(response: Any, response_class: type[Any]) -> Any:
     """rospy's handler-return conventions: instance, ``None`` (error), tuple/list, dict, single value."""
     if isinstance(response, response_class):
         return response
@@ -85,7 +85,7 @@ def convert_return_to_response(response: Any, response_class: type) -> Any:
                            f"got [{type(response).__name__}]")
 
 
-def _service_types(service_class: Any) -> tuple[str, str, type, type]:
+def _service_types(service_class: Any) -> tuple[str, str, type[Any], type[Any]]:
     try:
         return (service_class._type, service_class._md5sum, service_class._request_class,
                 service_class._response_class)

@@ -31,7 +31,7 @@ import re
 import sys
 import threading
 import time
-from typing import Any, NoReturn, Self
+from typing import Any, NoReturn, TypeVar
 
 import zenoh
 
@@ -232,6 +232,9 @@ def exit_process(code: int) -> NoReturn:
     os._exit(code)
 
 
+_PS = TypeVar("_PS", bound="PerSession")
+
+
 class PerSession:
     """One instance per Zenoh session, ``Cls.of(session)``; instances of closed sessions are dropped.
 
@@ -247,8 +250,11 @@ class PerSession:
         cls._instances = {}
         cls._class_lock = threading.Lock()
 
+    def __init__(self, session: zenoh.Session) -> None:
+        self.session = session
+
     @classmethod
-    def of(cls, session: zenoh.Session) -> Self:
+    def of(cls: type[_PS], session: zenoh.Session) -> _PS:
         with cls._class_lock:
             found = cls._instances.get(id(session))
             if found is None or found.session is not session:  # ids of closed sessions are reused

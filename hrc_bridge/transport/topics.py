@@ -173,7 +173,7 @@ def _is_any(data_class: Any) -> bool:
     return getattr(data_class, "_type", None) == "*"
 
 
-def build_message(data_class: type, args: tuple, kwds: dict) -> Any:
+def build_message(data_class: type[Any], args: tuple, kwds: dict) -> Any:
     """genpy's ``args_kwds_to_message``: one message instance, or constructor arguments."""
     if len(args) == 1 and not kwds and isinstance(args[0], _msg.Message):
         return args[0]
@@ -195,7 +195,7 @@ class Publisher(Endpoint):
     and sends their bytes unchanged (bag play, bridges).
     """
 
-    def __init__(self, name: str, data_class: type, subscriber_listener: Any = None,
+    def __init__(self, name: str, data_class: type[Any], subscriber_listener: Any = None,
                  tcp_nodelay: bool = False, latch: bool = False, headers: dict | None = None,
                  queue_size: int | None = None, *,
                  node: Node | None = None) -> None:
@@ -229,6 +229,8 @@ class Publisher(Endpoint):
         sess = self._node.session
         self.key = keys.data_key(self.type, self.md5sum, self.name, self._node.bridge_ns)
         encoding = self._encoding = caller_encoding(self._node.name, bool(self.headers))
+        self._pub: zenoh.Publisher | zx.AdvancedPublisher
+        self._put: Callable[[bytes], Any]
         if self.latch:
             self._pub = zx.declare_advanced_publisher(
                 sess, self.key, encoding=encoding, cache=zx.CacheConfig(1), publisher_detection=True,
@@ -296,6 +298,7 @@ class Publisher(Endpoint):
         if self._raw or (len(args) == 1 and isinstance(args[0], _msg.AnyMsg)):
             return self._raw_bytes(args, kwds)
         else:
+            message: Any
             if len(args) == 1 and not kwds and args[0].__class__ is self.data_class:
                 message = args[0]
             else:
@@ -350,15 +353,19 @@ class Publisher(Endpoint):
         Kept up to date by a Zenoh matching listener, so the check is an attribute read.
         """
         if self._matching is None:
+            pub = self._pub
+            if not isinstance(pub, zenoh.Publisher):  # a latched one has no matching status
+                return self.get_num_connections() > 0
             state = [False]
 
             def update(status: Any) -> None:
                 state[0] = bool(status.matching)
 
             try:
-                self._matching_listener = self._pub.declare_matching_listener(direct(update))
-                state[0] = bool(self._pub.matching_status.matching)
-            except Exception:  # a publisher kind without matching status: ask the graph instead
+                self._matching_listener = pub.declare_matching_listener(direct(update))
+                status: Any = pub.matching_status  # a MatchingStatus (the stub says bool)
+                state[0] = bool(status.matching)
+            except Exception:  # undeclared, or session closed: ask the graph instead
                 return self.get_num_connections() > 0
             self._matching = state
         return self._matching[0]
@@ -457,7 +464,7 @@ class _Receiver:
         handler = (zenoh.handlers.RingChannel(int(queue_size)) if queue_size and queue_size > 0
                    else zenoh.handlers.FifoChannel(UNBOUNDED_QUEUE))
         self.key = keys.data_key("*" if self._any else type_name, md5sum, name, "*")
-        origin = {} if allowed_origin is None else {"allowed_origin": allowed_origin}
+        origin: dict[str, Any] = {} if allowed_origin is None else {"allowed_origin": allowed_origin}
         self._sub = zx.declare_advanced_subscriber(
             node.session, self.key, handler, history=zx.HistoryConfig(detect_late_publishers=True),
             **origin)
@@ -608,7 +615,7 @@ class Subscriber(Endpoint):
     definition.
     """
 
-    def __init__(self, name: str, data_class: type, callback: Callable[..., Any] | None = None,
+    def __init__(self, name: str, data_class: type[Any], callback: Callable[..., Any] | None = None,
                  callback_args: Any = None, queue_size: int | None = None, buff_size: int = 65536,
                  tcp_nodelay: bool = False, *, node: Node | None = None) -> None:
         self._attach(node, name)
@@ -622,7 +629,7 @@ class Subscriber(Endpoint):
         self._deserialize = _msg.deserialize
         self._bad: set[str] = set()
         #: the class whose generated reader the fast path runs (None: AnyMsg kinds, slow path only)
-        self._generated = (None if self._any or not isinstance(data_class, type)
+        self._generated: type[Any] | None = (None if self._any or not isinstance(data_class, type)
                            or issubclass(data_class, _msg.AnyMsg) else data_class)
         self._receiver = _Receiver(self._node, self.name, self.type, self.md5sum, queue_size,
                                    self._handle_untyped,
@@ -679,6 +686,8 @@ class Subscriber(Endpoint):
         connection, the callback. Everything else takes ``_handle_slow``, which names the problem.
         """
         cls = self._generated
+        if cls is None:  # (only typed subscribers serve their receiver themselves)
+            return
         read = cls._deserialize_into
         new = _new
         definition = self.definition
@@ -693,7 +702,7 @@ class Subscriber(Endpoint):
             if rx._closed:
                 return
             data = sample.payload.to_bytes()
-            message = new(cls)
+            message: Any = new(cls)
             try:
                 ok = read(message, data) == len(data)
             except Exception:  # a message that does not read cleanly: named by the slow path
@@ -725,7 +734,7 @@ class Subscriber(Endpoint):
     def _handle_slow(self, sample: Any, data: bytes, remember: bool = True) -> None:
         if self._any:
             info, header = self._receiver.connection(sample, None, remember)
-            message = _msg.AnyMsg(data, info.type, info.md5sum, info.definition)
+            message: Any = _msg.AnyMsg(data, info.type, info.md5sum, info.definition)
         else:
             try:
                 message = self._deserialize(self.data_class, data)
@@ -843,7 +852,7 @@ class RawSubscriber(Endpoint):
     unregister = Endpoint.close
 
 
-def wait_for_message(topic: str, topic_type: type, timeout: float | None = None, *,
+def wait_for_message(topic: str, topic_type: type[Any], timeout: float | None = None, *,
                      node: Node | None = None) -> Any:
     """``rospy.wait_for_message``: the next message on ``topic`` (a latched one counts).
 
