@@ -1,7 +1,7 @@
 """Direct service connections: a persistent proxy's calls over a Unix socket to a server on the same host.
 
-A Zenoh ``get`` round trip costs ~0.08-0.2 ms (several thread wake-ups in two Zenoh runtimes);
-rospy's persistent proxy, one TCPROS connection, ~0.02 ms. So a ``Service`` also listens on a
+A Zenoh ``get`` round trip wakes several threads in two Zenoh runtimes; rospy's persistent proxy
+is one TCPROS connection (``bench/transport.py`` prints both). So a ``Service`` also listens on a
 Linux abstract Unix socket named after its session id (no file, nothing to clean up; other
 hosts cannot reach it) and announces the address in its node's metadata (``socket`` of the
 endpoint). A ``ServiceProxy(..., persistent=True)`` connects to it once and sends every call

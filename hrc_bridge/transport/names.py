@@ -135,7 +135,7 @@ def load_private_params(argv: Iterable[str]) -> dict[str, object]:
         src, _, dst = arg.partition(REMAP)
         src = src.strip()
         if len(src) > 1 and src[0] == "_" and src[1] != "_":
-            import yaml  # only when there is one: importing yaml costs ~60 ms of node start-up
+            import yaml  # only when there is one: importing yaml slows every node's start-up
 
             try:
                 params[src[1:]] = yaml.safe_load(dst)

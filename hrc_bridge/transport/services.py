@@ -15,8 +15,8 @@ fit; nothing blocks forever).
 
 Calls are handled by a few worker threads per service (rospy: one thread per connection), so a
 slow call does not block a concurrent one. A **persistent** proxy (``persistent=True``) to a server
-on the same host calls over a direct Unix-socket connection instead (:mod:`.direct`: ~0.015 ms
-instead of a Zenoh round trip's ~0.1-0.2 ms, like rospy's persistent TCPROS connection), answered
+on the same host calls over a direct Unix-socket connection instead (:mod:`.direct`, like rospy's
+persistent TCPROS connection, and faster than a Zenoh round trip: see ``bench/transport.py``), answered
 by that connection's own server thread, with the same answers, errors and failure modes; it falls
 back to Zenoh whenever there is no such connection. Each call's request and response are also
 published on ``<name>/request`` and ``<name>/response`` (types ``<srv>Request``/``<srv>Response``)

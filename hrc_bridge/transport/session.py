@@ -43,9 +43,8 @@ ENV_CONFIG = "HRC_BRIDGE_ZENOH_CONFIG"
 ENV_NS = "HRC_BRIDGE_NS"
 
 #: connect retries: after the rendezvous holder exits, the next process takes the port over and
-#: reaches the others only when their retry fires, so the period bounds that discovery gap (a
-#: 1 s period lost the first ~150 ms of a 1 kHz ``bag play`` after its 0.5 s ``--delay``); a
-#: refused loopback connect every 200 ms costs nothing measurable
+#: reaches the others only when their retry fires, so the period bounds that discovery gap (it
+#: must stay well under ``bag play``'s default ``--delay``); a refused loopback connect is cheap
 _RETRY = {"period_init_ms": 50, "period_max_ms": 200, "period_increase_factor": 1.5}
 
 
@@ -63,9 +62,8 @@ def tune_allocator() -> bool:
     an image's ``data``), and a 640x400 rgb8 image is 768 KB. With glibc's defaults a buffer that
     size is ``mmap``ed, or, after the first free, carved from the heap top, which is given back
     to the kernel (``brk``) as soon as 1.5 MB lie free there: either way every image lands on
-    fresh pages, and their page faults cost more than the copy itself (measured: a publisher of
-    768 KB images spent 210 us serializing and 420 us in ``put`` per image; 59 and 140 us with
-    these settings). Buffers below 16 MB are therefore served from the heap, which keeps up to
+    fresh pages, and their page faults cost more than the copy itself (the figures are in
+    docs/decisions.md, "glibc's allocator"). Buffers below 16 MB are therefore served from the heap, which keeps up to
     32 MB free before trimming; what a process frees stays reusable by it (its footprint is its
     peak, as with any long-running allocator). Not applied when the user set glibc's own
     ``MALLOC_MMAP_THRESHOLD_``/``MALLOC_TRIM_THRESHOLD_``; a no-op without glibc. Returns whether
