@@ -1,5 +1,10 @@
 """Services: ``Service``, ``ServiceProxy``, ``wait_for_service`` (rospy API) over Zenoh queryables.
 
+Both are endpoints (``endpoint.Endpoint``): a ``Service`` is announced on the graph and closed by its node's
+shutdown (or ``shutdown()``); a ``ServiceProxy`` is a follower, not announced (as in ROS 1) and
+closed by its user, which ``Node.adopt`` moves like the rest. Either keeps its Zenoh queryable or
+querier across an adoption unless the new node resolves the name differently.
+
 Wire (zenoh-bridge-ros1 C.4): the server is a queryable on ``<hex(srv type)>/<srv md5>/<ns>/<name>``;
 a call is a ``get`` with the raw request body as payload, answered with the raw response body.
 A handler exception is answered with ``reply_err`` carrying rospy's error text, which the client

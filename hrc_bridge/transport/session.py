@@ -63,9 +63,9 @@ def tune_allocator() -> bool:
     size is ``mmap``ed, or, after the first free, carved from the heap top, which is given back
     to the kernel (``brk``) as soon as 1.5 MB lie free there: either way every image lands on
     fresh pages, and their page faults cost more than the copy itself (the figures are in
-    docs/decisions.md, "glibc's allocator"). Buffers below 16 MB are therefore served from the heap, which keeps up to
-    32 MB free before trimming; what a process frees stays reusable by it (its footprint is its
-    peak, as with any long-running allocator). Not applied when the user set glibc's own
+    docs/decisions.md, "glibc's allocator"). Buffers below 16 MB are therefore served from the
+    heap, which keeps up to 32 MB free before trimming; what a process frees stays reusable by it
+    (its footprint is its peak, as with any long-running allocator). Not applied when the user set glibc's own
     ``MALLOC_MMAP_THRESHOLD_``/``MALLOC_TRIM_THRESHOLD_``; a no-op without glibc. Returns whether
     the settings were applied (now or earlier).
     """

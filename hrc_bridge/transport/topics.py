@@ -1,5 +1,11 @@
 """Topics: ``Publisher``, ``Subscriber`` (rospy API) and ``RawSubscriber`` (bytes, for tools).
 
+Each is an ``endpoint.Endpoint`` of its node (``node=``, else the registry's, see
+``registration``): announced on the graph when created, moved to the ``init_node`` node by
+``Node.adopt`` (a latched publisher sends its last message again under its new callerid; a
+subscription is kept unless the new node remaps the topic), closed by ``unregister()`` or by
+the node's shutdown.
+
 Wire (see ``keys``): a publication is a Zenoh publisher on
 ``<hex(type)>/<md5>/<bridge_ns>/<topic>`` whose payload is the ROS 1 body, with the publishing
 node's name in the encoding schema (the callerid, see ``caller_encoding``). Reliable,
