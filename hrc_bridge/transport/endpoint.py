@@ -7,7 +7,7 @@ The role of rospy's shared ``rospy.topics.Topic`` base, for every kind of endpoi
 1. ``_attach(node, name)`` (in the constructor): the endpoint's node (given, else the
    registry's, see ``registration.get_node``) and its name resolved by that node.
 2. ``_announce()``: the endpoint's liveliness token and metadata on the graph, when
-   :meth:`Endpoint._registration` says what to announce (``Node.register``), and its place in
+   :meth:`Endpoint._announcement` says what to announce (``Node.register``), and its place in
    the node: an *owned* endpoint is closed by its node at shutdown; a *follower*
    (``owned = False``: proxies, timers) only moves with it.
 3. ``_rebind(node, name=None)``: ``Node.adopt`` hands the endpoint to the node ``init_node``
@@ -36,7 +36,7 @@ if TYPE_CHECKING:  # typing only: node is built on the modules that import this 
 
 
 @dataclass(frozen=True)
-class Registration:
+class Announcement:
     """What an endpoint announces on the graph (the arguments of ``Node.register`` but its name)."""
 
     kind: str
@@ -80,14 +80,14 @@ class Endpoint:
             self.resolved_name = self.name = self._node.resolve_name(name)
         return self._node
 
-    def _registration(self) -> Registration | None:
+    def _announcement(self) -> Announcement | None:
         """What to announce on the graph; ``None``: nothing (the endpoint is only held by its node)."""
         return None
 
     def _announce(self) -> None:
         """Announce the endpoint under ``self._node`` and let the node hold it."""
         node = self._node
-        reg = self._registration()
+        reg = self._announcement()
         if reg is not None:
             self._uid = node.register(reg.kind, self.name, reg.type, reg.md5sum, reg.definition,
                                       reg.latched, beacon=reg.beacon, extra=reg.extra)

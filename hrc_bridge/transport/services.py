@@ -51,7 +51,7 @@ import zenoh
 from hrc_bridge import msg as _msg
 from hrc_bridge.transport import direct as _direct
 from hrc_bridge.transport import graph, keys
-from hrc_bridge.transport.endpoint import Endpoint, Registration, undeclare
+from hrc_bridge.transport.endpoint import Announcement, Endpoint, undeclare
 from hrc_bridge.transport.exceptions import ROSException, ROSInterruptException, ServiceException
 from hrc_bridge.transport.registration import get_node
 from hrc_bridge.transport.session import direct
@@ -129,10 +129,10 @@ class Service(Endpoint):
             except OSError:  # no abstract sockets here: persistent proxies use the queryable
                 self._direct = None
 
-    def _registration(self) -> Registration:
+    def _announcement(self) -> Announcement:
         definition = f"{self.request_class._full_text}\n---\n{self.response_class._full_text}"
         extra = {"socket": self._direct.public_address} if self._direct is not None else None
-        return Registration("srv", self.type, self.md5sum, definition, beacon="srv", extra=extra)
+        return Announcement("srv", self.type, self.md5sum, definition, beacon="srv", extra=extra)
 
     def _move(self, old: Node, renamed: bool) -> Callable[[], None] | None:
         """The mirrors follow; a new queryable and direct socket only if ``renamed``."""

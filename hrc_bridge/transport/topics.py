@@ -56,7 +56,7 @@ import zenoh.ext as zx
 from hrc_bridge import msg as _msg
 from hrc_bridge.transport import graph as _graph
 from hrc_bridge.transport import keys
-from hrc_bridge.transport.endpoint import Endpoint, Registration, undeclare
+from hrc_bridge.transport.endpoint import Announcement, Endpoint, undeclare
 from hrc_bridge.transport.exceptions import ROSException, ROSInterruptException, ROSSerializationException
 from hrc_bridge.transport.registration import get_node
 from hrc_bridge.transport.session import direct
@@ -248,8 +248,8 @@ class Publisher(Endpoint):
                 reliability=zenoh.Reliability.RELIABLE)
             self._put = self._pub.put
 
-    def _registration(self) -> Registration:
-        return Registration("pub", self.type, self.md5sum, self.definition, self.latch, beacon="pub",
+    def _announcement(self) -> Announcement:
+        return Announcement("pub", self.type, self.md5sum, self.definition, self.latch, beacon="pub",
                             extra={"headers": self.headers} if self.headers else None)
 
     def _announce(self) -> None:
@@ -643,8 +643,8 @@ class Subscriber(Endpoint):
         self._announce()
         self._receiver.start()
 
-    def _registration(self) -> Registration:
-        return Registration("sub", self.type, "any" if self._any else self.md5sum, self.definition,
+    def _announcement(self) -> Announcement:
+        return Announcement("sub", self.type, "any" if self._any else self.md5sum, self.definition,
                             beacon=None if self._any else "sub")
 
     def _announce(self) -> None:
@@ -819,8 +819,8 @@ class RawSubscriber(Endpoint):
         self._announce()
         self._receiver.start()
 
-    def _registration(self) -> Registration:
-        return Registration("sub", "*", "any", "")
+    def _announcement(self) -> Announcement:
+        return Announcement("sub", "*", "any", "")
 
     def _announce(self) -> None:
         self._peer_sub = _declare_peer(self._node, "*", "*", self.name, self._handle_peer)
