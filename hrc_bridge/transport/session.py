@@ -199,16 +199,35 @@ def joined_at(session: zenoh.Session) -> float | None:
     return joined[1] if joined is not None and joined[0] is session else None
 
 
+#: seconds :func:`close_session` gives the transport's reader threads to leave Zenoh's receive calls
+DRAIN_TIMEOUT = 1.0
+
+
 def close_session() -> None:
-    """Close the process-wide session (the next ``get_session`` opens a new one)."""
+    """Close the process-wide session (the next ``get_session`` opens a new one).
+
+    Then wait (at most ``DRAIN_TIMEOUT`` in all) for the transport's reader threads (named
+    ``hrc-*``) that the close released from Zenoh's receive calls. A thread still inside such a call
+    when the interpreter finalises is ended by the runtime in a way that aborts the whole process
+    ("FATAL: exception not rethrown", exit -6), so a rospy program that ends normally while
+    messages still arrive would report a crash. Threads that wait in plain sockets or sleeps
+    (``hrc-direct``, ``hrc-beacons``) are not waited for: nothing native stands in their way.
+    """
     global _session
     with _lock:
         sess, _session = _session, None
-    if sess is not None:
-        try:
-            sess.close()
-        except Exception:  # closing twice or during interpreter shutdown
-            pass
+    if sess is None:
+        return
+    try:
+        sess.close()
+    except Exception:  # closing twice or during interpreter shutdown
+        return
+    deadline = time.monotonic() + DRAIN_TIMEOUT
+    current = threading.current_thread()
+    for thread in threading.enumerate():
+        if (thread is not current and thread.name.startswith("hrc-")
+                and not thread.name.startswith(("hrc-direct", "hrc-beacons"))):
+            thread.join(max(0.0, deadline - time.monotonic()))
 
 
 atexit.register(close_session)

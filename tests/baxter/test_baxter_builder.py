@@ -61,9 +61,9 @@ class Session:
         self.right = rospy.ServiceProxy("/action_provider/service_right", DoAction)
         self.say = rospy.ServiceProxy("/svox_tts/speech", get_service_class("svox_tts/Speech"))
 
-    def start_builder(self) -> None:
+    def start_builder(self, *extra: str) -> None:
         self.builder = self.graph.spawn(
-            ["hrc-bridge", "builder", "--condition", self.condition, *FAST], name="builder"
+            ["hrc-bridge", "builder", "--condition", self.condition, *FAST, *extra], name="builder"
         )
 
     def ask(self, question: str) -> str:
@@ -132,7 +132,9 @@ def test_builder_leaves_in_the_pool_what_the_robot_is_about_to_bring(tmp_path, r
     first = threading.Thread(target=lambda: replies.append(s.right("get_pass", [2])))
     first.start()
     s.graph.wait_for(lambda: ("WORKING", "get_pass") in states, 30, "the first get_pass working")
-    s.start_builder()
+    # her grace after the robot's last bring is in sim time: at 10x, a loaded machine's second
+    # between one reply and the next request is 10 s of it, so the grace is made to cover it
+    s.start_builder("--grace", "60")
     first.join(60)
     for oid in (1, 3):
         replies.append(s.right("get_pass", [oid]))

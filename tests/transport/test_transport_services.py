@@ -95,6 +95,7 @@ print("ready", flush=True)
 rospy.spin()
 """, name="sloth").wait_output("ready")
     rospy.init_node("impatient", anonymous=True)
+    rospy.wait_for_service("/slow", timeout=30)  # the server's declaration reaches this node first
     proxy = rospy.ServiceProxy("/slow", DoAction, timeout=0.5)
     start = time.monotonic()
     with pytest.raises(rospy.ServiceException, match=r"did not respond within 0.5 s"):
