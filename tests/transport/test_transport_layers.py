@@ -114,5 +114,5 @@ def test_any_transport_module_alone_gives_the_implicit_node(ros_graph_nocore):
             "session.close_session()\n")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60,
                           env=ros_graph_nocore.env)
-    name, clock, log = (done.stdout.split() + ["", "", ""])[:3]
+    name, clock, log = [*done.stdout.split(), "", "", ""][:3]
     assert name.startswith("/hrc_bridge_") and clock == log == "True", (done.returncode, done.stderr)
