@@ -33,6 +33,7 @@ from hrc_bridge.actionlib.common import (
     remap_name,
     timeout_secs,
 )
+from hrc_bridge.actionlib.exceptions import ActionException
 from hrc_bridge.actionlib.goal_id_generator import next_goal_number
 from hrc_bridge.msgs.actionlib_msgs.msg import GoalID, GoalStatus, GoalStatusArray
 from hrc_bridge.msgs.std_msgs.msg import Header
@@ -54,7 +55,7 @@ class CommState:
     PREEMPTING = 6
     DONE = 7
     LOST = 8
-    to_string = classmethod(get_name_of_constant)
+    to_string: classmethod[Any, [int], str] = classmethod(get_name_of_constant)
 
 
 class TerminalState:
@@ -64,7 +65,7 @@ class TerminalState:
     ABORTED = GoalStatus.ABORTED
     SUCCEEDED = GoalStatus.SUCCEEDED
     LOST = GoalStatus.LOST
-    to_string = classmethod(get_name_of_constant)
+    to_string: classmethod[Any, [int], str] = classmethod(get_name_of_constant)
 
 
 class ClientGoalHandle:
@@ -365,13 +366,20 @@ class GoalManager:
     def init_goal(
         self, goal: Any, transition_cb: Callable | None = None, feedback_cb: Callable | None = None
     ) -> ClientGoalHandle:
-        """Send ``goal`` and start tracking it."""
+        """Send ``goal`` and start tracking it.
+
+        Raises:
+            ActionException: the send and cancel functions are not registered yet.
+        """
+        send_goal_fn, cancel_fn = self.send_goal_fn, self.cancel_fn
+        if send_goal_fn is None or cancel_fn is None:
+            raise ActionException("GoalManager.init_goal before register_send_goal_fn and register_cancel_fn")
         action_goal = self.ActionGoal(header=Header(), goal_id=self._generate_id(), goal=goal)
         action_goal.header.stamp = get_rostime()
-        csm = CommStateMachine(action_goal, transition_cb, feedback_cb, self.send_goal_fn, self.cancel_fn)
+        csm = CommStateMachine(action_goal, transition_cb, feedback_cb, send_goal_fn, cancel_fn)
         with self.list_mutex:
             self.statuses.append(weakref.ref(csm))
-        self.send_goal_fn(action_goal)
+        send_goal_fn(action_goal)
         return ClientGoalHandle(csm)
 
     def _live(self) -> list[CommStateMachine]:

@@ -42,8 +42,11 @@ class ActionServer:
         self.ActionGoal, self.ActionResult, self.ActionFeedback, self.ActionResultType = spec_types(
             ActionSpec
         )
-        self.goal_sub = self.cancel_sub = None
-        self.status_pub = self.result_pub = self.feedback_pub = None
+        self.goal_sub: Subscriber | None = None
+        self.cancel_sub: Subscriber | None = None
+        self.status_pub: Publisher | None = None
+        self.result_pub: Publisher | None = None
+        self.feedback_pub: Publisher | None = None
         self.lock = threading.RLock()
         self.status_timer: Timer | None = None
         self.status_list: list[StatusTracker] = []
@@ -126,7 +129,7 @@ class ActionServer:
             ar.header.stamp = Time.now()
             ar.status = status
             ar.result = result
-            if not is_shutdown():
+            if not is_shutdown() and self.result_pub is not None:
                 self.result_pub.publish(ar)
             self.publish_status()
 
@@ -136,7 +139,7 @@ class ActionServer:
             af.header.stamp = Time.now()
             af.status = status
             af.feedback = feedback
-            if not is_shutdown():
+            if not is_shutdown() and self.feedback_pub is not None:
                 self.feedback_pub.publish(af)
 
     def internal_cancel_callback(self, goal_id: GoalID) -> None:

@@ -36,7 +36,7 @@ def action_definitions(action_type: str, text: str) -> dict[str, str]:
     pkg, _, name = action_type.strip("/").rpartition("/")
     if not pkg or not name:
         raise ActionException(f"action type [{action_type}] must be 'package/Name'")
-    pieces = [[]]
+    pieces: list[list[str]] = [[]]
     for line in text.split("\n"):
         if line.startswith("---"):
             pieces.append([])

@@ -6,6 +6,7 @@ from collections.abc import Callable, Iterable
 from typing import TYPE_CHECKING, Any
 
 from hrc_bridge.actionlib.common import TERMINAL_STATUSES
+from hrc_bridge.actionlib.exceptions import ActionException
 from hrc_bridge.actionlib.status_tracker import StatusTracker
 from hrc_bridge.msgs.actionlib_msgs.msg import GoalID, GoalStatus
 from hrc_bridge.transport.clock import Time
@@ -29,18 +30,33 @@ class ServerGoalHandle:
         self.handle_tracker = handle_tracker
         self.goal = status_tracker.goal if status_tracker else None
 
+    def _bound(self) -> tuple[ActionServer, StatusTracker] | None:
+        """The server and status tracker of a handle that holds a goal; ``None`` for an empty handle."""
+        if not self.goal or self.action_server is None or self.status_tracker is None:
+            return None
+        return self.action_server, self.status_tracker
+
     def get_default_result(self) -> Any:
+        """A default-constructed ``<Name>Result``.
+
+        Raises:
+            ActionException: the handle belongs to no action server.
+        """
+        if self.action_server is None:
+            raise ActionException("get_default_result on a ServerGoalHandle of no action server")
         return self.action_server.ActionResultType()
 
     def _transition(
         self, allowed: Iterable[int], to: Callable[[int], int], text: str, result: Any, what: str
     ) -> None:
         """Move to ``to(status)`` if the status is in ``allowed``; publish status (and result if terminal)."""
-        if not self.goal:
+        bound = self._bound()
+        if bound is None:
             logerr("Attempt to set status on an uninitialized ServerGoalHandle")
             return
-        with self.action_server.lock:
-            status = self.status_tracker.status.status
+        server, tracker = bound
+        with server.lock:
+            status = tracker.status.status
             if status not in allowed:
                 logerr(
                     f"To transition to {what} state, the goal must be in a "
@@ -49,15 +65,15 @@ class ServerGoalHandle:
                 )
                 return
             new = to(status)
-            self.status_tracker.status.status = new
-            self.status_tracker.status.text = text
+            tracker.status.status = new
+            tracker.status.text = text
             if new in TERMINAL_STATUSES:
-                self.status_tracker.handle_destruction_time = Time.now()
-                self.action_server.publish_result(
-                    self.status_tracker.status, result if result is not None else self.get_default_result()
+                tracker.handle_destruction_time = Time.now()
+                server.publish_result(
+                    tracker.status, result if result is not None else server.ActionResultType()
                 )
             else:
-                self.action_server.publish_status()
+                server.publish_status()
 
     def set_accepted(self, text: str = "") -> None:
         """PENDING -> ACTIVE, or RECALLING -> PREEMPTING (a cancel came before the accept)."""
@@ -111,43 +127,51 @@ class ServerGoalHandle:
         )
 
     def publish_feedback(self, feedback: Any) -> None:
-        if not self.goal:
+        bound = self._bound()
+        if bound is None:
             logerr("Attempt to publish feedback on an uninitialized ServerGoalHandle")
             return
-        with self.action_server.lock:
-            self.action_server.publish_feedback(self.status_tracker.status, feedback)
+        server, tracker = bound
+        with server.lock:
+            server.publish_feedback(tracker.status, feedback)
 
     def get_goal(self) -> Any:
         """The goal message (the ``<Name>Goal``), or ``None`` for an empty handle."""
         return self.goal.goal if self.goal else None
 
     def get_goal_id(self) -> GoalID:
-        if not self.goal:
+        bound = self._bound()
+        if bound is None:
             logerr("Attempt to get a goal id on an uninitialized ServerGoalHandle")
             return GoalID()
-        with self.action_server.lock:
-            return self.status_tracker.status.goal_id
+        server, tracker = bound
+        with server.lock:
+            return tracker.status.goal_id
 
     def get_goal_status(self) -> GoalStatus:
-        if not self.goal:
+        bound = self._bound()
+        if bound is None:
             logerr("Attempt to get goal status on an uninitialized ServerGoalHandle")
             return GoalStatus()
-        with self.action_server.lock:
-            return self.status_tracker.status
+        server, tracker = bound
+        with server.lock:
+            return tracker.status
 
     def set_cancel_requested(self) -> bool:
         """PENDING -> RECALLING, ACTIVE -> PREEMPTING; True if the user's cancel callback should run."""
-        if not self.goal:
+        bound = self._bound()
+        if bound is None:
             return False
-        with self.action_server.lock:
-            status = self.status_tracker.status.status
+        server, tracker = bound
+        with server.lock:
+            status = tracker.status.status
             nxt = {GoalStatus.PENDING: GoalStatus.RECALLING, GoalStatus.ACTIVE: GoalStatus.PREEMPTING}.get(
                 status
             )
             if nxt is None:
                 return False
-            self.status_tracker.status.status = nxt
-            self.action_server.publish_status()
+            tracker.status.status = nxt
+            server.publish_status()
             return True
 
     def __eq__(self, other: object) -> bool:

@@ -23,7 +23,7 @@ class SimpleGoalState:
     PENDING = 0
     ACTIVE = 1
     DONE = 2
-    to_string = classmethod(get_name_of_constant)
+    to_string: classmethod[Any, [int], str] = classmethod(get_name_of_constant)
 
 
 class SimpleActionClient:

@@ -157,6 +157,9 @@ class SimpleActionServer:
 
     def executeLoop(self) -> None:
         """Run ``execute_cb`` for each accepted goal until the node shuts down."""
+        execute = self.execute_callback
+        if execute is None:  # no execute callback: the user's goal callback accepts goals
+            return
         while not is_shutdown() and not self.need_to_terminate:
             if self.is_active():
                 logerr("Should never reach this code with an active goal")
@@ -164,7 +167,7 @@ class SimpleActionServer:
             if self.is_new_goal_available():
                 goal = self.accept_new_goal()
                 try:
-                    self.execute_callback(goal)
+                    execute(goal)
                     if self.is_active():
                         logwarn(
                             "Your executeCallback did not set the goal to a terminal status.  This is a "

@@ -57,9 +57,8 @@ class TypesAndTopicsTuple(NamedTuple):
     topics: dict[str, TopicTuple]
 
 
-def _ns(t: Any) -> int | None:
-    if t is None:
-        return None
+def _ns(t: Any) -> int:
+    """Nanoseconds of a stamp given as ns (int), a ``Time`` or seconds (float)."""
     if isinstance(t, int):
         return t
     if hasattr(t, "to_nsec"):
@@ -133,10 +132,9 @@ class Bag:
 
         if isinstance(topics, str):
             topics = [topics]
-        stop = _ns(end_time)
-        for conn, stamp, data in self.reader.messages(
-            topics=topics, start=_ns(start_time), stop=None if stop is None else stop + 1
-        ):
+        start = None if start_time is None else _ns(start_time)
+        stop = None if end_time is None else _ns(end_time) + 1  # the reader's stop is exclusive
+        for conn, stamp, data in self.reader.messages(topics=topics, start=start, stop=stop):
             t = Time(stamp // 1_000_000_000, stamp % 1_000_000_000)
             if raw:
                 # bytes, as rosbag hands out (the Reader gives views of big messages)

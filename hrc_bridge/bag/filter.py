@@ -48,7 +48,7 @@ def filter_bag(
     decoder = Decoder()
     total = 0
 
-    def select(conn: Connection, stamp: int, data: bytes) -> bool:
+    def select(conn: Connection, stamp: int, data: bytes | memoryview) -> bool:
         nonlocal total
         total += 1
         m = decoder.decode(conn, data) if needs_m or show_m else None

@@ -58,9 +58,9 @@ def topic_frequencies(reader: Reader) -> dict[str, float]:
             per_conn[cid].extend(sorted(stamps))
     freqs: dict[str, float] = {}
     for topic, info in reader.topics.items():
-        stamps = [t / 1e9 for t in heapq.merge(*(per_conn[c.id] for c in info.connections))]
-        if len(stamps) > 1:
-            period = _median([b - a for a, b in itertools.pairwise(stamps)])
+        secs = [t / 1e9 for t in heapq.merge(*(per_conn[c.id] for c in info.connections))]
+        if len(secs) > 1:
+            period = _median([b - a for a, b in itertools.pairwise(secs)])
             if period > 0.0:
                 freqs[topic] = 1.0 / period
     return freqs

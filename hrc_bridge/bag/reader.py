@@ -34,7 +34,7 @@ from collections import OrderedDict
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any
 
 from rosbags.typesys.msg import normalize_msgtype
 
@@ -100,7 +100,8 @@ class ChunkInfo:
     entries: list[tuple[int, int, int]] = field(default_factory=list, repr=False)
 
 
-class TopicInfo(NamedTuple):
+@dataclass(frozen=True)
+class TopicInfo:
     """Summary of one topic: its type and md5 (of the first connection), count and connections."""
 
     type: str

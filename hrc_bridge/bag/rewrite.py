@@ -18,7 +18,7 @@ from .progress import progress
 from .reader import Connection, Reader
 from .writer import DEFAULT_CHUNK, Writer
 
-Select = Callable[[Connection, int, bytes], bool]
+Select = Callable[[Connection, int, bytes | memoryview], bool]
 
 
 def copy_bag(

@@ -157,7 +157,8 @@ class Writer(RosbagsWriter):
         self.write_connection(rb, self.chunks[-1].data)
         return conn
 
-    def write_connection(self, connection: RosbagsConnection, bio: Any) -> None:
+    # rosbags declares it a staticmethod but calls it on the instance; ours needs the instance's headers
+    def write_connection(self, connection: RosbagsConnection, bio: Any) -> None:  # type: ignore[override]
         """Write a connection record with the exact header fields of our connection."""
         fields = self.ours[connection.id].header
         rec = (

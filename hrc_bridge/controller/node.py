@@ -220,7 +220,7 @@ class RobotLink:
         (a dead clock must not hang the controller)."""
         rospy = self.rospy
         start_sim, start_wall = rospy.get_time(), time.monotonic()
-        wall_guard = None if sim_timeout is None else 3.0 * sim_timeout + 5.0
+        wall_guard = float("inf") if sim_timeout is None else 3.0 * sim_timeout + 5.0
         with self.wake:
             while True:
                 value = predicate()

@@ -126,14 +126,15 @@ class PlannerConfig:
     @classmethod
     def original(cls, **kw: Any) -> PlannerConfig:
         """The original evaluation defaults: 1000 it, c 50, 150 particles, 20 steps."""
-        base = dict(faithful=True, iterations=1000, exploration=50.0, n_particles=150, horizon=20,
-                    horizon_type="transitions", rollout="uniform", warmup=2000)
+        base: dict[str, Any] = dict(faithful=True, iterations=1000, exploration=50.0, n_particles=150,
+                                    horizon=20, horizon_type="transitions", rollout="uniform", warmup=2000)
         base.update(kw)
         return cls(**base)
 
     @classmethod
     def live(cls, faithful: bool = False, **kw: Any) -> PlannerConfig:
         """The live robot - faithful: = the original script (20 it, c 50, 200 particles, HTM 3)."""
+        base: dict[str, Any]
         if faithful:
             base = dict(faithful=True, iterations=20, exploration=50.0, n_particles=200, horizon=3,
                         horizon_type="htm", rollout="uniform", warmup=2000, background_iterations=200)

@@ -143,7 +143,7 @@ def solve_chain(model: SupportivePOMDP, age_cap: int = 10, tol: float = 1e-9) ->
     def solve_phase(q: int, cont: float) -> tuple[np.ndarray, np.ndarray]:
         """Values and best actions in leaf q (or clean), ``cont`` the value after its exit."""
         clean = q == model.htm_clean
-        exits: dict[int, np.ndarray] = {}  # action -> its value when it leaves the phase
+        exits: dict[int, np.ndarray | float] = {}  # action -> its value when it leaves the phase
         stay_fail: dict[int, float] = {}  # action -> probability it stays (a failing hold)
         base_r: dict[int, float] = {}
         if clean:

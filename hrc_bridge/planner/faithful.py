@@ -178,8 +178,8 @@ class FaithfulSearch(Search):
             belief = self._successor(prev.particles, a, o)
             child = Node(m.n_actions, belief)
             if chd is None:
-                prev.ch[a] = {}
-            prev.ch[a][o] = child
+                chd = prev.ch[a] = {}
+            chd[o] = child
         self.node = child
 
     def real_belief(self) -> np.ndarray:

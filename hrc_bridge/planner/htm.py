@@ -202,8 +202,8 @@ class HTM:
                                                for k, o in enumerate(orders)])
             if isinstance(node, Sequential):
                 parts = [visit(c) for c in node.children]
-                for (_, last), (first_next, _) in itertools.pairwise(parts):
-                    for i in last:
+                for (_, ends), (first_next, _) in itertools.pairwise(parts):
+                    for i in ends:
                         succ[i] = [j for j, _ in first_next]
                         sprob[i] = [p for _, p in first_next]
                 return parts[0][0], parts[-1][1]
@@ -354,8 +354,9 @@ def assemble_leg_to_top(leg: str, bring_top: bool = False) -> Leaf:
 
 def live_task() -> HTM:
     """The live experiment: 4 x (assemble leg i, assemble leg i to top), the top brought first."""
-    legs = [Sequential(f"Leg {i}", [assemble_leg(f"leg-{i}"), assemble_leg_to_top(f"leg-{i}", i == 0)])
-            for i in range(4)]
+    legs: list[Node] = [
+        Sequential(f"Leg {i}", [assemble_leg(f"leg-{i}"), assemble_leg_to_top(f"leg-{i}", i == 0)])
+        for i in range(4)]
     return HTM("live", Sequential("Build table", legs), ["joints", "leg", "screwdriver", "screws", "top"])
 
 

@@ -125,12 +125,13 @@ class ImprovedSearch(Search):
                     self.belief = self.filter.update(saved[0], a, o)[0]
                     self._set_root_sampler()
                     child = Node(m.n_actions)
+                    child.acts = acts = self._root_actions()  # under the posterior just set
                     self.node = child
                     self.rng.seed(seed)  # common random numbers across the posteriors
                     for _ in range(cfg.lookahead_visits):
                         self._simulate(child, None)
                     self.n_simulations += cfg.lookahead_visits
-                    best = max(child.acts, key=lambda x: (child.na[x], -x))
+                    best = max(acts, key=lambda x: (child.na[x], -x))
                     q += p_o * (r_o - self.step_cost + child.qa[best])
                 values[a] = q
         finally:
@@ -191,7 +192,7 @@ class ImprovedSearch(Search):
         node = root
         if node.acts is None:
             node.acts = self._root_actions()
-        path: list[tuple[Node, int, float]] = []
+        path: list[tuple[Node, list[int], int, float]] = []  # (node, its actions, action, reward)
         tail = 0.0
         calls = 0
         a_forced = forced
@@ -228,7 +229,7 @@ class ImprovedSearch(Search):
                     hz -= 1
             else:
                 hz -= 1
-            path.append((node, a, r))
+            path.append((node, acts, a, r))
             chd = node.ch[a]
             if chd is None:
                 chd = node.ch[a] = {}
@@ -248,15 +249,15 @@ class ImprovedSearch(Search):
         # action value rather than this simulation's exploring return: with plain means, UCB's
         # exploration at every depth of a long supportive episode pulls all root values together.
         ret = tail
-        for nd, a, r in reversed(path):
+        for nd, nd_acts, a, r in reversed(path):
             ret = r + gamma * ret
             nd.n += 1
             na, qa = nd.na, nd.qa
             k = na[a] + 1
             na[a] = k
             qa[a] += (ret - qa[a]) / k
-            if max_backup and nd.n >= len(nd.acts):
-                ret = max(qa[x] for x in nd.acts if na[x])
+            if max_backup and nd.n >= len(nd_acts):
+                ret = max(qa[x] for x in nd_acts if na[x])
         self.n_simulator_calls += calls
 
     def _root_actions(self) -> list[int]:

@@ -133,7 +133,7 @@ class Tables:
     """Precomputed simulator tables, indexed ``a * n_states + s`` with ``s`` the state after noise.
 
     The most likely outcome is stored flat (``p_first``, ``s_first``, ``o_first``, ``r_first``); the
-    others, if any, in ``rest`` as ``(cumulative conditional probability, s', o, r)`` tuples.
+    others in ``rest`` as ``(cumulative conditional probability, s', o, r)`` tuples (empty: none).
     Noise: no flip with probability ``noise_p0``; else ``noise_masks[bisect(noise_cum, u)]`` is
     XOR-ed into the state.
     """
@@ -142,7 +142,7 @@ class Tables:
     s_first: list[int]
     o_first: list[int]
     r_first: list[float]
-    rest: list[tuple[tuple[float, int, int, float], ...] | None]
+    rest: list[tuple[tuple[float, int, int, float], ...]]
     noise_p0: float
     noise_cum: list[float]
     noise_masks: list[int]
@@ -366,7 +366,7 @@ class SupportivePOMDP:
             s_first = [0] * size
             o_first = [0] * size
             r_first = [0.0] * size
-            rest: list[tuple[tuple[float, int, int, float], ...] | None] = [None] * size
+            rest: list[tuple[tuple[float, int, int, float], ...]] = [()] * size
             for a in range(self.n_actions):
                 for st in range(n):
                     outs = sorted(self.effects(a, st), key=lambda x: -x[0])

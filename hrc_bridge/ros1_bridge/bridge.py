@@ -379,6 +379,9 @@ class Bridge:
                 self.topics_r2z[name] = RosToZenoh(self, name, state.types[name])
 
     def _reconcile_ros_services(self, state: SystemState) -> None:
+        tcpros = self.tcpros
+        if tcpros is None:  # not started: no client to probe the services with
+            return
         want = {name for name, nodes in state.services.items()
                 if self._others(nodes) and self.service_ok(name)}
         for name in sorted(set(self.services_r2z) - want):
@@ -399,7 +402,7 @@ class Bridge:
             if time.monotonic() < self._probe_retry.get((name, uri), 0.0):
                 continue
             try:
-                header = self.tcpros.probe(uri, name)
+                header = tcpros.probe(uri, name)
             except ServiceCallError:
                 self._probe_retry[(name, uri)] = time.monotonic() + 2.0
                 continue

@@ -156,14 +156,14 @@ class RawPublication:
 
 
 class RawSubscription:
-    """A topic this node subscribes to: one TCPROS connection per ROS publisher, bodies as ``bytes``.
+    """A topic this node subscribes to: one TCPROS connection per ROS publisher, bodies as bytes.
 
     ``on_connect(header)`` runs when a connection is up (before its first message) and returns
     the ``deliver(data)`` callable of that connection; ``on_disconnect(header)`` when it closed.
     """
 
     def __init__(self, node: RosNode, topic: str, type_name: str,
-                 on_connect: Callable[[dict[str, str]], Callable[[bytes], Any] | None],
+                 on_connect: Callable[[dict[str, str]], Callable[[bytes | bytearray], Any] | None],
                  on_disconnect: Callable[[dict[str, str]], Any]) -> None:
         self.node = node
         self.topic = topic
@@ -195,7 +195,8 @@ class RawSubscription:
 
     def _connect(self, uri: str) -> tuple[socket.socket, dict[str, str]]:
         proxy = xmlrpc.client.ServerProxy(uri, transport=self.node.master.transport())
-        code, msg, proto = proxy.requestTopic(self.node.name, self.topic, [["TCPROS"]])
+        reply: Any = proxy.requestTopic(self.node.name, self.topic, [["TCPROS"]])  # [code, text, protocol]
+        code, msg, proto = reply
         if code != 1 or not proto or proto[0] != "TCPROS":
             raise TcprosError(f"publisher {uri} refused {self.topic}: {msg}")
         sock = socket.create_connection((proto[1], int(proto[2])), timeout=5.0)
@@ -257,8 +258,12 @@ class RawSubscription:
             _close(sock)
 
 
-def read_frames(sock: socket.socket, deliver: Callable[[bytes], Any]) -> None:
-    """Read length-prefixed frames until the peer closes; ``deliver(body)`` each, in order."""
+def read_frames(sock: socket.socket, deliver: Callable[[bytes | bytearray], Any]) -> None:
+    """Read length-prefixed frames until the peer closes; ``deliver(body)`` each, in order.
+
+    A body is ``bytes``, or the ``bytearray`` it was read into when the frame outgrew the buffer
+    (not copied again).
+    """
     buf = bytearray(1 << 18)
     view = memoryview(buf)
     start = end = 0
@@ -393,7 +398,7 @@ class RosNode:
             pass
 
     def subscribe(self, topic: str, type_name: str,
-                  on_connect: Callable[[dict[str, str]], Callable[[bytes], Any] | None],
+                  on_connect: Callable[[dict[str, str]], Callable[[bytes | bytearray], Any] | None],
                   on_disconnect: Callable[[dict[str, str]], Any]) -> RawSubscription:
         """Subscribe to ``topic``: registered with the master, connected to each publisher it lists."""
         sub = RawSubscription(self, topic, type_name, on_connect, on_disconnect)

@@ -14,7 +14,7 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from hrc_bridge import msg as _msg
@@ -121,7 +121,7 @@ def run(
     prog: str,
     parser: argparse.ArgumentParser,
     argv: Sequence[str],
-    commands: dict[str, Callable[[Tool, argparse.Namespace], int | None]],
+    commands: Mapping[str, Callable[[Tool, argparse.Namespace], int | None]],
     node_name: str,
 ) -> int:
     """Parse ``argv`` with ``parser`` and run the chosen verb of ``commands`` as node ``node_name``.

@@ -106,13 +106,12 @@ def _plot_labels(val: Any, label: str, field_filter: FieldFilter) -> str | None:
         return label
     if isinstance(val, _msg.Message):
         fields = _fields_of(val, field_filter)
-        subs = [_plot_labels(getattr(val, f), f"{label}.{f}", field_filter) for f in fields]
-        subs = [x for x in subs if x is not None]
+        subs = [x for x in (_plot_labels(getattr(val, f), f"{label}.{f}", field_filter) for f in fields)
+                if x is not None]
         return ",".join(subs) if subs else None
     if isinstance(val, (list, tuple)) and val:
         if isinstance(val[0], _msg.Message):
-            subs = [_plot_labels(v, f"{label}{i}", field_filter) for i, v in enumerate(val)]
-            subs = [x for x in subs if x]
+            subs = [x for x in (_plot_labels(v, f"{label}{i}", field_filter) for i, v in enumerate(val)) if x]
             return ",".join(subs) if subs else None
         return ",".join(f"{label}{i}" for i in range(len(val)))
     return None
@@ -135,8 +134,8 @@ def _plot_values(val: Any, time_offset: Any, field_filter: FieldFilter) -> str |
         return val
     if isinstance(val, _msg.Message):
         fields = _fields_of(val, field_filter)
-        subs = [_plot_values(getattr(val, f), time_offset, field_filter) for f in fields]
-        subs = [x for x in subs if x is not None]
+        subs = [x for x in (_plot_values(getattr(val, f), time_offset, field_filter) for f in fields)
+                if x is not None]
         return ",".join(subs) if subs else None
     if isinstance(val, (list, tuple)) and val:
         if isinstance(val[0], _msg.Message):

@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 from rosbags.rosbag1 import Reader, ReaderError
 
@@ -90,11 +91,11 @@ def _bag_text(bag: str, name: str, raw: bool) -> str:
     return spec_to_str(cls._spec, _class_spec_lookup(cls))
 
 
-def _class_spec_lookup(cls):
+def _class_spec_lookup(cls: type) -> Callable[[str], MsgSpec]:
     """type name -> spec, following the classes a (possibly bag-specific) class is built from."""
     specs: dict[str, MsgSpec] = {}
 
-    def walk(c) -> None:
+    def walk(c: Any) -> None:
         specs[c._type] = c._spec
         for sub in c._field_classes.values():
             if sub._type not in specs:

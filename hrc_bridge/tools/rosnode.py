@@ -10,6 +10,7 @@ registrations with it: there is nothing stale to clean).
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 import time
 from collections.abc import Sequence
@@ -31,7 +32,7 @@ def _node_list(tool: Tool, args: argparse.Namespace) -> int:
 def _node_info(tool: Tool, args: argparse.Namespace) -> int:
     for spec in args.nodes:
         name = resolve(spec)
-        if not tool.wait_for(lambda name=name: tool.has_node(name), tool.discovery_wait):
+        if not tool.wait_for(functools.partial(tool.has_node, name), tool.discovery_wait):
             raise ToolError(f"Unknown node [{name}]")
         tool.settle(0.5, 0.1)
         info = graph.node_info(name, session=tool.session)

@@ -16,12 +16,14 @@ rostopic's ``-b BAG`` (use ``hrc-bridge bag echo``) and ``--tcpnodelay`` (no TCP
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import select
 import sys
 import threading
 import time
 from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 import yaml
@@ -201,7 +203,7 @@ def _topic_echo(tool: Tool, args: argparse.Namespace) -> int:
 def _topic_hz(tool: Tool, args: argparse.Namespace) -> int:
     topics = [_topic_split(tool, t, True)[0] for t in args.topics]
     window = args.window if args.window and args.window > 0 else 50000
-    stats = {t: {"last": None, "times": [], "new": False} for t in topics}
+    stats = {t: _HzStats() for t in topics}
     lock = threading.Lock()
     clock = tool.node.clock
 
@@ -212,25 +214,25 @@ def _topic_hz(tool: Tool, args: argparse.Namespace) -> int:
         t = now()
         with lock:
             s = stats[topic]
-            if s["last"] is not None and t < s["last"]:  # time went backwards (bag loop): restart
-                s["times"].clear()
-            elif s["last"] is not None:
-                s["times"].append(t - s["last"])
-                del s["times"][:-window]
-            s["last"] = t
-            s["new"] = True
+            if s.last is not None and t < s.last:  # time went backwards (bag loop): restart
+                s.times.clear()
+            elif s.last is not None:
+                s.times.append(t - s.last)
+                del s.times[:-window]
+            s.last = t
+            s.new = True
 
     subs = []
     with Interrupt() as interrupted:
         for topic in topics:
-            subs.append(RawSubscriber(topic, lambda d, i, topic=topic: on_data(d, i, topic), node=tool.node))
+            subs.append(RawSubscriber(topic, functools.partial(on_data, topic=topic), node=tool.node))
             print(f"subscribed to [{topic}]")
         try:
             while not interrupted.wait(1.0):
                 with lock:
                     lines = [_hz_report(stats[topic], topic if len(topics) > 1 else None) for topic in topics]
                     for topic in topics:
-                        stats[topic]["new"] = False
+                        stats[topic].new = False
                 if not write_out("".join(line + "\n" for line in lines)):
                     break
         finally:
@@ -239,9 +241,18 @@ def _topic_hz(tool: Tool, args: argparse.Namespace) -> int:
     return 0
 
 
-def _hz_report(s: dict[str, Any], topic: str | None) -> str:
-    times = s["times"]
-    if not s["new"] or not times:
+@dataclass
+class _HzStats:
+    """One topic's rostopic hz window: the last receipt time and the intervals between receipts."""
+
+    last: float | None = None
+    times: list[float] = field(default_factory=list)
+    new: bool = False  # a message came since the last report
+
+
+def _hz_report(s: _HzStats, topic: str | None) -> str:
+    times = s.times
+    if not s.new or not times:
         return "no new messages"
     n = len(times)
     mean = sum(times) / n
@@ -298,6 +309,15 @@ def _topic_bw(tool: Tool, args: argparse.Namespace) -> int:
     return 0
 
 
+@dataclass
+class _DelayState:
+    """rostopic delay's shared state between the subscriber thread and the printing loop."""
+
+    t0: float = -1.0  # ROS time of the first message (-1: none yet)
+    new: bool = False  # a message came since the last report
+    error: str = ""  # set by the subscriber: the loop raises it
+
+
 def _topic_delay(tool: Tool, args: argparse.Namespace) -> int:
     """rostopic delay: ROS time of receipt minus ``header.stamp``, printed every second."""
     topic = _topic_split(tool, args.topic, True)[0]
@@ -305,7 +325,7 @@ def _topic_delay(tool: Tool, args: argparse.Namespace) -> int:
     decode = Decoder()
     clock = tool.node.clock
     delays: list[float] = []
-    state = {"t0": -1.0, "new": False, "error": ""}
+    state = _DelayState()
     lock = threading.Lock()
 
     def on_data(data: bytes, info: Any) -> None:
@@ -313,10 +333,10 @@ def _topic_delay(tool: Tool, args: argparse.Namespace) -> int:
         try:
             m = decode(data, info.type, info.md5sum, info.definition)
         except ToolError as exc:
-            state["error"] = str(exc)
+            state.error = str(exc)
             return
         if not getattr(m, "_has_header", False):
-            state["error"] = f"msg does not have header: [{topic}] is {info.type}"
+            state.error = f"msg does not have header: [{topic}] is {info.type}"
             return
         with lock:
             if now.is_zero():  # simulated time restarted
@@ -325,25 +345,25 @@ def _topic_delay(tool: Tool, args: argparse.Namespace) -> int:
                     delays.clear()
                 return
             current = now.to_sec()
-            if state["t0"] < 0 or state["t0"] > current:  # the first message, or time went back
-                state["t0"] = current
+            if state.t0 < 0 or state.t0 > current:  # the first message, or time went back
+                state.t0 = current
                 delays.clear()
             else:
                 delays.append(current - m.header.stamp.to_sec())
                 del delays[:-window]
-                state["new"] = True
+                state.new = True
 
     with Interrupt() as interrupted:
         sub = RawSubscriber(topic, on_data, node=tool.node)
         print(f"subscribed to [{topic}]", flush=True)
         try:
             while not interrupted.wait(1.0):
-                if state["error"]:
-                    raise ToolError(state["error"])
+                if state.error:
+                    raise ToolError(state.error)
                 with lock:
                     if not delays:
                         continue
-                    if not state["new"]:
+                    if not state.new:
                         line = "no new messages\n"
                     else:
                         n = len(delays)
@@ -351,7 +371,7 @@ def _topic_delay(tool: Tool, args: argparse.Namespace) -> int:
                         std = math.sqrt(sum((x - mean) ** 2 for x in delays) / n)
                         line = (f"average delay: {mean:.3f}\n\tmin: {min(delays):.3f}s "
                                 f"max: {max(delays):.3f}s std dev: {std:.5f}s window: {n + 1}\n")
-                    state["new"] = False
+                    state.new = False
                 if not write_out(line):
                     break
         finally:
