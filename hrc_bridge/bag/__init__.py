@@ -19,7 +19,10 @@ import time
 from collections.abc import Iterable, Iterator, Mapping
 from typing import Any, NamedTuple
 
+from hrc_bridge import msg as hmsg
+
 from .decode import Decoder
+from .info import topic_frequencies
 from .reader import ChunkInfo, Connection, Reader, TopicInfo
 from .records import BagError
 from .writer import DEFAULT_CHUNK, Writer
@@ -128,14 +131,12 @@ class Bag:
         return_connection_header: bool = False,
     ) -> Iterator[Any]:
         """Messages in time order; ``end_time`` is inclusive, as in rosbag."""
-        from hrc_bridge.msg import Time
-
         if isinstance(topics, str):
             topics = [topics]
         start = None if start_time is None else _ns(start_time)
         stop = None if end_time is None else _ns(end_time) + 1  # the reader's stop is exclusive
         for conn, stamp, data in self.reader.messages(topics=topics, start=start, stop=stop):
-            t = Time(stamp // 1_000_000_000, stamp % 1_000_000_000)
+            t = hmsg.Time(stamp // 1_000_000_000, stamp % 1_000_000_000)
             if raw:
                 # bytes, as rosbag hands out (the Reader gives views of big messages)
                 msg: Any = (conn.type, bytes(data), conn.md5sum, stamp, self._pytype(conn))
@@ -151,9 +152,7 @@ class Bag:
         try:
             return self._decoder.message_class(conn)
         except BagError:
-            from hrc_bridge.msg import message as hmessage
-
-            return hmessage.any_msg_class(conn.type, conn.md5sum, conn.definition)
+            return hmsg.any_msg_class(conn.type, conn.md5sum, conn.definition)
 
     def get_message_count(self, topic_filters: str | Iterable[str] | None = None) -> int:
         if topic_filters is None:
@@ -174,8 +173,6 @@ class Bag:
     def get_type_and_topic_info(
         self, topic_filters: str | Iterable[str] | None = None
     ) -> TypesAndTopicsTuple:
-        from .info import topic_frequencies
-
         wanted = (
             None
             if topic_filters is None
@@ -208,8 +205,6 @@ class Bag:
             msg_type, data, md5, _, pytype = msg
             definition = getattr(pytype, "_full_text", None)
         else:
-            from hrc_bridge import msg as hmsg
-
             msg_type, md5, definition = msg._type, msg._md5sum, getattr(msg, "_full_text", None)
             data = hmsg.serialize(msg)
         header = tuple(sorted((k, str(v).encode()) for k, v in (connection_header or {}).items()))

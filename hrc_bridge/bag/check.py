@@ -12,6 +12,8 @@ from __future__ import annotations
 import argparse
 from dataclasses import dataclass
 
+from hrc_bridge import msg as hmsg
+
 from .decode import Decoder
 from .reader import Reader
 from .records import BagError
@@ -30,8 +32,6 @@ class Finding:
 
 def check_types(reader: Reader) -> list[Finding]:
     """Mismatches between each connection's type and the bundled definitions."""
-    from hrc_bridge import msg as hmsg
-
     findings: list[Finding] = []
     seen: set[tuple[str, str, str, str]] = set()
     for conn in reader.connections:
@@ -68,8 +68,6 @@ def check_types(reader: Reader) -> list[Finding]:
 
 def check_messages(reader: Reader) -> list[Finding]:
     """Messages that do not decode, or do not re-serialize to their own bytes."""
-    from hrc_bridge import msg as hmsg
-
     decoder = Decoder()
     findings: list[Finding] = []
     for conn, stamp, data in reader.messages():

@@ -22,6 +22,9 @@ import math
 import struct
 from typing import Any
 
+from hrc_bridge import msg as hmsg
+from hrc_bridge.msg.spec import PRIMITIVE_CODES
+
 from .reader import VIEW_BYTES, Connection
 from .records import BagError
 
@@ -32,9 +35,7 @@ _MAX_EMPTY_ELEMENTS = 1 << 20  # elements of an empty message type accepted in o
 
 @functools.cache
 def _sizes() -> dict[str, int]:
-    """Serialized size of each fixed-size builtin type (hrc_bridge.msg imported when first needed)."""
-    from hrc_bridge.msg.spec import PRIMITIVE_CODES
-
+    """Serialized size of each fixed-size builtin type."""
     return {name: struct.calcsize("<" + code) for name, code in PRIMITIVE_CODES.items()} | {
         "time": 8,
         "duration": 8,
@@ -57,8 +58,6 @@ class Decoder:
         return cls
 
     def decode(self, conn: Connection, data: bytes | memoryview) -> Any:
-        from hrc_bridge import msg as hmsg
-
         cls = self.message_class(conn)
         if self.views and data.__class__ is memoryview and len(data) >= VIEW_BYTES:
             has = self._has_bytes.get(cls)
@@ -82,8 +81,6 @@ class Decoder:
 
 def _decode_with_views(cls: Any, data: memoryview) -> Any:
     """``cls`` from ``data`` with its big top-level byte arrays as views (None: it has none)."""
-    from hrc_bridge import msg as hmsg
-
     pieces: list[Any] = []
     views: list[tuple[str, memoryview]] = []
     pos = last = 0
@@ -139,8 +136,6 @@ def _skip(cls: Any, fields: Any, data: memoryview, pos: int) -> int:
 
 
 def _class_for(conn: Connection) -> type:
-    from hrc_bridge import msg as hmsg
-
     try:
         cls = hmsg.get_message_class(conn.type)
         if cls._md5sum == conn.md5sum:

@@ -20,6 +20,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .decode import Decoder, flatten, to_plain
 from .progress import progress
 from .reader import Reader
@@ -40,8 +42,7 @@ _CHANNELS = {
 
 def image_array(msg: Any) -> Any:
     """A ``sensor_msgs/Image`` as a numpy array in OpenCV's channel order (BGR)."""
-    import cv2
-    import numpy as np
+    import cv2  # optional heavy dependency (LAZY_ALLOWED): only image export needs it
 
     enc = msg.encoding
     if enc not in _CHANNELS:
@@ -117,7 +118,6 @@ def export(bag: str, topic: str, fmt: str, out: str | None) -> int:
         n = 0
         if fmt == "png":
             import cv2
-            import numpy as np
 
             folder = Path(out or Path(bag).stem + topic.replace("/", "_"))
             folder.mkdir(parents=True, exist_ok=True)

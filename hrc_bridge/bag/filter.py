@@ -14,6 +14,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from hrc_bridge.msg import Time
+
 from .decode import Decoder
 from .reader import Connection, Reader
 from .records import BagError
@@ -41,8 +43,6 @@ def filter_bag(
     overwrite: bool = True,
 ) -> tuple[int, int]:
     """Write the messages of ``src`` matching ``expr`` to ``dst``; returns (kept, total)."""
-    from hrc_bridge.msg import Time
-
     keep, needs_m = compile_expression(expr)
     show, show_m = compile_expression(print_expr) if print_expr else (None, False)
     decoder = Decoder()

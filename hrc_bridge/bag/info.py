@@ -9,12 +9,15 @@ unindexed bag is summarised from what can be read, and each problem is reported 
 
 from __future__ import annotations
 
+import argparse
 import heapq
 import itertools
+import sys
 import time
 from pathlib import Path
 
 from .reader import Reader
+from .records import BagError
 
 
 def _human_size(size: float) -> str:
@@ -201,11 +204,6 @@ def _key(text: str, key: str) -> str | None:
 
 def main(argv: list[str]) -> int:
     """``hrc-bridge bag info [-y [-k KEY]] [--freq] BAG ...``"""
-    import argparse
-    import sys
-
-    from .records import BagError
-
     parser = argparse.ArgumentParser(
         prog="hrc-bridge bag info", description="Summarize the contents of one or more bag files."
     )

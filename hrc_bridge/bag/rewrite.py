@@ -16,6 +16,7 @@ from pathlib import Path
 
 from .progress import progress
 from .reader import Connection, Reader
+from .records import BagError
 from .writer import DEFAULT_CHUNK, Writer
 
 Select = Callable[[Connection, int, bytes | memoryview], bool]
@@ -41,15 +42,11 @@ def copy_bag(
     if compression is None:
         compression = reader.chunks[0].compression if reader.chunks else "none"
     if not out.parent.is_dir():
-        from .records import BagError
-
         raise BagError(f"{out.parent}: no such directory")
     tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
     if tmp.exists():
         tmp.unlink()
     if out.exists() and not overwrite:
-        from .records import BagError
-
         raise BagError(f"{out}: exists already (use -f to overwrite)")
     written = 0
     mapping: dict[int, Connection] = {}

@@ -28,6 +28,8 @@ from rosbags.interfaces import ConnectionExtRosbag1, MessageDefinition, MessageD
 from rosbags.rosbag1 import Writer as RosbagsWriter
 from rosbags.rosbag1 import WriterError
 
+from hrc_bridge import msg as hmsg
+
 from .reader import Connection
 from .records import COMPRESSORS, U32, BagError
 
@@ -100,8 +102,6 @@ class Writer(RosbagsWriter):
             raise BagError(f"{self.path}: bag is not open")
         msgtype = _ros1_name(msgtype)
         if md5sum is None or definition is None:
-            from hrc_bridge import msg as hmsg
-
             try:
                 md5sum = md5sum or hmsg.md5sum(msgtype)
                 definition = hmsg.full_text(msgtype) if definition is None else definition

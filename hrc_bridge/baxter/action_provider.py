@@ -156,6 +156,7 @@ def main(argv: list[str] | None = None) -> int:
     # the robot's modules load pybullet, which prints its build time on stderr: only once the
     # arguments are good, so that a usage error stays one line
     from hrc_bridge.baxter import actions as act
+    from hrc_bridge.baxter.model import robot_description
     from hrc_bridge.baxter.robot_node import RobotNode
 
     faults = act.Faults(**probabilities)
@@ -168,8 +169,6 @@ def main(argv: list[str] | None = None) -> int:
         rospy.logwarn(f"no parameter server ({exc}); using the default object databases")
     try:  # as Baxter's robot_state_publisher does; the original provider reads it for TRAC-IK
         if not rospy.has_param("/robot_description"):
-            from hrc_bridge.baxter.model import robot_description
-
             rospy.set_param("/robot_description", robot_description())
     except rospy.ROSException:
         pass

@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from hrc_bridge.baxter.world import Renderer
 from hrc_bridge.vision.camera import PinholeCamera
 
 __all__ = ["RenderWorker", "RenderWorkerError"]
@@ -137,8 +138,6 @@ def _serve(names: list[str]) -> int:
     # the protocol owns the real stdout; pybullet's own prints (its build time, warnings) go to stderr
     out = os.fdopen(os.dup(1), "wb")
     os.dup2(2, 1)
-    from hrc_bridge.baxter.world import Renderer
-
     renderer = Renderer(names)
     out.write(b"ready\n")
     out.flush()

@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from tqdm import tqdm
 
 from hrc_bridge.planner.belief import MaxSamplesReached
 from hrc_bridge.planner.config import PlannerConfig
@@ -362,6 +363,4 @@ def write_json(path: Path, doc: Any) -> None:
 
 def progress_bar(total: int, desc: str):
     """A tqdm bar on stderr when it is a terminal, else a silent counter."""
-    from tqdm import tqdm
-
     return tqdm(total=total, desc=desc, file=sys.stderr, disable=not sys.stderr.isatty(), leave=False)

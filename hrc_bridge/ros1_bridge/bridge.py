@@ -49,7 +49,10 @@ from hrc_bridge.ros1_bridge.params import MasterParams
 from hrc_bridge.ros1_bridge.services import RosToZenohService, ZenohToRosService
 from hrc_bridge.ros1_bridge.tcpros import ServiceCallError, TcprosClient
 from hrc_bridge.ros1_bridge.topics import RosToZenoh, ZenohToRos
-from hrc_bridge.transport import keys
+from hrc_bridge.transport import graph, keys
+from hrc_bridge.transport.node import Node
+from hrc_bridge.transport.params import ParamClient
+from hrc_bridge.transport.session import ENV_NS, get_session
 
 # rospy/roscpp give every node these; they make no sense on the other side
 DEFAULT_SERVICE_DENY = r".*/(get_loggers|set_logger_level)"
@@ -157,10 +160,6 @@ class Bridge:
 
     def start(self, stop: threading.Event | None = None) -> None:
         """Join the ROS master (as a node of its own) and the hrc_bridge graph, start watching both."""
-        from hrc_bridge.transport import graph
-        from hrc_bridge.transport.node import Node
-        from hrc_bridge.transport.session import ENV_NS
-
         os.environ["ROS_MASTER_URI"] = self.master_uri
         if self.config.bridge_ns is not None:
             os.environ[ENV_NS] = self.config.bridge_ns
@@ -194,8 +193,6 @@ class Bridge:
 
     def _serve_params(self) -> None:
         """Serve the master's parameters unless the hrc_bridge side has a parameter server already."""
-        from hrc_bridge.transport.params import ParamClient
-
         if ParamClient(self.node.session, timeout=2.0).available():
             self.log("a parameter server already answers on the hrc_bridge side (hrc-bridge core?): "
                      "the ROS master's parameters are not served; stop it for one parameter server")
@@ -224,8 +221,6 @@ class Bridge:
     @staticmethod
     def _hrc_nodes(graph: Any) -> list[str]:
         """The hrc_bridge nodes, once this process's session has met its peers (bounded: 2 s)."""
-        from hrc_bridge.transport.session import get_session
-
         info = get_session().info
         deadline = time.monotonic() + 2.0
         while time.monotonic() < deadline and not (list(info.peers_zid()) or list(info.routers_zid())):

@@ -8,7 +8,8 @@ the package's own imports and checks:
 2. no forbidden arrow (``FORBIDDEN``): the planner is a pure library, messages know no transport, the
    transport knows none of the rooms built on it, and nothing imports a command-line module;
 3. imports stand at the top of modules: an import inside a function or class body is allowed only
-   for the optional heavy dependencies listed in ``LAZY_ALLOWED`` (the one place that lists them).
+   for the modules listed in ``LAZY_ALLOWED`` (the one place that lists them, each with its reason:
+   optional heavy dependencies, and the few modules whose import must wait).
    The imports not yet moved are counted against ``IN_FUNCTION_BUDGET``: the test fails when the
    count grows; lower the budget as they move, down to 0.
 """
@@ -31,10 +32,11 @@ FORBIDDEN: list[tuple[str, set[str]]] = [
     ("transport", {"bag", "planner", "baxter", "vision", "session", "controller", "launch"}),
 ]
 
-#: third-party modules that may be imported inside a function: heavy, and needed by few code paths
-#: (yaml: every rospy process would load it at start-up, for the text form only tools print)
+#: modules that may be imported inside a function (a name here covers its submodules): optional or
+#: heavy dependencies needed by few code paths, and the modules whose import has to wait for a reason
 LAZY_ALLOWED: set[str] = {
-    "yaml",
+    "yaml",  # every rospy process would load it at start-up, for the text form only tools print
+    "cv2",  # OpenCV, the heaviest import: of the bag tools only `bag export` of images needs it
     "pybullet",
     "pybullet_data",
     "example_robot_data",
@@ -46,11 +48,17 @@ LAZY_ALLOWED: set[str] = {
     "roslibpy",
     "cbor2",
     "websockets",
+    # they load pybullet, which prints its build time on stderr when imported: action-provider imports
+    # them once its arguments are checked, so that a usage error stays one line
+    # (tests/baxter/test_baxter_process.py::test_bad_command_line)
+    "hrc_bridge.baxter.actions",
+    "hrc_bridge.baxter.model",
+    "hrc_bridge.baxter.robot_node",
 }
 
 
 #: in-function imports (of modules not in LAZY_ALLOWED) still to move to module tops; only ever lowered
-IN_FUNCTION_BUDGET = 44
+IN_FUNCTION_BUDGET = 10
 
 
 def _module_name(path: Path) -> str:
@@ -74,8 +82,11 @@ def _resolve(module: str, node: ast.ImportFrom, is_package: bool) -> str:
     return ".".join([*base, node.module] if node.module else base)
 
 
-def _imports(module: str, path: Path) -> list[tuple[str, bool, int]]:
-    """(imported module, at top level, line) for every import in ``path``."""
+def _statements(module: str, path: Path) -> list[tuple[str, list[str], bool, int]]:
+    """(module imported from, the names it imports, at top level, line) for every import in ``path``.
+
+    ``import a.b`` names ``a.b``; ``from a import b`` names ``a.b`` (a module or an attribute).
+    """
     tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
     top = set()
     for node in tree.body:
@@ -85,12 +96,27 @@ def _imports(module: str, path: Path) -> list[tuple[str, bool, int]]:
     found = []
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
-            found += [(alias.name, id(node) in top, node.lineno) for alias in node.names]
+            found += [(alias.name, [alias.name], id(node) in top, node.lineno) for alias in node.names]
         elif isinstance(node, ast.ImportFrom):
             target = _resolve(module, node, path.name == "__init__.py")
-            found.append((target, id(node) in top, node.lineno))
-            found += [(f"{target}.{alias.name}", id(node) in top, node.lineno) for alias in node.names]
+            found.append((target, [f"{target}.{alias.name}" for alias in node.names], id(node) in top,
+                          node.lineno))
     return found
+
+
+def _imports(module: str, path: Path) -> list[tuple[str, bool, int]]:
+    """(imported module, at top level, line) for every import in ``path``."""
+    found = []
+    for target, names, top, line in _statements(module, path):
+        found.append((target, top, line))
+        found += [(name, top, line) for name in names if name != target]
+    return found
+
+
+def _lazy_allowed(name: str) -> bool:
+    """``name`` or a package above it is in ``LAZY_ALLOWED``."""
+    parts = name.split(".")
+    return any(".".join(parts[:i]) in LAZY_ALLOWED for i in range(1, len(parts) + 1))
 
 
 def _package(module: str) -> str:
@@ -160,8 +186,8 @@ def test_nothing_imports_a_cli_module():
 def test_imports_stand_at_the_top_of_modules():
     bad = []
     for module, path in MODULES.items():
-        for target, top, line in _imports(module, path):
-            if not top and target.split(".")[0] not in LAZY_ALLOWED:
+        for _target, names, top, line in _statements(module, path):
+            if not top and not all(_lazy_allowed(name) for name in names):
                 bad.append(f"{path.relative_to(ROOT.parent)}:{line}")
     bad = sorted(set(bad))  # one entry per import statement
     assert len(bad) <= IN_FUNCTION_BUDGET, (
