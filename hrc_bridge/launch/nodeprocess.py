@@ -284,23 +284,23 @@ class Launcher:
     def shutdown(self) -> None:
         """Stop every process (SIGINT, SIGTERM, SIGKILL to each process group) and the Core."""
         self._stop.set()
-        running = [p for p in reversed(self.procs) if p.popen is not None and p.popen.poll() is None]
+        running = [(p, p.popen) for p in reversed(self.procs) if p.popen is not None]
         for step, sig, wait in (
             (0, signal.SIGINT, self.sigint_timeout),
             (1, signal.SIGTERM, self.sigterm_timeout),
             (2, signal.SIGKILL, 5.0),
         ):
-            running = [p for p in running if p.popen is not None and p.popen.poll() is None]
+            running = [(p, popen) for p, popen in running if popen.poll() is None]
             if not running:
                 break
             if step:
                 self.say(
-                    f"[launch] {', '.join(p.spec.name for p in running)} still running: sending {sig.name}"
+                    f"[launch] {', '.join(p.spec.name for p, _ in running)} still running: sending {sig.name}"
                 )
-            for proc in running:
-                _signal_group(proc.popen, sig)  # type: ignore[arg-type]
+            for _, popen in running:
+                _signal_group(popen, sig)
             deadline = time.monotonic() + wait
-            while time.monotonic() < deadline and any(p.popen.poll() is None for p in running):  # type: ignore[union-attr]
+            while time.monotonic() < deadline and any(popen.poll() is None for _, popen in running):
                 time.sleep(0.02)
         for proc in self.procs:
             if proc.popen is not None:

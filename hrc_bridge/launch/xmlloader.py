@@ -254,8 +254,9 @@ class _Loader:
             ctx.args[name] = ctx.passed[name]
         else:
             ctx.args[name] = self.attr(el, "value", ctx, self.attr(el, "default", ctx))
-        if ctx.path == Path(self.config.files[0]) and ctx.args[name] is not None:
-            self.config.args[name] = ctx.args[name]  # type: ignore[assignment]
+        value = ctx.args[name]
+        if ctx.path == Path(self.config.files[0]) and value is not None:
+            self.config.args[name] = value
 
     def tag_param(self, el: _Element, ctx: _FileContext, scope: _Scope, node_ns: str | None = None) -> None:
         self.allowed(el, ctx, ("name", "value", "type", "textfile", "binfile", "command"))

@@ -88,31 +88,35 @@ class RawPublication:
         if queue_size:  # rospy's queued mode: a writer thread, the oldest message dropped when full
             self._queue = deque(maxlen=queue_size)
             self._ready = threading.Condition()
-            self.publish = self._enqueue  # type: ignore[method-assign]
             threading.Thread(target=self._writer, name=f"tcpros-pub{topic}", daemon=True).start()
 
-    def _enqueue(self, data: bytes) -> None:
-        assert self._queue is not None
-        with self._ready:
-            self._queue.append(data)
-            self._ready.notify()
-
     def _writer(self) -> None:
-        assert self._queue is not None
+        queue = self._queue
+        assert queue is not None  # started only in queued mode
         while True:
             with self._ready:
-                while not self._queue and not self.closed:
+                while not queue and not self.closed:
                     self._ready.wait()
                 if self.closed:
                     return
-                data = self._queue.popleft()
-            RawPublication.publish(self, data)
+                data = queue.popleft()
+            self._write(data)
 
     def header(self) -> dict[str, str]:
         return {"callerid": self.node.name, "topic": self.topic, "type": self.type, "md5sum": self.md5sum,
                 "message_definition": self.definition, "latching": "1" if self.latched else "0"}
 
     def publish(self, data: bytes) -> None:
+        """Write one body to every subscriber, or queue it for the writer thread (queued mode)."""
+        queue = self._queue
+        if queue is None:
+            self._write(data)
+            return
+        with self._ready:
+            queue.append(data)
+            self._ready.notify()
+
+    def _write(self, data: bytes) -> None:
         """Write one body to every subscriber (a broken connection is closed and dropped)."""
         frame = _LEN.pack(len(data)) + data if len(data) < 65536 else None
         with self._lock:
