@@ -110,6 +110,7 @@ def test_recorders_on_both_sides(ros1, tmp_path):
     bag = tmp_path / "hrc_side.bag"
     rec = ros1.graph.spawn([sys.executable, "-m", "hrc_bridge", "bag", "record", "-O", str(bag),
                             "/ros_side/left/state", "/ros_side/chatter"], name="hrc_record")
+    wait_for(lambda: "Recording to" in rec.stderr(), 60, "our recorder up")  # slow to start under load
     time.sleep(3.0)
     rec.signal(signal.SIGINT)
     assert rec.wait(20) == 0, rec.stderr()

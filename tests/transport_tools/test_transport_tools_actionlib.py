@@ -121,9 +121,11 @@ def test_action_topics_status_rate_and_exec_client(cli, ros_graph):
     assert client.wait(40) == 0, client.stderr()
     lines = client.stdout().splitlines()
     # as in ROS, feedback published the instant a goal starts may precede the client's feedback
-    # connection: the first value may be missing, the rest must arrive in order
+    # connection, and the last feedback travels on another topic than the result, which may
+    # overtake it: the first or the last value may be missing, what came must be in order
     assert lines[0] in ("state SUCCEEDED final 0 feedback [3, 2, 1]",
-                        "state SUCCEEDED final 0 feedback [2, 1]")
+                        "state SUCCEEDED final 0 feedback [2, 1]",
+                        "state SUCCEEDED final 0 feedback [3, 2]")
     assert lines[1:] == ["state PREEMPTED outcome preempted"]
     # the five topics, with actionlib's types and the server/client roles
     pubs = {(t.name, t.type) for t in graph.topics(definitions=False) if t.node == "/countdown_server"}

@@ -4,9 +4,12 @@
 
 from __future__ import annotations
 
+import os
 import re
+import select
 import signal
 import subprocess
+import time
 
 import oracle
 
@@ -50,13 +53,17 @@ def test_echo_warning_is_rostopics(tmp_path):
     with oracle.roscore(tmp_path) as env:
         proc = subprocess.Popen(["/usr/bin/rostopic", "echo", "/late"], env=env, stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, text=True)
-        try:
-            proc.wait(4)
-            raise AssertionError("rostopic echo exited")
-        except subprocess.TimeoutExpired:
-            pass
+        # rostopic warns once it has imported and asked the master: seconds under load
+        fd, raw = proc.stderr.fileno(), b""
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and proc.poll() is None and b"\n" not in raw:
+            if select.select([fd], [], [], 0.2)[0]:
+                raw += os.read(fd, 4096)
+        err = raw.decode()
+        time.sleep(1.0)
+        assert proc.poll() is None, f"rostopic echo exited: {err}"
         proc.send_signal(signal.SIGINT)
-        _, err = proc.communicate(timeout=20)
+        err += proc.communicate(timeout=20)[1]
     assert err.startswith("WARNING: topic [/late] does not appear to be published yet\n"), err
 
 
