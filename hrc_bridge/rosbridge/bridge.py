@@ -8,7 +8,9 @@ One :class:`Bridge` per server process, on the node ``/rosbridge_websocket``:
 * subscriptions: one transport subscriber per topic (typed, or raw for ``cbor-raw``), whose
   callback hands each message to every client subscription; each encoding of a message is made
   once for all clients that want it (see :class:`Feed`);
-* service proxies are cached per (service, type).
+* service calls run on the bridge's call threads (:attr:`Bridge.calls`), through persistent proxies
+  cached per (service, type, serving node): a server on this host answers over its direct socket
+  (:mod:`hrc_bridge.transport.direct`), any other through Zenoh.
 
 Everything here is thread-safe: transport callbacks run on transport threads, protocol ops on the
 server's event loop.
@@ -17,6 +19,7 @@ server's event loop.
 from __future__ import annotations
 
 import asyncio
+import concurrent.futures
 import json
 import threading
 import time
@@ -32,6 +35,8 @@ from hrc_bridge.transport.topics import ConnectionInfo, Publisher, RawSubscriber
 
 from . import encoding
 from .conversion import extract_cbor_values, extract_values
+
+CALL_THREADS = 64  # service calls in flight at once, over all clients
 
 
 class BridgeError(HrcBridgeError):
@@ -239,7 +244,10 @@ class Bridge:
         self.publishers = Publishers(self)
         self._feeds: dict[tuple[str, bool], Feed] = {}
         self._feeds_lock = threading.Lock()
-        self._proxies: dict[tuple[str, str], ServiceProxy] = {}
+        self._proxies: dict[tuple[str, str], tuple[str, ServiceProxy]] = {}
+        self._proxies_lock = threading.Lock()
+        #: the threads service calls run on (a call may take as long as its server does)
+        self.calls = concurrent.futures.ThreadPoolExecutor(CALL_THREADS, "rosbridge-call")
         #: services advertised by clients: name -> the client's AdvertisedService
         self.advertised: dict[str, Any] = {}
 
@@ -258,15 +266,19 @@ class Bridge:
 
     def service_type(self, service: str, wait: float = 0.5) -> str:
         """The type of the server of ``service`` (waiting up to ``wait`` s for it to be seen), or ``""``."""
+        return self.service_server(service, wait)[0]
+
+    def service_server(self, service: str, wait: float = 0.5) -> tuple[str, str]:
+        """The type and node of the server of ``service`` (waiting up to ``wait`` s), or ``("", "")``."""
         graph = self.node.graph
-        found: list[str] = []
+        found: list[tuple[str, str]] = []
 
         def seen() -> bool:
-            found[:] = [t.type for t in graph.find("srv", service)]
+            found[:] = [(t.type, t.node) for t in graph.find("srv", service)]
             return bool(found)
 
         graph.wait_for(seen, wait)
-        return found[0] if found else ""
+        return found[0] if found else ("", "")
 
     # subscriptions
     def subscribe(self, topic: str, type_: str | None, raw: bool, key: int, sink: Sink) -> str:
@@ -301,12 +313,23 @@ class Bridge:
                 feed.close()
 
     # services
-    def proxy(self, service: str, type_: str) -> ServiceProxy:
+    def proxy(self, service: str, type_: str, server: str = "") -> ServiceProxy:
+        """The cached persistent proxy of ``service`` as served by node ``server``.
+
+        Persistent, so that a server on this host is called over its direct socket (one thread
+        hop per call instead of Zenoh's several); the proxy falls back to Zenoh by itself when
+        that connection is busy or gone. Another serving node gets a new proxy (the old one is
+        closed), so a service taken over is never called at its former server.
+        """
         key = (service, type_)
-        proxy = self._proxies.get(key)
-        if proxy is None:
-            proxy = ServiceProxy(service, service_class(type_), node=self.node)
-            self._proxies[key] = proxy
+        with self._proxies_lock:
+            cached = self._proxies.get(key)
+            if cached is not None and cached[0] == server:
+                return cached[1]
+            proxy = ServiceProxy(service, service_class(type_), persistent=True, node=self.node)
+            self._proxies[key] = (server, proxy)
+        if cached is not None:
+            cached[1].close()
         return proxy
 
     def close(self) -> None:
@@ -315,5 +338,8 @@ class Bridge:
             for feed in self._feeds.values():
                 feed.close()
             self._feeds.clear()
-        for proxy in self._proxies.values():
-            proxy.close()
+        self.calls.shutdown(wait=False, cancel_futures=True)
+        with self._proxies_lock:
+            for _, proxy in self._proxies.values():
+                proxy.close()
+            self._proxies.clear()

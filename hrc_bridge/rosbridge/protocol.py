@@ -229,7 +229,6 @@ class Client:
         self._lock = threading.Lock()
         self._wake = asyncio.Event()
         self._waking = False
-        self._calls: set[asyncio.Future[Any]] = set()
         self.ops: dict[str, Callable[[dict[str, Any]], Any]] = {
             "advertise": self.op_advertise, "unadvertise": self.op_unadvertise, "publish": self.op_publish,
             "subscribe": self.op_subscribe, "unsubscribe": self.op_unsubscribe,
@@ -450,38 +449,39 @@ class Client:
         mid = msg.get("id")
         if not self._allowed(service, self.settings.services_glob):
             raise ProtocolError(f"service {service} is not allowed by services_glob")
-        future = self.loop.run_in_executor(None, self._call, service, msg.get("args"), msg.get("timeout"))
-        self._calls.add(future)
+        try:
+            self.bridge.calls.submit(self._serve_call, service, mid, msg.get("args"), msg.get("timeout"),
+                                     msg.get("fragment_size"))
+        except RuntimeError:  # the server is going down
+            raise ProtocolError("the server is shutting down") from None
 
-        def done(f: asyncio.Future[Any]) -> None:
-            self._calls.discard(f)
+    def _serve_call(self, service: str, mid: Any, args: Any, timeout: float | None, size: Any) -> None:
+        """One ``call_service`` on a call thread, its ``service_response`` posted from there."""
+        reply: dict[str, Any] = {"op": "service_response", "service": service}
+        if mid is not None:
+            reply["id"] = mid
+        try:
+            reply.update(values=self._call(service, args, timeout), result=True)
+        except Exception as exc:  # every failure is the client's answer, never a dead call thread
             if self.closed:
                 return
-            reply: dict[str, Any] = {"op": "service_response", "service": service}
-            if mid is not None:
-                reply["id"] = mid
-            exc = f.exception()
-            if exc is None:
-                reply.update(values=f.result(), result=True)
-            else:
-                self.status("error", f"call_service {type(exc).__name__}: {exc}", mid)
-                reply.update(values=str(exc), result=False)
-            text = json.dumps(reply)
-            size = msg.get("fragment_size")
-            if isinstance(size, int) and len(text) > size:
-                for part in encoding.fragments(text, size, mid):
-                    self.post(part)
-            else:
-                self.post(text)
-
-        future.add_done_callback(done)
+            self.status("error", f"call_service {type(exc).__name__}: {exc}", mid)
+            reply.update(values=str(exc), result=False)
+        if self.closed:
+            return
+        text = json.dumps(reply)
+        if isinstance(size, int) and len(text) > size:
+            for part in encoding.fragments(text, size, mid):
+                self.post(part)
+        else:
+            self.post(text)
 
     def _call(self, service: str, args: Any, timeout: float | None) -> dict[str, Any]:
-        """One service call (on an executor thread): the response's JSON values."""
-        type_ = self.bridge.service_type(service)
+        """One service call (on a call thread): the response's JSON values."""
+        type_, server = self.bridge.service_server(service)
         if not type_:
             raise BridgeError(f"Service {service} does not exist")
-        proxy = self.bridge.proxy(service, type_)
+        proxy = self.bridge.proxy(service, type_, server)
         request = populate_args({} if args is None else args, proxy.request_class(), self._now)
         if timeout is not None:
             call_proxy = type(proxy)(service, proxy.service_class, timeout=float(timeout),

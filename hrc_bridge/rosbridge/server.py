@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import concurrent.futures
 import os
 import signal
 import sys
@@ -125,7 +124,6 @@ class Server:
         # transport threads hand every message to the event loop's thread: with CPython's default
         # 5 ms GIL switch interval each hand-over can wait that long
         sys.setswitchinterval(SWITCH_INTERVAL)
-        loop.set_default_executor(concurrent.futures.ThreadPoolExecutor(64, "rosbridge-call"))
         self._stop = asyncio.Event()
         self.bridge = Bridge(self.node, self.settings, loop)
         s = self.settings
