@@ -15,7 +15,10 @@ while it runs or ``ru_maxrss`` from ``wait4`` when it ends):
   ``bag play --immediate`` and ``bag filter`` (the strings only) run on it (goal: peak RSS < 300 MB).
 - ``record``: ``bag record`` of a 1 kHz string topic and two 640x400 rgb8 streams at 30 Hz for
   ``--record-seconds`` (default 60), RSS sampled every 5 s (peak, and growth from the 10 s sample to
-  the last).
+  the last). Every message carries its publisher's sequence number (in the string, in the image's
+  ``header.seq``): the bag is read back and, per topic, the messages missing between the first and
+  the last one recorded are counted (goal: none), beside the recorder's own ``dropped`` count and
+  its CPU time.
 
 The free space of the temporary directory is checked before the bag is written.
 """
@@ -38,7 +41,7 @@ from pathlib import Path
 from hrc_bridge.msgs.sensor_msgs.msg import Image
 from hrc_bridge.msgs.std_msgs.msg import String
 
-from hrc_bridge.bag import Bag
+from hrc_bridge.bag import Bag, Reader
 from hrc_bridge.transport.clock import Time
 
 GOAL_BAG_MB = 300.0
@@ -53,15 +56,17 @@ rospy.init_node("memory_load")
 fast = rospy.Publisher("/load/fast", String, queue_size=None)
 cams = [rospy.Publisher("/load/camera%d" % i, Image, queue_size=None) for i in range(2)]
 image = Image(height=400, width=640, encoding="rgb8", step=1920, data=bytes(640 * 400 * 3))
-text = String("x" * 100)
+pad = "x" * 90
 print("ready", flush=True)
 t0 = time.time()
-tick = 0
+tick = frame = 0
 while not rospy.is_shutdown():
-    fast.publish(text)
+    fast.publish(String("%010d" % tick + pad))  # 100 bytes, numbered
     if tick % 100 in (0, 33, 66):  # 30 Hz
+        image.header.seq = frame
         for p in cams:
             p.publish(image)
+        frame += 1
     tick += 1
     delay = t0 + tick * 0.001 - time.time()
     if delay > 0:
@@ -238,7 +243,38 @@ def bag_tools(gigabytes: float, tmp: Path) -> list[tuple[str, int, float, float,
     return out
 
 
-def record(seconds: float, tmp: Path) -> tuple[int, float, Series, float]:
+@dataclass
+class Recorded:
+    """What ``bag record`` did: exit code, bag size, RSS series, wall and CPU time, what it wrote."""
+
+    code: int
+    mb: float
+    series: Series
+    wall: float
+    cpu: float
+    summary: str
+    #: topic -> (messages in the bag, missing between the first and the last sequence number)
+    topics: dict[str, tuple[int, int]]
+
+
+def sequence_numbers(path: Path) -> dict[str, tuple[int, int]]:
+    """Per topic of a bag of the record case: ``(messages, missing)``, from the numbers they carry.
+
+    A string's number is its first 10 characters (after the uint32 length); an image's is its
+    ``header.seq`` (the first uint32 of the message).
+    """
+    seen: dict[str, set[int]] = {}
+    with Reader(path) as reader:
+        for conn, _, data in reader.messages():
+            if conn.topic == "/load/fast":
+                number = int(data[4:14])
+            else:
+                number = int.from_bytes(data[:4], "little")
+            seen.setdefault(conn.topic, set()).add(number)
+    return {topic: (len(nums), max(nums) - min(nums) + 1 - len(nums)) for topic, nums in seen.items()}
+
+
+def record(seconds: float, tmp: Path) -> Recorded:
     env = dict(os.environ, HRC_BRIDGE_ZENOH_PORT=str(free_port()), PYTHONUNBUFFERED="1")
     load = subprocess.Popen([sys.executable, "-c", PUBLISHER], env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.DEVNULL, text=True, start_new_session=True)
@@ -262,13 +298,19 @@ def record(seconds: float, tmp: Path) -> tuple[int, float, Series, float]:
             rss, _ = rss_mb(rec.pid)
             series.samples.append((time.monotonic() - t0, rss))
         rec.send_signal(signal.SIGINT)
-        tail = threading.Thread(target=rec.stderr.read, daemon=True)  # its summary must not block it
-        tail.start()
+        tail: list[str] = []
+        reader = threading.Thread(target=lambda: tail.extend(rec.stderr or []), daemon=True)
+        reader.start()  # its summary must not block it
         _, status, usage = os.wait4(rec.pid, 0)
+        wall = time.monotonic() - t0
+        reader.join(10)
         rec.returncode = os.waitstatus_to_exitcode(status)
         series.peak = usage.ru_maxrss / 1024
         size = out.stat().st_size if out.exists() else 0
-        return rec.returncode, size / 1e6, series, time.monotonic() - t0
+        summary = next((line.strip() for line in tail if line.startswith("Recorded")), "no summary")
+        topics = sequence_numbers(out) if out.exists() else {}
+        return Recorded(rec.returncode, size / 1e6, series, wall, usage.ru_utime + usage.ru_stime,
+                        summary, topics)
     finally:
         os.killpg(load.pid, signal.SIGINT)
         try:
@@ -310,13 +352,21 @@ def main(argv: list[str] | None = None) -> int:
             for leftover in tmp.glob("*.bag"):
                 leftover.unlink()
         if "record" in parts:
-            code, mb, series, wall = record(args.record_seconds, tmp)
-            print(f"bag record of 1 kHz strings + 2 x 640x400 rgb8 at 30 Hz for {wall:.0f} s "
-                  f"(goal: peak RSS < {GOAL_BAG_MB:.0f} MB, growth < {GOAL_GROWTH:.0%})")
-            g = series.growth(10.0)
+            r = record(args.record_seconds, tmp)
+            print(f"bag record of 1 kHz strings + 2 x 640x400 rgb8 at 30 Hz for {r.wall:.0f} s "
+                  f"(goal: peak RSS < {GOAL_BAG_MB:.0f} MB, growth < {GOAL_GROWTH:.0%}, nothing missing)")
+            g = r.series.growth(10.0)
             grown = f"RSS {g[0]:.1f} -> {g[1]:.1f} MB ({g[2]:+.1%})" if g else "too short for growth"
-            print(f"  bag record             peak RSS {series.peak:7.1f} MB  {grown}  bag {mb:.0f} MB  "
-                  f"exit {code}  {verdict(series.peak < GOAL_BAG_MB and (g is None or g[2] < GOAL_GROWTH))}")
+            missing = sum(m for _, m in r.topics.values())
+            ok = r.series.peak < GOAL_BAG_MB and (g is None or g[2] < GOAL_GROWTH) and not missing \
+                and r.code == 0 and len(r.topics) == 3
+            print(f"  bag record             peak RSS {r.series.peak:7.1f} MB  {grown}  bag {r.mb:.0f} MB  "
+                  f"CPU {r.cpu:.1f} s  exit {r.code}  {verdict(ok)}")
+            print("    RSS samples (s, MB): " + " ".join(f"{t:.0f}:{mb:.0f}" for t, mb in r.series.samples))
+            for topic, (count, lost) in sorted(r.topics.items()):
+                print(f"    {topic:<16} {count:7d} messages in the bag, {lost} missing between the first "
+                      "and the last")
+            print(f"    recorder: {r.summary}")
             for leftover in tmp.glob("*.bag"):
                 leftover.unlink()
         if "session" in parts:

@@ -20,12 +20,15 @@ messages flow, and 0.2 s after they stop, and hands it to the OS, so a recorder 
 leaves a ``.active`` from which ``bag reindex`` recovers everything but the last second at most.
 Messages arrive on transport threads and are written by one writer thread through a queue
 bounded in bytes (``-b``, 256 MB); when it overflows, messages are dropped, counted and reported,
-never silently.
+never silently. A backlog (the disk or the CPU fell behind for a while) is written out in order;
+once it is, the freed memory goes back to the OS (``malloc_trim`` where the C library has it), so
+the recorder's memory follows what is queued instead of keeping its highest backlog for good.
 """
 
 from __future__ import annotations
 
 import argparse
+import ctypes
 import re
 import signal
 import sys
@@ -45,6 +48,20 @@ from hrc_bridge.transport.topics import RawSubscriber
 
 from .records import BagError
 from .writer import Writer
+
+#: a backlog of at least this many bytes is followed by a trim once it is written
+TRIM_BACKLOG = 8 << 20
+
+
+def _malloc_trim() -> Any:
+    """glibc's ``malloc_trim`` (hand freed heap pages back to the OS), or ``None`` without it."""
+    try:
+        return ctypes.CDLL(None).malloc_trim
+    except (OSError, AttributeError):  # not glibc (musl, macOS): memory is returned as it is
+        return None
+
+
+_TRIM = _malloc_trim()
 
 
 @dataclass
@@ -269,11 +286,14 @@ class Recorder:
                 if not opts.all and not opts.regex and self._done_topics >= set(self._names):
                     self._stop.set()
 
-    def _drain(self) -> None:
+    def _drain(self) -> int:
+        """Write everything queued; returns the most bytes that were queued meanwhile."""
+        most = 0
         while True:
             with self._lock:
                 if not self._queue:
-                    return
+                    return most
+                most = max(most, self._queued_bytes)
                 stamp, info, data = self._queue.popleft()
                 self._queued_bytes -= len(data)
             self._write(stamp, info, data)
@@ -284,7 +304,8 @@ class Recorder:
             while not self._stop.is_set():
                 woken = self._wake.wait(0.05)
                 self._wake.clear()
-                self._drain()
+                if self._drain() >= TRIM_BACKLOG and _TRIM is not None:
+                    _TRIM(0)
                 now = time.monotonic()
                 if woken:
                     last_data = now
