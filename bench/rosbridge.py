@@ -3,8 +3,12 @@
     python bench/rosbridge.py [--calls N] [--small N] [--images N]
 
 * round trip: a service call (``DoAction``, answered by an hrc_bridge rospy service in this
-  process) from roslibpy through the server, p50/p99 over ``--calls``; baseline: the same call
-  from an hrc_bridge ``ServiceProxy``;
+  process) through the server, p50/p99 over ``--calls``, from roslibpy and from a bare
+  ``websockets`` client sending the same rosbridge JSON (``call_service``, waiting for its
+  ``service_response``); baseline: the same call from an hrc_bridge ``ServiceProxy``. Each client's
+  own floor is measured too: the same calls against a bare ``websockets`` server (another process)
+  that answers every ``call_service`` at once, with no graph behind it. What the server adds is a
+  client's row minus its floor;
 * throughput: a child process publishes ``--small`` 100-byte ``std_msgs/String`` messages (then
   ``--images`` 640x400 rgb8 ``sensor_msgs/Image``s) as fast as it can; received by a roslibpy
   subscriber through the server (JSON; images as base64) vs an hrc_bridge subscriber directly.
@@ -26,6 +30,8 @@ import sys
 import threading
 import time
 from pathlib import Path
+
+from websockets.sync.client import connect
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -50,6 +56,28 @@ print("go", flush=True)
 for _ in range(n):
     pub.publish(msg)
 time.sleep(1.0)
+"""
+
+
+ECHO_SERVER = r"""
+import asyncio, json
+from websockets.asyncio.server import serve
+
+async def handler(ws):
+    async for data in ws:
+        msg = json.loads(data)
+        if msg.get("op") == "call_service":
+            args = msg.get("args") or {}
+            await ws.send(json.dumps({"op": "service_response", "service": msg["service"],
+                                      "id": msg.get("id"), "result": True,
+                                      "values": {"success": True, "response": args.get("action", "")}}))
+
+async def main():
+    async with serve(handler, "127.0.0.1", 0, compression=None) as server:
+        print("started", server.sockets[0].getsockname()[1], flush=True)
+        await asyncio.Future()
+
+asyncio.run(main())
 """
 
 
@@ -87,6 +115,43 @@ class Counter:
     def rate(self) -> tuple[float, float]:
         span = max(self.last - self.first, 1e-9)
         return (self.count - 1) / span, self.nbytes / span / 1e6
+
+
+def roslibpy_calls(roslibpy, port: int, n: int) -> list[float]:
+    """Round trips (s) of ``n`` ``DoAction`` calls from roslibpy to the rosbridge server on ``port``."""
+    ros = roslibpy.Ros(host="127.0.0.1", port=port)
+    ros.run(timeout=30)
+    try:
+        service = roslibpy.Service(ros, "/bench_echo", "human_robot_collaboration_msgs/DoAction")
+        for _ in range(20):
+            service.call(roslibpy.ServiceRequest({"action": "warm", "objects": []}), timeout=30)
+        times = []
+        for i in range(n):
+            t0 = time.perf_counter()
+            service.call(roslibpy.ServiceRequest({"action": "get", "objects": [i]}), timeout=30)
+            times.append(time.perf_counter() - t0)
+        return times
+    finally:
+        ros.close()
+
+
+def bare_calls(port: int, n: int) -> list[float]:
+    """The same calls as rosbridge JSON from a bare ``websockets`` client (one connection)."""
+    times = []
+    with connect(f"ws://127.0.0.1:{port}", max_size=None, compression=None) as conn:
+        for i in range(-20, n):
+            request = {"op": "call_service", "id": f"call:{i}", "service": "/bench_echo",
+                       "type": "human_robot_collaboration_msgs/DoAction",
+                       "args": {"action": "get", "objects": [max(i, 0)]}}
+            t0 = time.perf_counter()
+            conn.send(json.dumps(request))
+            while True:
+                reply = json.loads(conn.recv(timeout=30))
+                if reply.get("op") == "service_response" and reply.get("id") == request["id"]:
+                    break
+            if i >= 0:
+                times.append(time.perf_counter() - t0)
+    return times
 
 
 def run_publisher(env: dict[str, str], kind: str, n: int) -> subprocess.Popen:
@@ -131,6 +196,7 @@ def main() -> int:
     server = subprocess.Popen([str(exe) if exe.exists() else "hrc-bridge", "rosbridge", "--port", str(port)],
                               env=env, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     rows: list[tuple[str, str, str]] = []
+    floors: list[str] = []
     try:
         line = server.stdout.readline() if server.stdout else ""
         if "started" not in line:
@@ -149,27 +215,33 @@ def main() -> int:
             t0 = time.perf_counter()
             proxy("get", [i])
             direct.append(time.perf_counter() - t0)
-        service = roslibpy.Service(ros, "/bench_echo", "human_robot_collaboration_msgs/DoAction")
-        for _ in range(20):
-            service.call(roslibpy.ServiceRequest({"action": "warm", "objects": []}), timeout=30)
-        via = []
-        for i in range(args.calls):
-            t0 = time.perf_counter()
-            service.call(roslibpy.ServiceRequest({"action": "get", "objects": [i]}), timeout=30)
-            via.append(time.perf_counter() - t0)
+        via = roslibpy_calls(roslibpy, port, args.calls)
+        bare = bare_calls(port, args.calls)
+        echo = subprocess.Popen([sys.executable, "-c", ECHO_SERVER], stdout=subprocess.PIPE,
+                                stderr=subprocess.DEVNULL, text=True)
+        try:
+            echo_port = int((echo.stdout.readline() if echo.stdout else "").split()[1])
+            floor_roslibpy = roslibpy_calls(roslibpy, echo_port, args.calls)
+            floor_bare = bare_calls(echo_port, args.calls)
+        finally:
+            echo.terminate()
+            echo.wait(10)
 
-        def q(xs: list[float], p: float) -> float:
+        def q(xs: list[float], p: int) -> float:
             return statistics.quantiles(xs, n=100)[p - 1] * 1e3
 
-        rows.append(("service round trip p50 (ms)", f"{q(via, 50):.2f}", f"{q(direct, 50):.2f}"))
-        rows.append(("service round trip p99 (ms)", f"{q(via, 99):.2f}", f"{q(direct, 99):.2f}"))
+        for client, times, floor in (("roslibpy", via, floor_roslibpy), ("bare websocket", bare, floor_bare)):
+            for p in (50, 99):
+                rows.append((f"service round trip p{p} (ms), {client}", f"{q(times, p):.2f}",
+                             f"{q(direct, p):.2f}"))
+            added = q(times, 50) - q(floor, 50)
+            floors.append(f"{client} against a bare echo server (no graph): p50 {q(floor, 50):.2f} ms, "
+                          f"p99 {q(floor, 99):.2f} ms; the server adds p50 {added:.2f} ms")
 
         # throughput
         def bare_sub(topic: str, type_: str, size: int):
             """A bare ``websockets`` client on its own thread (the server's ceiling without roslibpy)."""
             def subscribe(counter: Counter):
-                from websockets.sync.client import connect
-
                 conn = connect(f"ws://127.0.0.1:{port}", max_size=None, compression=None).__enter__()
                 conn.send(json.dumps({"op": "subscribe", "topic": topic, "type": type_}))
                 stop = threading.Event()
@@ -236,10 +308,13 @@ def main() -> int:
         except ValueError:
             text = ""
         print(f"{name:{width}}  {a:>14}  {b:>10}  {text}")
-    small = max(float(rows[2][1].replace(",", "")), float(rows[3][1].replace(",", "")))
-    p50 = float(rows[0][1])
+    for line in floors:
+        print(line)
+    small = max(float(r[1].replace(",", "")) for r in rows if r[0].startswith("100-byte"))
+    p50 = {r[0].rsplit(", ", 1)[1]: float(r[1]) for r in rows if r[0].startswith("service round trip p50")}
     print(f"goals: >= 10k small msgs/s through the server: {'met' if small >= 10000 else 'NOT met'} "
-          f"({small:,.0f}); p50 < 1 ms: {'met' if p50 < 1 else 'NOT met'} ({p50:.2f} ms)")
+          f"({small:,.0f}); p50 < 1 ms: "
+          + "; ".join(f"{client} {'met' if v < 1 else 'NOT met'} ({v:.2f} ms)" for client, v in p50.items()))
     print(f"load: {uptime()}")
     return 0
 
