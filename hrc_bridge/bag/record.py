@@ -50,7 +50,7 @@ from .records import BagError
 from .writer import Writer
 
 #: a backlog of at least this many bytes is followed by a trim once it is written
-TRIM_BACKLOG = 8 << 20
+TRIM_BACKLOG = 2 << 20
 
 
 def _malloc_trim() -> Any:
