@@ -9,12 +9,15 @@ unindexed bag is summarised from what can be read, and each problem is reported 
 
 from __future__ import annotations
 
+import argparse
 import heapq
 import itertools
+import sys
 import time
 from pathlib import Path
 
 from .reader import Reader
+from .records import BagError
 
 
 def _human_size(size: float) -> str:
@@ -58,9 +61,9 @@ def topic_frequencies(reader: Reader) -> dict[str, float]:
             per_conn[cid].extend(sorted(stamps))
     freqs: dict[str, float] = {}
     for topic, info in reader.topics.items():
-        stamps = [t / 1e9 for t in heapq.merge(*(per_conn[c.id] for c in info.connections))]
-        if len(stamps) > 1:
-            period = _median([b - a for a, b in itertools.pairwise(stamps)])
+        secs = [t / 1e9 for t in heapq.merge(*(per_conn[c.id] for c in info.connections))]
+        if len(secs) > 1:
+            period = _median([b - a for a, b in itertools.pairwise(secs)])
             if period > 0.0:
                 freqs[topic] = 1.0 / period
     return freqs
@@ -201,11 +204,6 @@ def _key(text: str, key: str) -> str | None:
 
 def main(argv: list[str]) -> int:
     """``hrc-bridge bag info [-y [-k KEY]] [--freq] BAG ...``"""
-    import argparse
-    import sys
-
-    from .records import BagError
-
     parser = argparse.ArgumentParser(
         prog="hrc-bridge bag info", description="Summarize the contents of one or more bag files."
     )

@@ -88,31 +88,35 @@ class RawPublication:
         if queue_size:  # rospy's queued mode: a writer thread, the oldest message dropped when full
             self._queue = deque(maxlen=queue_size)
             self._ready = threading.Condition()
-            self.publish = self._enqueue  # type: ignore[method-assign]
             threading.Thread(target=self._writer, name=f"tcpros-pub{topic}", daemon=True).start()
 
-    def _enqueue(self, data: bytes) -> None:
-        assert self._queue is not None
-        with self._ready:
-            self._queue.append(data)
-            self._ready.notify()
-
     def _writer(self) -> None:
-        assert self._queue is not None
+        queue = self._queue
+        assert queue is not None  # started only in queued mode
         while True:
             with self._ready:
-                while not self._queue and not self.closed:
+                while not queue and not self.closed:
                     self._ready.wait()
                 if self.closed:
                     return
-                data = self._queue.popleft()
-            RawPublication.publish(self, data)
+                data = queue.popleft()
+            self._write(data)
 
     def header(self) -> dict[str, str]:
         return {"callerid": self.node.name, "topic": self.topic, "type": self.type, "md5sum": self.md5sum,
                 "message_definition": self.definition, "latching": "1" if self.latched else "0"}
 
     def publish(self, data: bytes) -> None:
+        """Write one body to every subscriber, or queue it for the writer thread (queued mode)."""
+        queue = self._queue
+        if queue is None:
+            self._write(data)
+            return
+        with self._ready:
+            queue.append(data)
+            self._ready.notify()
+
+    def _write(self, data: bytes) -> None:
         """Write one body to every subscriber (a broken connection is closed and dropped)."""
         frame = _LEN.pack(len(data)) + data if len(data) < 65536 else None
         with self._lock:
@@ -156,14 +160,14 @@ class RawPublication:
 
 
 class RawSubscription:
-    """A topic this node subscribes to: one TCPROS connection per ROS publisher, bodies as ``bytes``.
+    """A topic this node subscribes to: one TCPROS connection per ROS publisher, bodies as bytes.
 
     ``on_connect(header)`` runs when a connection is up (before its first message) and returns
     the ``deliver(data)`` callable of that connection; ``on_disconnect(header)`` when it closed.
     """
 
     def __init__(self, node: RosNode, topic: str, type_name: str,
-                 on_connect: Callable[[dict[str, str]], Callable[[bytes], Any] | None],
+                 on_connect: Callable[[dict[str, str]], Callable[[bytes | bytearray], Any] | None],
                  on_disconnect: Callable[[dict[str, str]], Any]) -> None:
         self.node = node
         self.topic = topic
@@ -195,7 +199,8 @@ class RawSubscription:
 
     def _connect(self, uri: str) -> tuple[socket.socket, dict[str, str]]:
         proxy = xmlrpc.client.ServerProxy(uri, transport=self.node.master.transport())
-        code, msg, proto = proxy.requestTopic(self.node.name, self.topic, [["TCPROS"]])
+        reply: Any = proxy.requestTopic(self.node.name, self.topic, [["TCPROS"]])  # [code, text, protocol]
+        code, msg, proto = reply
         if code != 1 or not proto or proto[0] != "TCPROS":
             raise TcprosError(f"publisher {uri} refused {self.topic}: {msg}")
         sock = socket.create_connection((proto[1], int(proto[2])), timeout=5.0)
@@ -257,8 +262,12 @@ class RawSubscription:
             _close(sock)
 
 
-def read_frames(sock: socket.socket, deliver: Callable[[bytes], Any]) -> None:
-    """Read length-prefixed frames until the peer closes; ``deliver(body)`` each, in order."""
+def read_frames(sock: socket.socket, deliver: Callable[[bytes | bytearray], Any]) -> None:
+    """Read length-prefixed frames until the peer closes; ``deliver(body)`` each, in order.
+
+    A body is ``bytes``, or the ``bytearray`` it was read into when the frame outgrew the buffer
+    (not copied again).
+    """
     buf = bytearray(1 << 18)
     view = memoryview(buf)
     start = end = 0
@@ -393,7 +402,7 @@ class RosNode:
             pass
 
     def subscribe(self, topic: str, type_name: str,
-                  on_connect: Callable[[dict[str, str]], Callable[[bytes], Any] | None],
+                  on_connect: Callable[[dict[str, str]], Callable[[bytes | bytearray], Any] | None],
                   on_disconnect: Callable[[dict[str, str]], Any]) -> RawSubscription:
         """Subscribe to ``topic``: registered with the master, connected to each publisher it lists."""
         sub = RawSubscription(self, topic, type_name, on_connect, on_disconnect)
