@@ -1,4 +1,4 @@
-# The two commands of the README: `make demo` (the main job) and `make test` (the test suite).
+# The two commands of the README: `make demo` (the main job) and `make test` (ruff, mypy, the test suite).
 # Both create .venv (reusing packages the machine already has) and install what they need.
 PY ?= python3
 VENV ?= .venv
@@ -42,10 +42,12 @@ web-deps:
 # The tests start `hrc-bridge` and the other console scripts from the project's environment only.
 test: setup ros1-oracle web-deps
 	$(BIN)/ruff check hrc_bridge tests bench
+	$(BIN)/mypy
 	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/python -m pytest -n 2 $(ARGS) tests
 
 lint: setup
 	$(BIN)/ruff check hrc_bridge tests bench
+	$(BIN)/mypy
 
 bench: setup
 	for b in bench/*.py; do $(BIN)/python $$b || exit 1; done

@@ -10,8 +10,6 @@ the package's own imports and checks:
 3. imports stand at the top of modules: an import inside a function or class body is allowed only
    for the modules listed in ``LAZY_ALLOWED`` (the one place that lists them, each with its reason:
    optional heavy dependencies, and the few modules whose import must wait).
-   The imports not yet moved are counted against ``IN_FUNCTION_BUDGET``: the test fails when the
-   count grows; lower the budget as they move, down to 0.
 """
 
 from __future__ import annotations
@@ -55,10 +53,6 @@ LAZY_ALLOWED: set[str] = {
     "hrc_bridge.baxter.model",
     "hrc_bridge.baxter.robot_node",
 }
-
-
-#: in-function imports (of modules not in LAZY_ALLOWED) still to move to module tops; only ever lowered
-IN_FUNCTION_BUDGET = 10
 
 
 def _module_name(path: Path) -> str:
@@ -190,6 +184,6 @@ def test_imports_stand_at_the_top_of_modules():
             if not top and not all(_lazy_allowed(name) for name in names):
                 bad.append(f"{path.relative_to(ROOT.parent)}:{line}")
     bad = sorted(set(bad))  # one entry per import statement
-    assert len(bad) <= IN_FUNCTION_BUDGET, (
-        f"{len(bad)} imports inside functions or classes, over the budget of {IN_FUNCTION_BUDGET} "
-        f"(move them to the module top; only LAZY_ALLOWED may stay lazy): {bad}")
+    assert not bad, (
+        f"{len(bad)} imports inside functions or classes (move them to the module top; only "
+        f"LAZY_ALLOWED may stay lazy): {bad}")
