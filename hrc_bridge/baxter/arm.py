@@ -90,8 +90,16 @@ class IKSolver:
         self.calls = 0
 
     def _set(self, names: Sequence[str], values: Sequence[float]) -> None:
-        for name, value in zip(names, values, strict=True):
-            p.resetJointState(self.robot.body, self.robot.joints[name], value, physicsClientId=self.client)
+        # one call for the whole chain: the same joint states as a resetJointState per joint, at a
+        # seventh of the cost (the descent sets the chain once per iteration)
+        if len(names) != len(values):
+            raise ValueError(f"{len(names)} joints but {len(values)} values")
+        p.resetJointStatesMultiDof(
+            self.robot.body,
+            [self.robot.joints[n] for n in names],
+            [[float(v)] for v in values],
+            physicsClientId=self.client,
+        )
 
     def solve(
         self,
@@ -188,6 +196,7 @@ class Arm:
         self._joints = [robot.joints[n] for n in self.joint_names]
         self._max_vel = [SPEED_RATIO * v for v in (1.5, 1.5, 1.5, 1.5, 4.0, 4.0, 4.0)]
         self._forces = [150.0, 150.0, 80.0, 80.0, 40.0, 40.0, 40.0]
+        self._sent_goal: tuple[float, ...] | None = None  # the motor command last sent (tick)
         self.speed = ARM_SPEED if side == "left" else ARM_SPEED_RIGHT
         self.home_conf = HOME_CONF[("pool", side)]
         self.goal: list[float] = list(self.home_conf)
@@ -213,9 +222,17 @@ class Arm:
         return self.world.robot.link_pose(f"{self.side}_gripper")
 
     def tick(self) -> None:
-        """Apply the joint position command; called once per control period by the simulation."""
+        """Apply the joint position command; called once per control period by the simulation.
+
+        pybullet keeps a motor's command until it is replaced, so an unchanged goal is not sent
+        again (the physics steps exactly as with the command re-sent every tick).
+        """
+        goal = tuple(self.goal)
+        if goal == self._sent_goal:
+            return
+        self._sent_goal = goal
         for joint, target, vmax, force in zip(
-            self._joints, self.goal, self._max_vel, self._forces, strict=True
+            self._joints, goal, self._max_vel, self._forces, strict=True
         ):
             p.setJointMotorControl2(
                 self.world.robot.body,
