@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import tempfile
 import time
 from collections.abc import Callable, Sequence
@@ -199,6 +200,52 @@ def summary_table(cell_list: Sequence[dict[str, Any]]) -> str:
     return "\n".join(lines).rstrip()
 
 
+#: per condition, the baseline that is an oracle for it: it does what that condition's builder
+#: wants from the first subtask on (holds in A, never a hold in B), with nothing to learn
+ORACLE = {"A": "always-hold", "B": "scripted"}
+#: what the gap to the oracle is made of, per condition: (label, figure of one session pair)
+_GAP_PARTS: dict[str, tuple[tuple[str, Callable[[dict[str, Any], dict[str, Any]], float]], ...]] = {
+    "A": (("her work saved by holds: oracle - pomcp [s]", lambda p, o: o["hold_saved"] - p["hold_saved"]),
+          ("her fetch time: pomcp - oracle [s]", lambda p, o: p["fetch_time"] - o["fetch_time"]),
+          ("her idle time: pomcp - oracle [s]", lambda p, o: p["idle_time"] - o["idle_time"])),
+    "B": (("lost to unwanted holds (pomcp) [s]", lambda p, o: p["hold_lost"] - o["hold_lost"]),
+          ("her fetch time: pomcp - oracle [s]", lambda p, o: p["fetch_time"] - o["fetch_time"]),
+          ("her idle time: pomcp - oracle [s]", lambda p, o: p["idle_time"] - o["idle_time"])),
+}
+
+
+def oracle_gaps(sessions: Sequence[dict[str, Any]]) -> str:
+    """POMCP's completion time minus its condition's oracle's (``ORACLE``), paired by seed, with
+    95 % CIs, and what the difference is made of (her time saved by holds, fetching, idle, lost
+    to unwanted holds): the cost of learning the preference, against a policy that knows it."""
+    lines = []
+    for condition, oracle in ORACLE.items():
+        ok = {(s["policy"], s["seed"]): s for s in sessions if s["condition"] == condition and s["ok"]}
+        pairs = [(ok[("pomcp", seed)], ok[(oracle, seed)]) for pol, seed in ok
+                 if pol == "pomcp" and (oracle, seed) in ok]
+        if not pairs:
+            continue
+        gap, ci = mean_ci([p["completion_time"] - o["completion_time"] for p, o in pairs])
+        lines.append(f"Condition {condition}: pomcp - {oracle} (the oracle for {condition}), paired over "
+                     f"{len(pairs)} seeds: completion {gap:+.1f} +- {ci:.1f} s")
+        for label, part in _GAP_PARTS[condition]:
+            m, c = mean_ci([part(p, o) for p, o in pairs])
+            lines.append(f"  {label:<46} {m:+8.1f} +- {c:.1f}")
+    return "\n".join(lines)
+
+
+def speed_line(sessions: Sequence[dict[str, Any]]) -> str:
+    """The sessions' speed: sim seconds of her session per wall second, and wall s per session."""
+    done = [s for s in sessions if s["wall_time"] > 0]
+    if not done:
+        return ""
+    speed, sci = mean_ci([s["sim_per_wall"] for s in done])
+    wall, wci = mean_ci([s["wall_time"] for s in done])
+    sim, _ = mean_ci([s["session_time"] for s in done])
+    return (f"speed per session: {speed:.1f} +- {sci:.1f} sim s per wall s ({sim:.0f} sim s in "
+            f"{wall:.1f} +- {wci:.1f} wall s, start-up and shutdown included)")
+
+
 def plot(cell_list: Sequence[dict[str, Any]], path: Path) -> None:
     """Bar chart: her completion time per policy and condition with 95 % CIs, the paper's as lines."""
     import matplotlib
@@ -329,12 +376,19 @@ def _report(args: argparse.Namespace, sessions: list[dict[str, Any]], policies: 
     """Write session.json and the plot, print the table; 0 if every session finished."""
     cell_list = cells(sessions)
     doc = {"seeds": args.seeds, "policies": policies, "conditions": conditions,
-           "builder_args": args.builder_args, "wall_time": wall, "paper": PAPER,
+           "builder_args": args.builder_args, "wall_time": wall, "load_average": os.getloadavg(),
+           "paper": PAPER,
            "cells": cell_list, "sessions": sessions}
     path = args.out / "session.json"
     path.write_text(json.dumps(doc, indent=1))
     print(summary_table(cell_list))
-    print(f"wall time {wall:.0f} s for {len(sessions)} sessions")
+    gaps = oracle_gaps(sessions)
+    if gaps:
+        print(gaps)
+    load = os.getloadavg()
+    print(speed_line(sessions))
+    print(f"wall time {wall:.0f} s for {len(sessions)} sessions (load average {load[0]:.1f} / "
+          f"{load[2]:.1f} over 1 / 15 min, {os.cpu_count()} cores)")
     if not args.no_plot:
         plot(cell_list, args.out / "session.png")
         print(f"plot: {args.out / 'session.png'}")

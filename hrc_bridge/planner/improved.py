@@ -111,6 +111,11 @@ class ImprovedSearch(Search):
         if self.choose() not in info:
             return
         cands = [a for a in info if a in node.acts]
+        # the task script's action (e.g. bring the part the current subtask consumes) competes
+        # too: UCB may have starved it, and a decision among the questions alone cannot bring
+        scripted = self._rollout_action_for_belief()
+        if scripted in node.acts and scripted not in cands:
+            cands.append(scripted)
         if len(cands) < 2:
             return
         saved = (self.belief, self.node, self._root_states, self._root_cum, self._root_total,
@@ -165,7 +170,12 @@ class ImprovedSearch(Search):
         s = self._root_states[int(np.argmax(np.diff([0.0, *self._root_cum])))]
         a = self._rollout_table[s]
         if a == HOLD:
-            a = A_HOLD_H if self._frac_h >= 0.5 else A_HOLD_V
+            own = self._rollout_hold  # on a chain: the subtask's own hold type, as the rollout
+            q = s >> self.model.shift_htm
+            if own is not None and q < len(own) and own[q] >= 0:
+                a = own[q]
+            else:
+                a = A_HOLD_H if self._frac_h >= 0.5 else A_HOLD_V
             return a if self.p_preference_exact >= 0.5 else A_WAIT
         return a
 

@@ -85,3 +85,25 @@ def test_bad_arguments_are_one_line(tmp_path, args, message):
     lines = proc.stderr.strip().splitlines()
     assert proc.returncode == 1 and len(lines) == 1, proc.stderr
     assert lines[0].startswith(f"hrc-bridge evaluate: error: {message}")
+
+
+def test_the_gap_to_each_conditions_oracle_is_paired_by_seed_and_split():
+    def s(policy, condition, seed, t, saved=0.0, lost=0.0, fetch=0.0, ok=True):
+        return {"policy": policy, "condition": condition, "seed": seed, "ok": ok,
+                "completion_time": t, "hold_saved": saved, "hold_lost": lost, "fetch_time": fetch,
+                "idle_time": 10.0, "wall_time": 20.0, "sim_per_wall": t / 20.0, "session_time": t}
+
+    rows = [s("pomcp", "A", 0, 430.0, saved=50.0), s("always-hold", "A", 0, 400.0, saved=70.0),
+            s("pomcp", "A", 1, 450.0, saved=40.0), s("always-hold", "A", 1, 410.0, saved=70.0),
+            s("pomcp", "B", 0, 480.0, lost=14.0), s("scripted", "B", 0, 470.0),
+            s("pomcp", "B", 1, 490.0, lost=16.0), s("scripted", "B", 1, 470.0, ok=False),
+            s("pomcp", "A", 2, 999.0)]  # no oracle session for seed 2: not paired
+    text = session.oracle_gaps(rows)
+    assert "Condition A: pomcp - always-hold (the oracle for A), paired over 2 seeds: " \
+           "completion +35.0 +- 63.5 s" in text
+    assert "her work saved by holds: oracle - pomcp [s]" in text and "+25.0 +- 63.5" in text
+    # B: seed 1's oracle did not finish, so one pair: no CI
+    assert "Condition B: pomcp - scripted (the oracle for B), paired over 1 seeds: " \
+           "completion +10.0 +- 0.0 s" in text
+    assert "lost to unwanted holds (pomcp) [s]" in text and "+14.0 +- 0.0" in text
+    assert session.speed_line(rows).startswith("speed per session: ")
