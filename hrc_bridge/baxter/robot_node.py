@@ -37,6 +37,11 @@ def _msg(name: str) -> type:
     return get_message_class(name)
 
 
+def _wanted(pub: Any) -> bool:
+    """Somebody subscribes to ``pub`` (a cheap check: the transport keeps it up to date)."""
+    return bool(pub.has_subscribers())
+
+
 def _param(rospy: Any, name: str, default: Any) -> Any:
     """A parameter, or ``default`` when it is unset or no parameter server answers."""
     try:
@@ -277,77 +282,90 @@ class RobotNode:
             self._time_cond.notify_all()
 
     def publish_robot(self) -> None:
+        """The robot's state topics; one that nobody subscribes to is neither built nor sent (each
+        is read from the simulation when it is published, so a late subscriber gets the next one,
+        as from a real robot)."""
         r = self.robot
         stamp = self.stamp()
         model = r.world.robot
-        names = list(model.movable)
-        js = _msg("sensor_msgs/JointState")()
-        js.header.stamp = stamp
-        js.name = names
-        js.position = model.positions(names)
-        js.velocity = model.velocities(names)
-        js.effort = model.efforts(names)
-        self.pub_joints.publish(js)
+        if _wanted(self.pub_joints):
+            names = list(model.movable)
+            js = _msg("sensor_msgs/JointState")()
+            js.header.stamp = stamp
+            js.name = names
+            js.position = model.positions(names)
+            js.velocity = model.velocities(names)
+            js.effort = model.efforts(names)
+            self.pub_joints.publish(js)
         transforms = []
+        tf = _wanted(self.pub_tf)
         for arm in ARMS:
             a, g, c = r.arms[arm], r.grippers[arm], r.controllers[arm]
-            pos, quat = a.endpoint()
-            lin, ang = model.link_velocity(f"{arm}_gripper")
-            ep = _msg("baxter_core_msgs/EndpointState")()
-            ep.header.stamp = stamp
-            ep.header.frame_id = "base"
-            ep.pose.position.x, ep.pose.position.y, ep.pose.position.z = pos
-            o = ep.pose.orientation
-            o.x, o.y, o.z, o.w = quat
-            ep.twist.linear.x, ep.twist.linear.y, ep.twist.linear.z = lin
-            ep.twist.angular.x, ep.twist.angular.y, ep.twist.angular.z = ang
-            self.pub_endpoint[arm].publish(ep)
-            if c.busy():
+            if _wanted(self.pub_endpoint[arm]):
+                pos, quat = a.endpoint()
+                lin, ang = model.link_velocity(f"{arm}_gripper")
+                ep = _msg("baxter_core_msgs/EndpointState")()
+                ep.header.stamp = stamp
+                ep.header.frame_id = "base"
+                ep.pose.position.x, ep.pose.position.y, ep.pose.position.z = pos
+                o = ep.pose.orientation
+                o.x, o.y, o.z, o.w = quat
+                ep.twist.linear.x, ep.twist.linear.y, ep.twist.linear.z = lin
+                ep.twist.angular.x, ep.twist.angular.y, ep.twist.angular.z = ang
+                self.pub_endpoint[arm].publish(ep)
+            if c.busy() and _wanted(self.pub_command[arm]):
                 cmd = _msg("baxter_core_msgs/JointCommand")(
                     mode=1, command=list(a.goal), names=list(a.joint_names)
                 )
                 self.pub_command[arm].publish(cmd)
-            cd = _msg("baxter_core_msgs/CollisionDetectionState")(collision_state=g.in_contact())
-            cd.header.stamp = stamp
-            self.pub_cd[arm].publish(cd)
-            rng = _msg("sensor_msgs/Range")(
-                radiation_type=1,
-                field_of_view=0.5,
-                min_range=arm_mod.IR_MIN,
-                max_range=arm_mod.IR_MAX,
-                range=a.range(),
-            )
-            rng.header.stamp = stamp
-            rng.header.frame_id = f"{arm}_hand_range"
-            self.pub_range[arm].publish(rng)
-            st = _msg("baxter_core_msgs/EndEffectorState")(
-                timestamp=stamp,
-                id=grip_mod.GRIPPER_IDS[g.kind],
-                enabled=1,
-                calibrated=g.calibrated,
-                ready=1,
-                moving=int(g.moving()),
-                gripping=g.gripping,
-                missed=0,
-                error=0,
-                reverse=0,
-                position=g.position(),
-                force=30.0 if g.gripping else 0.0,
-                state="{}",
-            )
-            if g.commands:
-                last = g.commands[-1]
-                st.command, st.command_sender, st.command_sequence = last.command, last.sender, last.sequence
-            self.pub_ee_state[arm].publish(st)
-            for link, frame in (
-                (f"{arm}_hand_camera_link", f"{arm}_hand_camera"),
-                (f"{arm}_gripper", f"{arm}_gripper"),
-                (f"{arm}_hand_range_link", f"{arm}_hand_range"),
-            ):
-                transforms.append(
-                    transform_stamped(pose_matrix(*model.link_pose(link)), "base", frame, stamp)
+            if _wanted(self.pub_cd[arm]):
+                cd = _msg("baxter_core_msgs/CollisionDetectionState")(collision_state=g.in_contact())
+                cd.header.stamp = stamp
+                self.pub_cd[arm].publish(cd)
+            if _wanted(self.pub_range[arm]):
+                rng = _msg("sensor_msgs/Range")(
+                    radiation_type=1,
+                    field_of_view=0.5,
+                    min_range=arm_mod.IR_MIN,
+                    max_range=arm_mod.IR_MAX,
+                    range=a.range(),
                 )
-        self.pub_tf.publish(tf_message(transforms))
+                rng.header.stamp = stamp
+                rng.header.frame_id = f"{arm}_hand_range"
+                self.pub_range[arm].publish(rng)
+            if _wanted(self.pub_ee_state[arm]):
+                st = _msg("baxter_core_msgs/EndEffectorState")(
+                    timestamp=stamp,
+                    id=grip_mod.GRIPPER_IDS[g.kind],
+                    enabled=1,
+                    calibrated=g.calibrated,
+                    ready=1,
+                    moving=int(g.moving()),
+                    gripping=g.gripping,
+                    missed=0,
+                    error=0,
+                    reverse=0,
+                    position=g.position(),
+                    force=30.0 if g.gripping else 0.0,
+                    state="{}",
+                )
+                if g.commands:
+                    last = g.commands[-1]
+                    st.command, st.command_sender, st.command_sequence = (
+                        last.command, last.sender, last.sequence
+                    )
+                self.pub_ee_state[arm].publish(st)
+            if tf:
+                for link, frame in (
+                    (f"{arm}_hand_camera_link", f"{arm}_hand_camera"),
+                    (f"{arm}_gripper", f"{arm}_gripper"),
+                    (f"{arm}_hand_range_link", f"{arm}_hand_range"),
+                ):
+                    transforms.append(
+                        transform_stamped(pose_matrix(*model.link_pose(link)), "base", frame, stamp)
+                    )
+        if tf:
+            self.pub_tf.publish(tf_message(transforms))
 
     def publish_commands(self) -> None:
         for arm in ARMS:
