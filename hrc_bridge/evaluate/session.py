@@ -57,6 +57,10 @@ METRICS = (
 RECORD_ONLY = "^(?!/supportive_controller/|/builder/state)"
 
 
+#: a session folder's wall time (JSON), written when the session ends
+WALL_FILE = "wall.json"
+
+
 class SessionEvaluationError(HrcBridgeError):
     """Bad arguments of ``evaluate session`` (one line)."""
 
@@ -87,7 +91,10 @@ def run_session(job: SessionJob) -> dict[str, Any]:
     r: ConditionResult = run_condition(
         job.condition, job.seed, out, timeout=job.timeout, show=False, extra_args=extra, policy=job.policy
     )
-    return figures(job, r, time.monotonic() - start)
+    result = figures(job, r, time.monotonic() - start)
+    # its wall time, which the bag does not hold, for --from-sessions on a run that was stopped
+    (out / WALL_FILE).write_text(json.dumps({"wall_time": result["wall_time"]}))
+    return result
 
 
 def read_session(folder: Path) -> dict[str, Any]:
@@ -98,7 +105,9 @@ def read_session(folder: Path) -> dict[str, Any]:
     r.policy = policy
     read_back(r, folder / f"timer-demo_{condition}.json")
     r.exit_code = 0 if r.decisions else 1
-    return figures(SessionJob(policy, condition, int(seed), str(folder.parent)), r, 0.0)
+    wall = folder / WALL_FILE
+    seconds = float(json.loads(wall.read_text())["wall_time"]) if wall.is_file() else 0.0
+    return figures(SessionJob(policy, condition, int(seed), str(folder.parent)), r, seconds)
 
 
 def figures(job: SessionJob, r: ConditionResult, wall: float) -> dict[str, Any]:

@@ -70,4 +70,5 @@ def test_a_robot_that_only_waits(tmp_path):
     assert h["completion_time"] >= h["work_time"] + h["fetch_time"]
     assert h["idle_time"] <= 8 * (10.0 + 6.0)  # per subtask: the grace for the robot, then she goes
     summary = demo.results_table([r])
+    print(f"\nthe robot that only waits (Condition A, seed 3):\n{summary}\nhelpfulness: {r.helpfulness}")
     assert "fetched by her" in summary and "0/8" in summary and "8/8" in summary
