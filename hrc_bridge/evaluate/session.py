@@ -237,9 +237,14 @@ def oracle_gaps(sessions: Sequence[dict[str, Any]]) -> str:
         gap, ci = mean_ci([p["completion_time"] - o["completion_time"] for p, o in pairs])
         lines.append(f"Condition {condition}: pomcp - {oracle} (the oracle for {condition}), paired over "
                      f"{len(pairs)} seeds: completion {gap:+.1f} +- {ci:.1f} s")
+        rest = [p["completion_time"] - o["completion_time"] for p, o in pairs]
         for label, part in _GAP_PARTS[condition]:
-            m, c = mean_ci([part(p, o) for p, o in pairs])
+            values = [part(p, o) for p, o in pairs]
+            rest = [r - v for r, v in zip(rest, values, strict=True)]
+            m, c = mean_ci(values)
             lines.append(f"  {label:<46} {m:+8.1f} +- {c:.1f}")
+        m, c = mean_ci(rest)
+        lines.append(f"  {'the rest (her work jitter, clutter) [s]':<46} {m:+8.1f} +- {c:.1f}")
     return "\n".join(lines)
 
 

@@ -102,6 +102,7 @@ def test_the_gap_to_each_conditions_oracle_is_paired_by_seed_and_split():
     assert "Condition A: pomcp - always-hold (the oracle for A), paired over 2 seeds: " \
            "completion +35.0 +- 63.5 s" in text
     assert "her work saved by holds: oracle - pomcp [s]" in text and "+25.0 +- 63.5" in text
+    assert "the rest (her work jitter, clutter) [s]" in text and "+10.0 +- 0.0" in text
     # B: seed 1's oracle did not finish, so one pair: no CI
     assert "Condition B: pomcp - scripted (the oracle for B), paired over 1 seeds: " \
            "completion +10.0 +- 0.0 s" in text
