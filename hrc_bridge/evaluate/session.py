@@ -401,8 +401,9 @@ def _report(args: argparse.Namespace, sessions: list[dict[str, Any]], policies: 
         print(gaps)
     load = os.getloadavg()
     print(speed_line(sessions))
-    print(f"wall time {wall:.0f} s for {len(sessions)} sessions (load average {load[0]:.1f} / "
-          f"{load[2]:.1f} over 1 / 15 min, {os.cpu_count()} cores)")
+    run = (f"wall time {wall:.0f} s for {len(sessions)} sessions" if wall else
+           f"{len(sessions)} sessions read back (the run's own wall time is not kept)")
+    print(f"{run} (load average {load[0]:.1f} / {load[2]:.1f} over 1 / 15 min, {os.cpu_count()} cores)")
     if not args.no_plot:
         plot(cell_list, args.out / "session.png")
         print(f"plot: {args.out / 'session.png'}")
