@@ -31,6 +31,10 @@ ROOT = "/action_provider"
 STILL_FRAME_PERIOD = 0.1
 #: wall seconds between two /clock messages, at least (0.04 sim s at 10x real time)
 CLOCK_PERIOD = 0.004
+#: wall seconds the paced clock may fall behind its schedule before the lag is dropped: a starved
+#: robot process must not race to make up lost time, or the humans' and the planner's wall-time
+#: reactions would see their sim-time windows (a cuff wait of 60 sim s, say) shrink
+MAX_LAG = 0.05
 
 
 def _msg(name: str) -> type:
@@ -533,6 +537,9 @@ class RobotNode:
             ahead = 0.0
             if rtf > 0:
                 ahead = (self.robot.time - sim0) / rtf - (time.monotonic() - wall0)
+                if ahead < -MAX_LAG:
+                    wall0 -= ahead + MAX_LAG
+                    ahead = -MAX_LAG
             if still and cap > 0 and (rtf == 0 or rtf > cap):
                 # nothing moves: at most --still-factor times real time. The planner and the
                 # builder react in wall time; a clock racing at thousands of times real time
