@@ -85,9 +85,9 @@ def get_pkg_dir(name: str, roots: list[Path] | None = None) -> Path:
     """
     try:
         return find_packages(roots)[name]
-    except KeyError:
+    except KeyError as exc:
         where = os.pathsep.join(map(str, package_path() if roots is None else roots)) or "(empty)"
-        raise PackageNotFoundError(f"package {name!r} not found on the package path {where}") from None
+        raise PackageNotFoundError(f"package {name!r} not found on the package path {where}") from exc
 
 
 @dataclass(frozen=True)

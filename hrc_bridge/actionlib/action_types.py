@@ -168,5 +168,5 @@ def spec_types(action_spec: Any) -> tuple[type, type, type, type]:
             type(a.action_feedback),
             type(a.action_result.result),
         )
-    except (AttributeError, TypeError):
-        raise ActionException(f"Type is not an action spec: {action_spec}") from None
+    except (AttributeError, TypeError) as exc:
+        raise ActionException(f"Type is not an action spec: {action_spec}") from exc

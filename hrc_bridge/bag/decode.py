@@ -76,7 +76,7 @@ class Decoder:
         try:
             return hmsg.deserialize(cls, data)
         except Exception as exc:  # DeserializationError and anything a damaged payload triggers
-            raise BagError(f"message on {conn.topic} does not decode as {conn.type}: {exc}") from None
+            raise BagError(f"message on {conn.topic} does not decode as {conn.type}: {exc}") from exc
 
 
 def _decode_with_views(cls: Any, data: memoryview) -> Any:
@@ -151,7 +151,7 @@ def _class_for(conn: Connection) -> type:
     except Exception as exc:
         raise BagError(
             f"cannot decode {conn.type} on {conn.topic}: its definition does not parse: {exc}"
-        ) from None
+        ) from exc
     if cls._md5sum != conn.md5sum:
         raise BagError(
             f"cannot decode {conn.type} on {conn.topic}: its definition hashes to {cls._md5sum}, "

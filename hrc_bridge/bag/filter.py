@@ -27,7 +27,7 @@ def compile_expression(expr: str) -> tuple[Callable[[str, Any, Any], Any], bool]
     try:
         code = compile(expr, "<filter>", "eval")
     except SyntaxError as exc:
-        raise BagError(f"invalid expression {expr!r}: {exc.msg}") from None
+        raise BagError(f"invalid expression {expr!r}: {exc.msg}") from exc
 
     def evaluate(topic: str, m: Any, t: Any) -> Any:
         return eval(code, {"__builtins__": __builtins__}, {"topic": topic, "m": m, "t": t})
@@ -60,7 +60,7 @@ def filter_bag(
         except Exception as exc:
             raise BagError(
                 f"expression failed on {conn.topic} at {t.to_sec():.9f}: {type(exc).__name__}: {exc}"
-            ) from None
+            ) from exc
 
     with Reader(src) as reader:
         if Path(dst).resolve() == Path(src).resolve():

@@ -245,12 +245,12 @@ class ReadAhead:
             try:
                 item = queue.popleft()
                 break
-            except IndexError:
+            except IndexError as exc:
                 if self._done:
                     if queue:
                         continue
                     if self._error is not None:
-                        raise self._error from None
+                        raise self._error from exc
                     raise StopIteration from None
                 self._ready.clear()
                 if not queue and not self._done:

@@ -157,12 +157,12 @@ class Reader:
         """Open the file and read its index (or, with ``recover``, scan its chunks)."""
         try:
             self._f = open(self.path, "rb")
-        except FileNotFoundError:
-            raise BagError(f"{self.path}: no such file") from None
-        except IsADirectoryError:
-            raise BagError(f"{self.path}: is a directory, not a bag file") from None
+        except FileNotFoundError as exc:
+            raise BagError(f"{self.path}: no such file") from exc
+        except IsADirectoryError as exc:
+            raise BagError(f"{self.path}: is a directory, not a bag file") from exc
         except OSError as exc:
-            raise BagError(f"{self.path}: cannot open: {exc.strerror}") from None
+            raise BagError(f"{self.path}: cannot open: {exc.strerror}") from exc
         try:
             self._open()
         except BaseException:
@@ -216,7 +216,7 @@ class Reader:
                 )
         except RecordError as exc:
             if not self.recover:
-                raise self._err(f"bag header is damaged: {exc}") from None
+                raise self._err(f"bag header is damaged: {exc}") from exc
             self.problems.append(f"bag header is damaged: {exc}")
             self._scan(_HDR_FIRST)
             return
@@ -238,7 +238,7 @@ class Reader:
             self.indexed = True
         except RecordError as exc:
             if not self.recover:
-                raise self._err(f"bag index is damaged: {exc}; run 'hrc-bridge bag reindex'") from None
+                raise self._err(f"bag index is damaged: {exc}; run 'hrc-bridge bag reindex'") from exc
             self.problems.append(f"bag index is damaged ({exc}); scanned the chunks instead")
             self.connections, self.chunks, self._by_id = [], [], {}
             self._scan(first)
@@ -534,7 +534,7 @@ class Reader:
                 raise RecordError("cut off")
             raw = decompress(chunk.compression, data, chunk.size)
         except RecordError as exc:
-            raise self._err(f"chunk at offset {chunk.pos} is corrupt: {exc}") from None
+            raise self._err(f"chunk at offset {chunk.pos} is corrupt: {exc}") from exc
         finally:
             if isinstance(data, memoryview):
                 data.release()

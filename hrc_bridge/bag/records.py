@@ -62,8 +62,8 @@ def parse_header(buf: bytes | memoryview) -> dict[str, bytes]:
             raise RecordError("header field without '='")
         try:
             fields[name.decode()] = value
-        except UnicodeDecodeError:
-            raise RecordError("header field name is not text") from None
+        except UnicodeDecodeError as exc:
+            raise RecordError("header field name is not text") from exc
         pos += size
     return fields
 
@@ -103,8 +103,8 @@ def get_str(fields: dict[str, bytes], name: str) -> str:
         raise RecordError(f"record header field {name!r} missing")
     try:
         return value.decode()
-    except UnicodeDecodeError:
-        raise RecordError(f"record header field {name!r} is not UTF-8") from None
+    except UnicodeDecodeError as exc:
+        raise RecordError(f"record header field {name!r} is not UTF-8") from exc
 
 
 def read_record(
@@ -167,7 +167,7 @@ def decompress(compression: str, data: bytes, size: int) -> bytes:
             dec = lz4.frame.LZ4FrameDecompressor()
             out = dec.decompress(data, max_length=size + 1)
         except RuntimeError as exc:
-            raise RecordError(f"lz4 data corrupt ({exc})") from None
+            raise RecordError(f"lz4 data corrupt ({exc})") from exc
         if not dec.eof and len(out) <= size:
             raise RecordError("lz4 data truncated")
     elif compression == "bz2":
@@ -175,7 +175,7 @@ def decompress(compression: str, data: bytes, size: int) -> bytes:
             dec = bz2.BZ2Decompressor()
             out = dec.decompress(data, max_length=size + 1)
         except (OSError, ValueError, EOFError) as exc:
-            raise RecordError(f"bz2 data corrupt ({exc})") from None
+            raise RecordError(f"bz2 data corrupt ({exc})") from exc
         if not dec.eof and len(out) <= size:
             raise RecordError("bz2 data truncated")
     else:

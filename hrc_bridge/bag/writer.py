@@ -64,7 +64,7 @@ class Writer(RosbagsWriter):
         try:
             super().__init__(path)
         except WriterError as exc:
-            raise BagError(f"{path}: {exc}") from None
+            raise BagError(f"{path}: {exc}") from exc
         if compression not in COMPRESSORS:
             raise BagError(f"{path}: unknown compression {compression!r} (none, bz2, lz4)")
         self.compression_format = compression
@@ -78,7 +78,7 @@ class Writer(RosbagsWriter):
         try:
             super().open()
         except (WriterError, OSError) as exc:
-            raise BagError(f"{self.path}: cannot create: {exc}") from None
+            raise BagError(f"{self.path}: cannot create: {exc}") from exc
 
     def add_connection(  # type: ignore[override]
         self,
@@ -106,7 +106,7 @@ class Writer(RosbagsWriter):
                 md5sum = md5sum or hmsg.md5sum(msgtype)
                 definition = hmsg.full_text(msgtype) if definition is None else definition
             except ValueError as exc:  # a type we do not ship: the caller must say what it is
-                raise BagError(f"{self.path}: {exc}; pass md5sum= and definition= for {msgtype}") from None
+                raise BagError(f"{self.path}: {exc}; pass md5sum= and definition= for {msgtype}") from exc
         fields: dict[str, bytes] = {}
         if header:
             fields.update({k: v.encode() if isinstance(v, str) else bytes(v) for k, v in header.items()})
@@ -225,7 +225,7 @@ class Writer(RosbagsWriter):
         try:
             super().close()
         except OSError as exc:
-            raise BagError(f"{self.path}: cannot finish writing: {exc}") from None
+            raise BagError(f"{self.path}: cannot finish writing: {exc}") from exc
 
 
 def _ros1_name(msgtype: str) -> str:

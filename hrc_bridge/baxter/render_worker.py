@@ -99,7 +99,7 @@ class RenderWorker:
             stdin.flush()
         except (OSError, ValueError) as exc:
             self._error = f"render worker gone ({exc})"
-            raise RenderWorkerError(self._error) from None
+            raise RenderWorkerError(self._error) from exc
 
     def result(self, tag: Any) -> np.ndarray | None:
         """The BGR frame of ``tag`` if it is ready (once), else None; raises if the worker died."""

@@ -183,7 +183,7 @@ class CvBridge:
         try:
             ok, buf = cv2.imencode("." + dst_format, cvim)  # type: ignore[arg-type]  # stubs: fewer dtypes
         except cv2.error as exc:
-            raise CvBridgeError(f"cannot encode the image as {dst_format}: {exc}") from None
+            raise CvBridgeError(f"cannot encode the image as {dst_format}: {exc}") from exc
         if not ok:
             raise CvBridgeError(f"cannot encode the image as {dst_format}")
         msg = CompressedImage()

@@ -307,7 +307,7 @@ class BufferCore:
                 try:
                     _, link = self._frames[child].at(stamp, child)
                 except ExtrapolationException as exc:
-                    raise ExtrapolationException(f"{exc} to frame [{target}]") from None
+                    raise ExtrapolationException(f"{exc} to frame [{target}]") from exc
                 tf = link * tf
             return tf
 

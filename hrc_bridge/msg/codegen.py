@@ -46,7 +46,7 @@ def _as_bytes(value: Any, what: str) -> bytes:
     try:
         return bytes(value)
     except (TypeError, ValueError) as exc:
-        raise TypeError(f"{what} is uint8[]: {exc}") from None
+        raise TypeError(f"{what} is uint8[]: {exc}") from exc
 
 
 def _fixed_bytes(value: Any, length: int, what: str) -> bytes:

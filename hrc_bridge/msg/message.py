@@ -165,7 +165,7 @@ def deserialize_into(msg: Message, data: bytes | bytearray | memoryview) -> None
     except (struct.error, ValueError, IndexError, TypeError, MemoryError, OverflowError) as exc:
         raise DeserializationError(
             f"{msg._type}: cannot deserialize {len(data)} bytes (truncated or not this type): {exc}"
-        ) from None
+        ) from exc
     if end != len(data):
         raise DeserializationError(
             f"{msg._type}: {len(data) - end} trailing bytes after a complete message "
@@ -177,7 +177,7 @@ def raise_serialization_error(msg: Message, exc: BaseException) -> None:
     """Called by generated ``_serialize`` on failure: find the field at fault and name it."""
     problem = find_type_error(msg)
     detail = problem or f"{type(exc).__name__}: {exc}"
-    raise SerializationError(f"cannot serialize {msg._type}: {detail}") from None
+    raise SerializationError(f"cannot serialize {msg._type}: {detail}") from exc
 
 
 # --- diagnosis (slow path, only after a failed write) ---------------------------------------------

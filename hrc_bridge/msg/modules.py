@@ -45,8 +45,8 @@ def _type_module_getattr(package: str, kind: str) -> Callable[[str], Any]:
                 raise UnknownTypeError(full)
             else:
                 value = reg.message_class(full)
-        except UnknownTypeError:
-            raise AttributeError(f"module '{package}.{kind}' has no {kind} type '{name}'") from None
+        except UnknownTypeError as exc:
+            raise AttributeError(f"module '{package}.{kind}' has no {kind} type '{name}'") from exc
         setattr(sys.modules[f"{PREFIX}{package}.{kind}"], name, value)
         return value
 

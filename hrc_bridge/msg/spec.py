@@ -165,7 +165,7 @@ def _constant_line(line: str, full_name: str) -> Constant:
     try:
         converted = _convert_constant(type_, value)
     except (ValueError, KeyError, SyntaxError) as exc:
-        raise InvalidDefinitionError(f"{full_name}: invalid constant value in {line!r}: {exc}") from None
+        raise InvalidDefinitionError(f"{full_name}: invalid constant value in {line!r}: {exc}") from exc
     return Constant(type_, name, converted, value.strip())
 
 

@@ -136,8 +136,8 @@ class Registry:
                 return self.parent.md5sum(key)
             try:
                 srv = self.srv_spec(key)
-            except UnknownTypeError:
-                raise UnknownTypeError(f"unknown message or service type '{name}'") from None
+            except UnknownTypeError as exc:
+                raise UnknownTypeError(f"unknown message or service type '{name}'") from exc
             return md5_of_texts(md5_text(srv.request, self.md5sum), md5_text(srv.response, self.md5sum))
         cached = self._md5.get(key)
         if cached is None:
@@ -154,8 +154,8 @@ class Registry:
             # a service: its full text is the .srv file (what rosservice/rossrv show)
             try:
                 return self.srv_spec(key).text
-            except UnknownTypeError:
-                raise UnknownTypeError(f"unknown message or service type '{name}'") from None
+            except UnknownTypeError as exc:
+                raise UnknownTypeError(f"unknown message or service type '{name}'") from exc
         return genmsg_full_text(spec, self.msg_spec)
 
     # --- classes -----------------------------------------------------------------------------
@@ -353,7 +353,7 @@ def register_definition(type_name: str, full_text: str) -> type[Message]:
         texts = split_full_text(full_text, key)
         specs = [parse_msg(text, name) for name, text in texts.items()]
     except InvalidDefinitionError as exc:
-        raise InvalidDefinitionError(f"definition of {type_name}: {exc}") from None
+        raise InvalidDefinitionError(f"definition of {type_name}: {exc}") from exc
     if key not in texts:
         raise InvalidDefinitionError(f"definition of {type_name} does not contain that type")
     reg = registry()

@@ -87,7 +87,7 @@ def _matcher(allow: str, deny: str) -> Any:
         allow_re = re.compile(allow or ".*")
         deny_re = re.compile(deny) if deny else None
     except re.error as exc:
-        raise ValueError(f"bad regular expression: {exc}") from None
+        raise ValueError(f"bad regular expression: {exc}") from exc
     return lambda name: bool(allow_re.fullmatch(name)) and not (deny_re and deny_re.fullmatch(name))
 
 
@@ -146,10 +146,10 @@ class Bridge:
             try:
                 self._master_pid = self.master.pid()
                 return
-            except MasterError:
+            except MasterError as exc:
                 if deadline is not None and time.monotonic() > deadline:
                     raise MasterError(f"no ROS master at {self.master_uri} "
-                                      f"after {self.config.master_timeout:g} s") from None
+                                      f"after {self.config.master_timeout:g} s") from exc
                 if not said:
                     self.log(f"waiting for the ROS master at {self.master_uri}")
                     said = True

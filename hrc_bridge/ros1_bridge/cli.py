@@ -14,8 +14,8 @@ from hrc_bridge.ros1_bridge.master import MasterError
 def _positive(text: str) -> float:
     try:
         value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from exc
     if value <= 0:
         raise argparse.ArgumentTypeError(f"must be > 0: {text}")
     return value

@@ -61,7 +61,7 @@ class Master:
         try:
             code, msg, val = getattr(proxy, method)(self.caller_id, *args)
         except (TimeoutError, OSError, xmlrpc.client.Error, http.client.HTTPException) as exc:
-            raise MasterError(f"ROS master {self.uri} unreachable: {exc}") from None
+            raise MasterError(f"ROS master {self.uri} unreachable: {exc}") from exc
         if code != 1:
             raise MasterError(f"ROS master {method}: {msg}")
         return val

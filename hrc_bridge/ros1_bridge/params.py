@@ -87,9 +87,9 @@ class MasterParams:
         try:
             code, msg, value = getattr(proxy, method)(caller, *args)
         except (OverflowError, TypeError) as exc:  # not marshallable: None, ints beyond 32 bits
-            raise ValueError(f"the ROS master cannot store this value: {exc}") from None
+            raise ValueError(f"the ROS master cannot store this value: {exc}") from exc
         except (OSError, xmlrpc.client.Error) as exc:
-            raise MasterError(f"ROS master {self.master.uri} unreachable: {exc}") from None
+            raise MasterError(f"ROS master {self.master.uri} unreachable: {exc}") from exc
         return int(code), str(msg), value
 
     def handle(self, op: str, request: dict[str, Any]) -> dict[str, Any]:

@@ -103,7 +103,7 @@ class RosToZenohService:
         try:
             self.uri = self.ctx.master.lookup_service(self.name)
         except Exception as exc:  # the master is gone too: the call fails, named
-            raise ServiceCallError(f"service [{self.name}] unavailable: {exc}") from None
+            raise ServiceCallError(f"service [{self.name}] unavailable: {exc}") from exc
         return self.ctx.tcpros.call(self.uri, self.name, self.md5sum, request, self.ctx.service_timeout)
 
     def close(self) -> None:

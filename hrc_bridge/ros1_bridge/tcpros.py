@@ -106,14 +106,14 @@ class TcprosClient:
         try:
             sock = socket.create_connection((host, port), timeout=timeout)
         except OSError as exc:
-            raise ServiceCallError(f"unable to connect to service {uri}: {exc}", unreachable=True) from None
+            raise ServiceCallError(f"unable to connect to service {uri}: {exc}", unreachable=True) from exc
         try:
             sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
             write_header(sock, header)
             reply = read_header(sock)
         except (OSError, TcprosError) as exc:  # timeout, reset, malformed header
             sock.close()
-            raise ServiceCallError(f"service {uri}: handshake failed: {exc}") from None
+            raise ServiceCallError(f"service {uri}: handshake failed: {exc}") from exc
         if "error" in reply:
             sock.close()
             raise ServiceCallError(f"service {uri}: {reply['error']}")
@@ -135,12 +135,12 @@ class TcprosClient:
             sock.sendall(struct.pack("<I", len(request)) + request)
             ok, size = struct.unpack("<BI", recv_exact(sock, 5))
             body = recv_exact(sock, size)
-        except TimeoutError:
-            raise ServiceCallError(f"service [{service}] did not respond within {timeout:g} s") from None
-        except TcprosError:
-            raise ServiceCallError(f"service [{service}]: connection closed by the service") from None
+        except TimeoutError as exc:
+            raise ServiceCallError(f"service [{service}] did not respond within {timeout:g} s") from exc
+        except TcprosError as exc:
+            raise ServiceCallError(f"service [{service}]: connection closed by the service") from exc
         except OSError as exc:
-            raise ServiceCallError(f"service [{service}]: transport error: {exc}") from None
+            raise ServiceCallError(f"service [{service}]: transport error: {exc}") from exc
         finally:
             sock.close()
         if not ok:

@@ -47,14 +47,14 @@ def message_class(type_: str) -> type[Message]:
     try:
         return get_message_class(type_)
     except (UnknownTypeError, ValueError) as exc:
-        raise BridgeError(f"Unable to load the message class for type [{type_}]: {exc}") from None
+        raise BridgeError(f"Unable to load the message class for type [{type_}]: {exc}") from exc
 
 
 def service_class(type_: str) -> Any:
     try:
         return get_service_class(type_)
     except (UnknownTypeError, ValueError) as exc:
-        raise BridgeError(f"Unable to load the service class for type [{type_}]: {exc}") from None
+        raise BridgeError(f"Unable to load the service class for type [{type_}]: {exc}") from exc
 
 
 @dataclass

@@ -167,16 +167,16 @@ def _to_binary(value: Any, root: str, stack: list[str]) -> bytes:
     if isinstance(value, str):
         try:
             return base64.b64decode(value, validate=True)
-        except (binascii.Error, ValueError):
-            raise ConversionError(f"{root} message field {'.'.join(stack)}: not a base64 string") from None
+        except (binascii.Error, ValueError) as exc:
+            raise ConversionError(f"{root} message field {'.'.join(stack)}: not a base64 string") from exc
     if isinstance(value, (bytes, bytearray)):
         return bytes(value)
     if isinstance(value, list):
         try:
             return bytes(value)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError) as exc:
             raise ConversionError(f"{root} message field {'.'.join(stack)}: a uint8[] takes a base64 "
-                                  f"string or a list of ints 0-255") from None
+                                  f"string or a list of ints 0-255") from exc
     raise _mismatch(root, stack, "uint8[]", value)
 
 

@@ -184,7 +184,7 @@ class AdvertisedService:
             return populate_instance(waiter.values or {}, self.cls._response_class())
         except ConversionError as exc:
             raise ServiceException(f"bad response from the rosbridge client serving {self.name}: "
-                                   f"{exc}") from None
+                                   f"{exc}") from exc
 
     def respond(self, rid: Any, result: bool, values: Any) -> bool:
         with self._lock:
@@ -452,8 +452,8 @@ class Client:
         try:
             self.bridge.calls.submit(self._serve_call, service, mid, msg.get("args"), msg.get("timeout"),
                                      msg.get("fragment_size"))
-        except RuntimeError:  # the server is going down
-            raise ProtocolError("the server is shutting down") from None
+        except RuntimeError as exc:  # the server is going down
+            raise ProtocolError("the server is shutting down") from exc
 
     def _serve_call(self, service: str, mid: Any, args: Any, timeout: float | None, size: Any) -> None:
         """One ``call_service`` on a call thread, its ``service_response`` posted from there."""

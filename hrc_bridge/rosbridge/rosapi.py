@@ -103,7 +103,7 @@ def _message_class(type_: str) -> type[Message]:
     try:
         return get_message_class(type_)
     except (UnknownTypeError, ValueError) as exc:
-        raise RosApiError(f"unknown message type [{type_}]: {exc}") from None
+        raise RosApiError(f"unknown message type [{type_}]: {exc}") from exc
 
 
 # --- the services -------------------------------------------------------------------------------
@@ -231,7 +231,7 @@ class RosApi:
         try:
             return get_service_class(type_)
         except (UnknownTypeError, ValueError) as exc:
-            raise RosApiError(f"unknown service type [{type_}]: {exc}") from None
+            raise RosApiError(f"unknown service type [{type_}]: {exc}") from exc
 
     def _nodes(self, req: Any) -> dict[str, Any]:
         return {"nodes": sorted({t.node for t in self._tokens("node")})}
@@ -263,9 +263,9 @@ class RosApi:
     def _set_param(self, req: Any) -> dict[str, Any]:
         try:
             value = json.loads(req.value)
-        except ValueError:
+        except ValueError as exc:
             raise RosApiError("the value argument to set_param must be a JSON-formatted string "
-                              f"(got {req.value!r})") from None
+                              f"(got {req.value!r})") from exc
         if self._visible(req.name):
             self.node.set_param(req.name, value)
         return {}

@@ -75,7 +75,7 @@ def settings_from_params(node: Node) -> Settings:
         s.websocket_ping_interval = float(get("websocket_ping_interval", s.websocket_ping_interval))
         s.websocket_ping_timeout = float(get("websocket_ping_timeout", s.websocket_ping_timeout))
     except (TypeError, ValueError) as exc:
-        raise ServerError(f"rosbridge_websocket: a private parameter has a wrong value: {exc}") from None
+        raise ServerError(f"rosbridge_websocket: a private parameter has a wrong value: {exc}") from exc
     s.topics_glob = _globs(get("topics_glob", ""))
     s.services_glob = _globs(get("services_glob", ""))
     s.params_glob = _globs(get("params_glob", ""))
@@ -137,7 +137,7 @@ class Server:
         except OSError as exc:
             self.bridge.close()
             raise ServerError(f"rosbridge_websocket: cannot listen on {s.address}:{s.port}: "
-                              f"{exc.strerror}") from None
+                              f"{exc.strerror}") from exc
         self.port = server.sockets[0].getsockname()[1]
         if s.rosapi:
             self.rosapi = RosApi(Node("rosapi", session=self.node.session), s.params_glob)

@@ -49,7 +49,7 @@ def get_pkg_dir(package: str, required: bool = True, ros_root: str | None = None
         return str(rospack.get_pkg_dir(package, roots))
     except rospack.PackageNotFoundError as exc:
         if required:
-            raise InvalidROSPkgException(str(exc)) from None
+            raise InvalidROSPkgException(str(exc)) from exc
         return None
 
 

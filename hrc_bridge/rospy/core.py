@@ -50,8 +50,8 @@ def parse_rosrpc_uri(uri: str) -> tuple[str, int]:
     try:
         dest_addr, dest_port = uri[len(ROSRPC):].split("/")[0].split(":")
         return dest_addr, int(dest_port)
-    except ValueError:
-        raise ParameterInvalid(f"ROS service URL is invalid: {uri}") from None
+    except ValueError as exc:
+        raise ParameterInvalid(f"ROS service URL is invalid: {uri}") from exc
 
 
 def get_ros_root(required: bool = False, env: dict[str, str] | None = None) -> str | None:

@@ -72,10 +72,10 @@ class Process:
         """Wait for exit; on timeout kill it and raise ``TimeoutError`` with its output."""
         try:
             return self.popen.wait(timeout)
-        except subprocess.TimeoutExpired:
+        except subprocess.TimeoutExpired as exc:
             self.kill()
             raise TimeoutError(f"{self.name} did not exit within {timeout} s\n--- stdout\n{self.stdout()}"
-                               f"\n--- stderr\n{self.stderr()}") from None
+                               f"\n--- stderr\n{self.stderr()}") from exc
 
     def wait_output(self, text: str, timeout: float = 15.0, stream: str = "stdout") -> str:
         """Wait until ``text`` appears in the output; returns the output (``TimeoutError`` if not)."""

@@ -109,7 +109,7 @@ class Core:
                     json.dumps(peer_config(listen, self.connect, mode="router"))))
             except Exception as exc:
                 raise TransportException(
-                    f"cannot start zenoh router on {', '.join(listen)}: {zenoh_error(exc)}") from None
+                    f"cannot start zenoh router on {', '.join(listen)}: {zenoh_error(exc)}") from exc
             self._own_session = True
         else:
             self._session = get_session()

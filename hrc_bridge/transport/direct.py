@@ -186,11 +186,11 @@ class DirectClient:
         try:
             sock.sendall(_LEN.pack(len(request)) + request)
         except OSError as exc:
-            raise NotSent(str(exc)) from None
+            raise NotSent(str(exc)) from exc
         try:
             answer = _read_message(sock, _ANSWER)
-        except BlockingIOError:  # SO_RCVTIMEO expired
-            raise TimeoutError("no answer within the timeout") from None
+        except BlockingIOError as exc:  # SO_RCVTIMEO expired
+            raise TimeoutError("no answer within the timeout") from exc
         if answer is None:
             return None
         return bool(answer[0][0]), answer[1]

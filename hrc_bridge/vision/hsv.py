@@ -161,8 +161,8 @@ def _pair(value: Any, what: str) -> tuple[float, float]:
         raise ValueError(f"{what} must be a list of 2 numbers, got {value!r}")
     try:
         return float(value[0]), float(value[1])
-    except (TypeError, ValueError):
-        raise ValueError(f"{what} must be a list of 2 numbers, got {value!r}") from None
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{what} must be a list of 2 numbers, got {value!r}") from exc
 
 
 def _int_pair(value: Any, what: str) -> tuple[int, int]:
@@ -191,7 +191,7 @@ def parse_object(name: str, entry: Any) -> ObjectSpec:
             raise ValueError(f"HSV must be a dict with H, S and V ranges, got {hsv!r}")
         rng = HSVRange(_int_pair(hsv["H"], "H"), _int_pair(hsv["S"], "S"), _int_pair(hsv["V"], "V"))
     except ValueError as exc:
-        raise ValueError(f"objects_db entry '{name}': {exc}") from None
+        raise ValueError(f"objects_db entry '{name}': {exc}") from exc
     return ObjectSpec(str(name), int(object_id), max(a, b), min(a, b), rng)
 
 

@@ -41,7 +41,7 @@ class BagPlayer:
             self._reader = Reader(bag)
             self._reader.open()
         except (OSError, HrcBridgeError) as exc:
-            raise PlayerError(f"{bag}: cannot play: {exc}") from None
+            raise PlayerError(f"{bag}: cannot play: {exc}") from exc
         if self._reader.message_count == 0:
             raise PlayerError(f"{bag}: no messages to play")
         self.start_ns = self._reader.start_time
