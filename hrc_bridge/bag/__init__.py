@@ -24,13 +24,15 @@ from hrc_bridge import msg as hmsg
 from .decode import Decoder
 from .info import topic_frequencies
 from .reader import ChunkInfo, Connection, Reader, TopicInfo
-from .records import BagError
+from .records import BagError, BagReadError, BagWriteError
 from .writer import DEFAULT_CHUNK, Writer
 
 __all__ = [
     "Bag",
     "BagError",
     "BagMessage",
+    "BagReadError",
+    "BagWriteError",
     "ChunkInfo",
     "Connection",
     "Decoder",

@@ -42,6 +42,7 @@ from .records import (
     MAGIC,
     U32,
     BagError,
+    BagReadError,
     Op,
     RecordError,
     decompress,
@@ -158,11 +159,11 @@ class Reader:
         try:
             self._f = open(self.path, "rb")
         except FileNotFoundError as exc:
-            raise BagError(f"{self.path}: no such file") from exc
+            raise BagReadError(f"{self.path}: no such file") from exc
         except IsADirectoryError as exc:
-            raise BagError(f"{self.path}: is a directory, not a bag file") from exc
+            raise BagReadError(f"{self.path}: is a directory, not a bag file") from exc
         except OSError as exc:
-            raise BagError(f"{self.path}: cannot open: {exc.strerror}") from exc
+            raise BagReadError(f"{self.path}: cannot open: {exc.strerror}") from exc
         try:
             self._open()
         except BaseException:
@@ -186,7 +187,7 @@ class Reader:
         return self._map if self._map is not None else self._f
 
     def _err(self, problem: str) -> BagError:
-        return BagError(f"{self.path}: {problem}")
+        return BagReadError(f"{self.path}: {problem}")
 
     def _open(self) -> None:
         f = self._f

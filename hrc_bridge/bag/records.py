@@ -15,7 +15,9 @@ from collections.abc import Callable
 from enum import IntEnum
 
 import lz4.frame
-from rosbags.rosbag1 import ReaderError
+from rosbags.rosbag1 import ReaderError, WriterError
+
+from hrc_bridge.errors import HrcBridgeError
 
 U32 = struct.Struct("<I")
 U64 = struct.Struct("<Q")
@@ -26,8 +28,16 @@ MAGIC = b"#ROSBAG V2.0\n"
 MAX_CHUNK = 1 << 31
 
 
-class BagError(ReaderError):
+class BagError(HrcBridgeError):
     """A bag could not be read or written; the message names the file and the problem."""
+
+
+class BagReadError(BagError, ReaderError):
+    """Reading a bag failed (also rosbags' ``ReaderError``, for code written against rosbags)."""
+
+
+class BagWriteError(BagError, WriterError):
+    """Writing a bag failed (also rosbags' ``WriterError``, for code written against rosbags)."""
 
 
 class Op(IntEnum):
@@ -41,7 +51,7 @@ class Op(IntEnum):
     CONNECTION = 7
 
 
-class RecordError(ValueError):
+class RecordError(HrcBridgeError, ValueError):
     """Malformed record; the caller turns it into a BagError naming the file."""
 
 

@@ -31,7 +31,7 @@ from rosbags.rosbag1 import WriterError
 from hrc_bridge import msg as hmsg
 
 from .reader import Connection
-from .records import COMPRESSORS, U32, BagError
+from .records import COMPRESSORS, U32, BagWriteError
 
 _MSG_HDR = struct.Struct("<I I5sI I3sB I5sII")  # header len, conn field, op field, time field
 DEFAULT_CHUNK = 768 * 1024  # the C++ recorder's default chunk threshold
@@ -64,9 +64,9 @@ class Writer(RosbagsWriter):
         try:
             super().__init__(path)
         except WriterError as exc:
-            raise BagError(f"{path}: {exc}") from exc
+            raise BagWriteError(f"{path}: {exc}") from exc
         if compression not in COMPRESSORS:
-            raise BagError(f"{path}: unknown compression {compression!r} (none, bz2, lz4)")
+            raise BagWriteError(f"{path}: unknown compression {compression!r} (none, bz2, lz4)")
         self.compression_format = compression
         self.compressor = COMPRESSORS[compression]
         self.chunk_threshold = chunk_threshold
@@ -78,7 +78,7 @@ class Writer(RosbagsWriter):
         try:
             super().open()
         except (WriterError, OSError) as exc:
-            raise BagError(f"{self.path}: cannot create: {exc}") from exc
+            raise BagWriteError(f"{self.path}: cannot create: {exc}") from exc
 
     def add_connection(  # type: ignore[override]
         self,
@@ -99,14 +99,15 @@ class Writer(RosbagsWriter):
         source bag's, or a subscriber's); topic, type and md5sum still win.
         """
         if not self.bio:
-            raise BagError(f"{self.path}: bag is not open")
+            raise BagWriteError(f"{self.path}: bag is not open")
         msgtype = _ros1_name(msgtype)
         if md5sum is None or definition is None:
             try:
                 md5sum = md5sum or hmsg.md5sum(msgtype)
                 definition = hmsg.full_text(msgtype) if definition is None else definition
             except ValueError as exc:  # a type we do not ship: the caller must say what it is
-                raise BagError(f"{self.path}: {exc}; pass md5sum= and definition= for {msgtype}") from exc
+                raise BagWriteError(
+                    f"{self.path}: {exc}; pass md5sum= and definition= for {msgtype}") from exc
         fields: dict[str, bytes] = {}
         if header:
             fields.update({k: v.encode() if isinstance(v, str) else bytes(v) for k, v in header.items()})
@@ -172,12 +173,12 @@ class Writer(RosbagsWriter):
     ) -> None:
         """Append one message (stamp in ns, raw serialized bytes) to the current chunk."""
         if not self.bio:
-            raise BagError(f"{self.path}: bag is not open")
+            raise BagWriteError(f"{self.path}: bag is not open")
         cid = connection.id
         if self._rb.get(cid) is None or (
             self.ours[cid] is not connection and self._rb[cid] is not connection
         ):
-            raise BagError(f"{self.path}: connection {cid} was not added to this bag")
+            raise BagWriteError(f"{self.path}: connection {cid} was not added to this bag")
         chunk = self.chunks[-1]
         buf = chunk.data
         pos = buf.tell()
@@ -225,7 +226,7 @@ class Writer(RosbagsWriter):
         try:
             super().close()
         except OSError as exc:
-            raise BagError(f"{self.path}: cannot finish writing: {exc}") from exc
+            raise BagWriteError(f"{self.path}: cannot finish writing: {exc}") from exc
 
 
 def _ros1_name(msgtype: str) -> str:

@@ -23,12 +23,14 @@ from pathlib import Path
 
 import pybullet as p
 
+from hrc_bridge.errors import HrcBridgeError
+
 ARMS = ("left", "right")
 JOINT_SUFFIXES = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")
 _PACKAGE_PREFIX = "package://example-robot-data/robots/baxter_description/"
 
 
-class ModelError(RuntimeError):
+class ModelError(HrcBridgeError, RuntimeError):
     """The Baxter model cannot be found or loaded."""
 
 

@@ -28,12 +28,13 @@ from typing import Any
 import numpy as np
 
 from hrc_bridge.baxter.world import Renderer
+from hrc_bridge.errors import HrcBridgeError
 from hrc_bridge.vision.camera import PinholeCamera
 
 __all__ = ["RenderWorker", "RenderWorkerError"]
 
 
-class RenderWorkerError(RuntimeError):
+class RenderWorkerError(HrcBridgeError, RuntimeError):
     """The render worker died or did not answer in time."""
 
 

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from hrc_bridge.errors import HrcBridgeError
 
-class MessageError(Exception):
+
+class MessageError(HrcBridgeError):
     """Base class of every error raised by :mod:`hrc_bridge.msg`."""
 
 

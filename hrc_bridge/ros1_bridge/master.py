@@ -13,8 +13,10 @@ import xmlrpc.client
 from dataclasses import dataclass, field
 from typing import Any
 
+from hrc_bridge.errors import HrcBridgeError
 
-class MasterError(RuntimeError):
+
+class MasterError(HrcBridgeError, RuntimeError):
     """The master answered with an error code, or could not be reached."""
 
 

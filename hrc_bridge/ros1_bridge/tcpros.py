@@ -26,7 +26,7 @@ class TcprosError(HrcBridgeError):
     """A TCPROS connection failed: closed, timed out, or a malformed header."""
 
 
-class ServiceCallError(RuntimeError):
+class ServiceCallError(HrcBridgeError, RuntimeError):
     """The ROS service answered with an error, or the call failed; ``str()`` is the reason.
 
     ``unreachable`` is True when nothing was sent (no connection): the call may be retried.

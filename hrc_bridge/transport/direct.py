@@ -25,11 +25,13 @@ import sys
 import threading
 from collections.abc import Callable
 
+from hrc_bridge.errors import HrcBridgeError
+
 _LEN = struct.Struct("<I")
 _ANSWER = struct.Struct("<BI")
 HANDSHAKE_TIMEOUT = 2.0
 
-class NotSent(OSError):
+class NotSent(HrcBridgeError, OSError):
     """The request could not be written: the server had closed the connection, nothing was asked."""
 
 

@@ -5,10 +5,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
+from hrc_bridge.errors import HrcBridgeError
+
 __all__ = ["ParameterInvalid", "non_empty"]
 
 
-class ParameterInvalid(Exception):
+class ParameterInvalid(HrcBridgeError):
     """A parameter failed validation (rospy's class: not a ``ROSException``)."""
 
     def __init__(self, message: str) -> None:
